@@ -1,0 +1,193 @@
+"""``ColumnParams``: the parameters of the tapped column and the quantities derived from them.
+
+Every model takes a ``ColumnParams``.  Bad values raise ``ValueError`` naming the parameter, the
+value and the allowed range, when the object is built and whenever a value is set.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import param
+
+from . import config
+
+def _range_text(lo, hi, lo_open, hi_open):
+    left = "(" if lo_open else "["
+    right = ")" if hi_open else "]"
+    return f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
+
+
+class _Checked(param.Number):
+    """A finite real number in ``(lo, hi)`` / ``[lo, hi]``, with one clear error message."""
+
+    __slots__ = ["lo", "hi", "lo_open", "hi_open", "integer"]
+
+    def __init__(self, default, *, lo=None, hi=None, lo_open=False, hi_open=True,
+                 integer=False, **kw):
+        self.lo, self.hi, self.lo_open, self.hi_open = lo, hi, lo_open, hi_open
+        self.integer = integer
+        super().__init__(default=default, **kw)
+
+    def _validate(self, val):
+        name = self.name or "value"
+        allowed = _range_text(self.lo, self.hi, self.lo_open, self.hi_open)
+        if isinstance(val, bool) or not isinstance(val, numbers.Real):
+            raise ValueError(f"{name} = {val!r} is not a number; allowed range {allowed}")
+        if not math.isfinite(val):
+            raise ValueError(f"{name} = {val!r} is not finite; allowed range {allowed}")
+        if self.integer and float(val) != int(val):
+            raise ValueError(f"{name} = {val!r} is not an integer; allowed range {allowed}")
+        below = self.lo is not None and (val < self.lo or (self.lo_open and val == self.lo))
+        above = self.hi is not None and (val > self.hi or (self.hi_open and val == self.hi))
+        if below or above:
+            raise ValueError(f"{name} = {val!r} is outside the allowed range {allowed}")
+
+
+class ColumnParams(param.Parameterized):
+    """A column of ``N`` spheres on a floor tapped by half-sine pulses (the paper's eqs. 1-7).
+
+    Units are SI.  Derived quantities are read-only properties.
+    """
+
+    N = _Checked(config.N, lo=1, integer=True, doc="number of spheres")
+    d = _Checked(config.D, lo=0, lo_open=True, doc="sphere diameter (m)")
+    rho = _Checked(config.RHO, lo=0, lo_open=True, doc="density (kg/m^3)")
+    K1 = _Checked(config.K1, lo=0, lo_open=True, doc="loading stiffness (N/m)")
+    e_p = _Checked(config.E_P, lo=0, hi=1, lo_open=True, hi_open=False,
+                   doc="sphere-sphere restitution")
+    e_f = _Checked(config.E_F, lo=0, hi=1, lo_open=True, hi_open=False,
+                   doc="sphere-floor restitution")
+    a_over_d = _Checked(config.A_OVER_D, lo=0, doc="tap amplitude over diameter")
+    f = _Checked(config.F, lo=0, lo_open=True, doc="pulse frequency (Hz); a pulse lasts 1/(2f)")
+    tau_r = _Checked(config.TAU_R, lo=0, doc="rest between pulses (s)")
+    g = _Checked(config.G, lo=0, lo_open=True, doc="gravity (m/s^2)")
+    contact_law = param.Selector(default="walton-braun", objects=list(config.CONTACT_LAWS),
+                                 doc="'walton-braun' (law A) or 'bilinear' (law B, eqs. 3-4)")
+    penalty = param.Boolean(default=True, doc="penalty function F of eqs. 3-4 on or off")
+
+    def __init__(self, **params):
+        unknown = set(params) - set(self.param)
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {sorted(unknown)}; "
+                             f"known: {sorted(p for p in self.param if p != 'name')}")
+        law = params.get("contact_law")
+        if law is not None and law not in config.CONTACT_LAWS:
+            raise ValueError(f"contact_law = {law!r} is not one of {config.CONTACT_LAWS}")
+        super().__init__(**params)
+        self.N = int(self.N)
+
+    # -- geometry and drive ------------------------------------------------------------------
+    @property
+    def r(self) -> float:
+        return 0.5 * self.d
+
+    @property
+    def m(self) -> float:
+        """Sphere mass ``rho pi d^3 / 6``."""
+        return self.rho * math.pi * self.d**3 / 6.0
+
+    @property
+    def a(self) -> float:
+        return self.a_over_d * self.d
+
+    @property
+    def omega(self) -> float:
+        return 2.0 * math.pi * self.f
+
+    @property
+    def pulse_duration(self) -> float:
+        """``pi/omega``: one half-sine pulse (eq. 1)."""
+        return math.pi / self.omega
+
+    @property
+    def T(self) -> float:
+        """Tap period ``pi/omega + tau_r``."""
+        return self.pulse_duration + self.tau_r
+
+    @property
+    def omega_T(self) -> float:
+        return self.omega * self.T
+
+    # -- contacts -----------------------------------------------------------------------------
+    @property
+    def K2_floor(self) -> float:
+        """Walton-Braun unloading stiffness at the floor, ``K1/e_f^2``."""
+        return self.K1 / self.e_f**2
+
+    @property
+    def K2_pair(self) -> float:
+        """Walton-Braun unloading stiffness between spheres, ``K1/e_p^2``."""
+        return self.K1 / self.e_p**2
+
+    def stiffest(self) -> tuple[float, float]:
+        """The stiffest spring (floor, pair) under the chosen law.
+
+        Law A unloads on ``K2 = K1/e^2``; law B loads on ``kappa (1 + eps) = K1`` and unloads on
+        ``K1 e^2`` (the choice ``kappa (1 + eps) = K1`` gives both laws the same loading branch).
+        """
+        if self.contact_law == "walton-braun":
+            return self.K2_floor, self.K2_pair
+        return self.K1, self.K1
+
+    @property
+    def contact_time_floor(self) -> float:
+        """Force duration of an isolated floor impact, ``(pi/2)(sqrt(m/K1) + sqrt(m/K2))``."""
+        return 0.5 * math.pi * math.sqrt(self.m / self.K1) * (1.0 + self.e_f)
+
+    @property
+    def contact_time_pair(self) -> float:
+        """Force duration of an isolated pair impact (effective mass ``m/2``)."""
+        return 0.5 * math.pi * math.sqrt(0.5 * self.m / self.K1) * (1.0 + self.e_p)
+
+    @property
+    def contact_time(self) -> float:
+        """The shorter of the floor and pair contact times."""
+        if self.N == 1:
+            return self.contact_time_floor
+        return min(self.contact_time_floor, self.contact_time_pair)
+
+    @property
+    def omega_max(self) -> float:
+        """Gershgorin bound on the column's highest frequency (physics.md, "Time step").
+
+        Row sums of the stiffness matrix over ``m``: sphere 1 feels the floor and one pair,
+        interior spheres two pairs.  For long chains this tends to ``2 sqrt(k/m)``.
+        """
+        kf, kp = self.stiffest()
+        if self.N == 1:
+            k = kf
+        else:
+            k = max(kf + 2.0 * kp, 4.0 * kp if self.N >= 3 else 2.0 * kp)
+        return math.sqrt(k / self.m)
+
+    @property
+    def dt_stable(self) -> float:
+        """Largest stable velocity-Verlet step, ``2/omega_max``."""
+        return 2.0 / self.omega_max
+
+    @property
+    def dt_default(self) -> float:
+        """Default step: ``config.DT_FRACTION`` of ``dt_stable``."""
+        return config.DT_FRACTION * self.dt_stable
+
+    # -- map parameters -----------------------------------------------------------------------
+    @property
+    def gamma(self) -> float:
+        """``2 a omega^2 (1 + e_f)/g`` (eq. 13, with the factor 2 the conclusion drops)."""
+        return 2.0 * self.a * self.omega**2 * (1.0 + self.e_f) / self.g
+
+    @property
+    def gamma_N(self) -> float:
+        """The reduced model's own map parameter, with ``g/N``: ``N gamma``."""
+        return self.N * self.gamma
+
+    # -- helpers ------------------------------------------------------------------------------
+    def values(self) -> dict:
+        """The settable values as a plain dict (for results and provenance)."""
+        return {k: v for k, v in self.param.values().items() if k != "name"}
+
+    def copy(self, **changes) -> "ColumnParams":
+        """A new ``ColumnParams`` with ``changes`` applied (validated)."""
+        return ColumnParams(**{**self.values(), **changes})

@@ -1,0 +1,64 @@
+"""ColumnParams: defaults, derived quantities from their definitions, and clear errors."""
+
+import math
+
+import pytest
+
+from tapcore import ColumnParams
+
+
+def test_defaults_are_the_papers():
+    p = ColumnParams()
+    assert (p.N, p.tau_r, p.e_p, p.e_f, p.f, p.a_over_d) == (20, 0.4, 0.95, 0.95, 15.0, 0.5)
+    assert (p.d, p.rho, p.K1, p.g) == (0.01, 1200.0, 2.8e5, 9.81)
+    assert p.contact_law == "walton-braun" and p.penalty
+
+
+def test_derived_quantities():
+    p = ColumnParams(f=10.0, tau_r=0.4, e_f=0.95)
+    assert p.m == pytest.approx(6.283e-4, rel=1e-3)  # physics.md: m = 6.28e-4 kg
+    assert math.sqrt(p.m / p.K1) == pytest.approx(4.74e-5, rel=1e-3)
+    assert p.omega_T == pytest.approx(28.274, abs=1e-3)  # physics.md's example
+    assert p.K2_floor == pytest.approx(p.K1 / 0.95**2)
+    assert p.gamma == pytest.approx(2 * p.a * p.omega**2 * 1.95 / p.g)
+    assert p.gamma_N == pytest.approx(20 * p.gamma)
+    # Isolated floor impact: force lasts (pi/2)(sqrt(m/K1) + sqrt(m/K2)).
+    assert p.contact_time_floor == pytest.approx(
+        0.5 * math.pi * (math.sqrt(p.m / p.K1) + math.sqrt(p.m / p.K2_floor)))
+
+
+def test_stability_limit_long_chain_tends_to_two_sqrt_k_over_m():
+    p = ColumnParams(N=2000, e_p=0.1, e_f=0.1)
+    assert p.omega_max == pytest.approx(2 * math.sqrt(p.K1 / 0.1**2 / p.m))
+    assert p.dt_stable == pytest.approx(2 / p.omega_max)
+    assert ColumnParams(N=1).omega_max == pytest.approx(math.sqrt(ColumnParams().K2_floor / p.m))
+    bil = ColumnParams(N=2000, contact_law="bilinear")
+    assert bil.omega_max == pytest.approx(2 * math.sqrt(bil.K1 / bil.m))
+
+
+@pytest.mark.parametrize("name,value,fragment", [
+    ("N", 0, "[1, inf)"), ("N", 2.5, "not an integer"), ("N", -5, "outside"),
+    ("e_p", 0.0, "(0, 1]"), ("e_f", 1.0001, "(0, 1]"), ("a_over_d", -0.1, "[0, inf)"),
+    ("f", 0.0, "(0, inf)"), ("tau_r", -1e-3, "[0, inf)"), ("d", float("nan"), "not finite"),
+    ("K1", float("inf"), "not finite"), ("g", "9.81", "not a number"),
+])
+def test_bad_values_name_parameter_value_and_range(name, value, fragment):
+    with pytest.raises(ValueError) as err:
+        ColumnParams(**{name: value})
+    assert name in str(err.value) and fragment in str(err.value)
+    p = ColumnParams()
+    with pytest.raises(ValueError):
+        setattr(p, name, value)
+    assert getattr(p, name) == getattr(ColumnParams(), name)  # nothing half-set
+
+
+def test_edge_values_accepted():
+    p = ColumnParams(e_p=1.0, e_f=1.0, tau_r=0.0, a_over_d=0.0, N=1)
+    assert p.T == pytest.approx(p.pulse_duration)
+
+
+def test_unknown_parameter_and_law():
+    with pytest.raises(ValueError, match="unknown"):
+        ColumnParams(alpha=1)
+    with pytest.raises(ValueError, match="contact_law"):
+        ColumnParams(contact_law="hertz")
