@@ -1,0 +1,117 @@
+"""Period detection for orbit samples: ``classify``.
+
+A sequence is *periodic* with period ``p`` when ``|x[n + p] - x[n]| <= tol`` for every ``n`` of
+the samples given, for the smallest such ``p <= max_period``.  The tolerance is relative to the
+sample scale: ``tol = rtol * scale + atol``, where ``scale`` defaults to ``max |x|`` (the size of
+the samples, not their spread, so that a period-1 sequence with noise is still period 1).
+
+A sequence with no such period is told apart by the Gottwald-Melbourne 0-1 test for chaos
+(Gottwald & Melbourne, SIAM J. Appl. Dyn. Syst. 8, 129 (2009)): its statistic ``K`` is near 0 for
+regular (quasi-periodic, or periodic beyond ``max_period``) motion and near 1 for chaotic motion;
+``K > k_chaos`` means chaotic.
+
+*At rest between taps* is a periodic orbit that passes through rest once per period; the caller
+says which samples are at rest (``rest=``, a boolean per sample): for the impact map a relaunch from
+rest at a tap start, for the simulated models a tap sample equal to the rest state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+KINDS = ("rest", "periodic", "quasi-periodic", "chaotic")
+
+#: Relative tolerance of ``classify`` (fraction of the sample scale).
+RTOL = 1e-4
+
+
+@dataclass(frozen=True)
+class Classification:
+    """What ``classify`` found: ``kind`` in ``KINDS``, ``period`` (0 unless periodic or rest)."""
+
+    kind: str
+    period: int
+    tol: float
+    scale: float
+    K: float = float("nan")  # 0-1 test statistic; NaN when the sequence was periodic
+
+    @property
+    def code(self) -> int:
+        """Index of ``kind`` in ``KINDS`` (for regime-map grids)."""
+        return KINDS.index(self.kind)
+
+
+def classify(samples, *, rtol=RTOL, atol=0.0, scale=None, max_period=32, rest=None,
+             k_chaos=0.5, seed=0) -> Classification:
+    """Classify orbit samples (1-D, or ``(n, k)`` with ``k`` components compared together).
+
+    ``tol = rtol * scale + atol`` with ``scale = max |samples|`` by default.  ``rest`` is an
+    optional boolean per sample (True = at rest); a periodic orbit with a rest sample in its
+    period is ``"rest"``.  Non-periodic sequences are split by the 0-1 test (``K > k_chaos``
+    means chaotic; ``seed`` fixes its random frequencies so the answer is reproducible).
+    """
+    x = _as_2d(samples)
+    n = x.shape[0]
+    if n < 2:
+        raise ValueError(f"samples has {n} points; classify needs at least 2")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("samples contain NaN or inf; classify needs finite samples")
+    if not (rtol >= 0 and atol >= 0):
+        raise ValueError(f"rtol = {rtol!r}, atol = {atol!r} must be >= 0")
+    scale = float(np.max(np.abs(x))) if scale is None else float(scale)
+    tol = rtol * scale + atol
+    p = _smallest_period(x, tol, max_period)
+    if p:
+        at_rest = rest is not None and bool(np.any(np.asarray(rest, dtype=bool)[-p:]))
+        return Classification("rest" if at_rest else "periodic", p, tol, scale)
+    K = zero_one_test(x[:, 0], seed=seed)
+    return Classification("chaotic" if K > k_chaos else "quasi-periodic", 0, tol, scale, K)
+
+
+def _as_2d(samples) -> np.ndarray:
+    x = np.asarray(samples, dtype=float)
+    if x.ndim == 1:
+        return x[:, None]
+    if x.ndim == 2:
+        return x
+    raise ValueError(f"samples has shape {x.shape}; expected (n,) or (n, k)")
+
+
+def _smallest_period(x, tol, max_period) -> int:
+    """Smallest ``p`` with ``max |x[n+p] - x[n]| <= tol``, seen repeating at least twice."""
+    n = x.shape[0]
+    for p in range(1, min(max_period, n // 2) + 1):
+        if np.max(np.abs(x[p:] - x[:-p])) <= tol:
+            return p
+    return 0
+
+
+def zero_one_test(x, *, n_c=64, seed=0) -> float:
+    """Gottwald-Melbourne 0-1 test statistic ``K`` (median over random frequencies ``c``).
+
+    Uses the modified mean-square displacement ``D_c`` and the correlation of ``D_c(n)`` with
+    ``n`` for ``n <= len(x)/10``.  ``K ~ 0``: regular motion, ``K ~ 1``: chaos.
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    n_cut = max(n // 10, 2)
+    c = np.random.default_rng(seed).uniform(np.pi / 5, 4 * np.pi / 5, n_c)[:, None]
+    j = np.arange(1, n + 1)[None, :]
+    p = np.cumsum(x * np.cos(j * c), axis=1)
+    q = np.cumsum(x * np.sin(j * c), axis=1)
+    lags = np.arange(1, n_cut + 1)
+    M = np.stack([np.mean((p[:, k:] - p[:, :-k]) ** 2 + (q[:, k:] - q[:, :-k]) ** 2, axis=1)
+                  for k in lags], axis=1)
+    mean2 = np.mean(x) ** 2
+    D = M - mean2 * (1 - np.cos(lags[None, :] * c)) / (1 - np.cos(c))
+    K = [_corr(lags, row) for row in D]
+    return float(np.median(K))
+
+
+def _corr(a, b) -> float:
+    sa, sb = np.std(a), np.std(b)
+    if sb == 0.0:
+        return 0.0
+    return float(np.mean((a - a.mean()) * (b - b.mean())) / (sa * sb))
