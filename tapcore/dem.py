@@ -1,0 +1,583 @@
+"""The discrete element model of the tapped column, eqs. 1-7 (issue 2, part 2).
+
+``N`` spheres on a floor moving as eq. 1, forces from law A (Walton-Braun) or law B (bilinear,
+eqs. 3-4) with the penalty F (see ``tapcore.contact``), integrated by velocity Verlet.
+
+Choices (physics.md and the lead's design):
+
+- Velocity Verlet, kick-drift-kick, second order.  Law B's approach/separate sign, and the
+  penalty's "approaching", come from the overlap change over the step, i.e. the half-step relative
+  velocity.
+- Steps never cross the floor's velocity jumps: tap ``k`` is a pulse segment ``[kT, kT + pi/omega]``
+  of ``n1 = ceil((pi/omega)/dt)`` equal steps and a rest segment ``[kT + pi/omega, (k+1)T]`` of
+  ``n2 = ceil(tau_r/dt)`` equal steps (none when ``tau_r = 0``).  Times are ``kT + offset + j h``,
+  never accumulated, so tap samples fall on step boundaries and a run continued from
+  ``final_state`` equals one long run bit for bit.  ``stats["dt"]`` is the largest step used.
+- One numba kernel (``_advance``) integrates a bounded chunk of one segment in place; Python loops
+  over taps, segments and chunks, flushes the floor-impact buffer when it fills and checks for
+  NaN after every chunk.  Nothing per step is stored.
+- Start (the paper's linear solve): ``a_0 = N m g / k``, ``a_i = (N - i) m g / k`` with ``k = K1``
+  (law A, on its loading branch: ``a_max = a``) or ``kappa`` (law B), velocities zero.
+- Energy balance: ``E = sum(m v^2/2 + m g y) + recoverable elastic energy``, ``D`` the energy
+  dissipated by the laws and the penalty (accumulated step by step), ``W`` the floor's work
+  ``int F_floor v0 dt`` (trapezoid on step boundaries); ``residual = E(t) - E(0) + D - W``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numba import njit
+
+from . import config
+from .contact import (LAW_BILINEAR, LAW_WB, PASSED_THROUGH, PENALTY_OMEGA_H, bilinear,
+                      elastic_energy, penalty, walton_braun)
+from .errors import SimulationError
+from .params import ColumnParams
+from .result import IMPACT_DTYPE, TAP_DTYPE, Result
+
+#: Law B's zero-velocity dead band, as a fraction of ``sqrt(g d)`` (~3e-10 m/s at the defaults:
+#: a thousand times the rounding noise of a resting column, 1e-9 of a typical impact speed).
+DEAD_BAND = 1e-9
+
+#: Sphere-steps per kernel call: ~30 ms of work, the granularity of NaN checks and cancellation.
+CHUNK_SPHERE_STEPS = 5_000_000
+
+#: Floor impacts buffered inside the kernel before Python flushes them.
+IMPACT_BUFFER = 1024
+
+RECORDABLE = ("ybar", "positions")
+
+# Layout of the parameter vector P handed to the kernel.
+_M, _G, _R, _D, _K1, _K2F, _K2P, _KAPF, _EPSF, _KAPP, _EPSP, _A, _OMEGA, _SP, _VDB = range(15)
+# Layout of the scalar accumulators sc.
+(_SC_FFLOOR, _SC_DISS, _SC_WORK, _SC_WABS, _SC_MAXA,
+ _SC_E0, _SC_D0, _SC_W0, _SC_RESMAX) = range(9)
+_NSC = 9
+
+
+# ----------------------------------------------------------------------------- numba kernels
+@njit(cache=True, nogil=True)
+def _floor_at(pulse, j, n, h, a, omega):
+    """Floor ``(y0, v0)`` at step ``j`` of a segment (left limit at the pulse's end)."""
+    if not pulse:
+        return 0.0, 0.0
+    if j == n:
+        return 0.0, -a * omega
+    s = omega * (j * h)
+    return a * math.sin(s), a * omega * math.cos(s)
+
+
+@njit(cache=True, nogil=True)
+def _energy(y, v, a_max, y0, P, law):
+    """Kinetic + gravitational + recoverable elastic energy of the column."""
+    N = y.shape[0]
+    m, g, r, d = P[_M], P[_G], P[_R], P[_D]
+    E = 0.0
+    for i in range(N):
+        E += m * (0.5 * v[i] * v[i] + g * y[i])
+    E += elastic_energy(r - (y[0] - y0), a_max[0], law, P[_K1], P[_K2F], P[_KAPF], P[_EPSF])
+    for i in range(N - 1):
+        E += elastic_energy(d - (y[i + 1] - y[i]), a_max[i + 1], law, P[_K1], P[_K2P],
+                            P[_KAPP], P[_EPSP])
+    return E
+
+
+@njit(cache=True, nogil=True)
+def _static_accelerations(y, a_max, y0, P, law, acc):
+    """Accelerations at zero relative velocities (no penalty); returns the floor force."""
+    N = y.shape[0]
+    m, g, r, d, K1 = P[_M], P[_G], P[_R], P[_D], P[_K1]
+    f_floor = _static_force(r - (y[0] - y0), a_max[0], law, K1, P[_K2F], P[_KAPF])
+    fb = f_floor
+    for i in range(1, N):
+        F = _static_force(d - (y[i] - y[i - 1]), a_max[i], law, K1, P[_K2P], P[_KAPP])
+        acc[i - 1] = (fb - F) / m - g
+        fb = F
+    acc[N - 1] = fb / m - g
+    return f_floor
+
+
+@njit(cache=True, nogil=True)
+def _static_force(a, a_max, law, K1, K2, kappa):
+    if law == LAW_WB:
+        return walton_braun(a, max(a_max, a), K1, K2)[0]
+    return kappa * a if a > 0.0 else 0.0
+
+
+@njit(cache=True, nogil=True)
+def _advance(y, v, acc, a_max, sc, P, law, pen, pulse, n, j0, j1, h, t0, u0, stride,
+             rec_t, rec_ybar, rec_pos, nrec, imp, nimp, err):
+    """Integrate steps ``j0+1 .. j1`` of one segment of ``n`` steps of length ``h``, in place.
+
+    The segment starts at time ``t0`` (``u0 = t0 - kT``); the floor is a pulse if ``pulse``.
+    Samples (t, ybar, positions if ``rec_pos`` has rows, energy residual) are taken when
+    ``j % stride == 0`` or ``j == n``.  Returns ``(status, j, nrec, nimp)``: status 0 done,
+    1 impact buffer full (resume at ``j``), 2 error (details in ``err``).
+    """
+    N = y.shape[0]
+    m, g, r, d, K1 = P[_M], P[_G], P[_R], P[_D], P[_K1]
+    K2f, K2p, kapf, epsf, kapp, epsp = P[_K2F], P[_K2P], P[_KAPF], P[_EPSF], P[_KAPP], P[_EPSP]
+    amp, omega, s_p = P[_A], P[_OMEGA], P[_SP]
+    band = P[_VDB] * h
+    inv_m, hh, m_pair = 1.0 / m, 0.5 * h, 0.5 * m
+    kbf = K2f if law == LAW_WB else K1
+    kbp = K2p if law == LAW_WB else K1
+    rec_positions = rec_pos.shape[0] > 0
+    f_old, D, W, Wabs, amx = sc[_SC_FFLOOR], sc[_SC_DISS], sc[_SC_WORK], sc[_SC_WABS], sc[_SC_MAXA]
+    y0o, v0o = _floor_at(pulse, j0, n, h, amp, omega)
+    status = 0
+    j = j0
+    while j < j1:
+        j += 1
+        y0n, v0n = _floor_at(pulse, j, n, h, amp, omega)
+        # sphere 1 and the floor contact
+        yo = y[0]
+        vh = v[0] + hh * acc[0]
+        yn = yo + h * vh
+        af_n = r - (yn - y0n)
+        af_o = r - (yo - y0o)
+        da = af_n - af_o
+        if law == LAW_WB:
+            F, a_max[0], dD = walton_braun(af_n, a_max[0], K1, K2f)
+        else:
+            F, dD = bilinear(af_n, af_o, da, band, kapf, epsf)
+        D += dD
+        if af_n > s_p * r:
+            F, dD, st, wh = penalty(F, af_n, da, band, r, s_p, kbf, m, h, pen)
+            D += dD
+            if st != 0:
+                err[0], err[1], err[2], err[3] = st, 0, t0 + j * h, wh
+                status = 2
+                break
+        amx = max(amx, af_n)
+        f_floor = F
+        fb = F
+        # the pairs, fused with the kicks of the sphere below each pair
+        for i in range(N - 1):
+            yo2 = y[i + 1]
+            vh2 = v[i + 1] + hh * acc[i + 1]
+            yn2 = yo2 + h * vh2
+            an = d - (yn2 - yn)
+            ao = d - (yo2 - yo)
+            da = an - ao
+            if law == LAW_WB:
+                F, a_max[i + 1], dD = walton_braun(an, a_max[i + 1], K1, K2p)
+            else:
+                F, dD = bilinear(an, ao, da, band, kapp, epsp)
+            D += dD
+            if an > s_p * d:
+                F, dD, st, wh = penalty(F, an, da, band, d, s_p, kbp, m_pair, h, pen)
+                D += dD
+                if st != 0:
+                    err[0], err[1], err[2], err[3] = st, i + 1, t0 + j * h, wh
+                    status = 2
+                    break
+            amx = max(amx, an)
+            ai = (fb - F) * inv_m - g
+            acc[i] = ai
+            v[i] = vh + hh * ai
+            y[i] = yn
+            fb = F
+            yo = yo2
+            yn = yn2
+            vh = vh2
+        if status == 2:
+            break
+        ai = fb * inv_m - g
+        acc[N - 1] = ai
+        v[N - 1] = vh + hh * ai
+        y[N - 1] = yn
+        dW = hh * (f_old * v0o + f_floor * v0n)
+        W += dW
+        Wabs += abs(dW)
+        f_old = f_floor
+        y0o = y0n
+        v0o = v0n
+        if af_o > 0.0 and af_n <= 0.0:
+            frac = af_o / (af_o - af_n)
+            imp[nimp, 0] = t0 + (j - 1 + frac) * h
+            imp[nimp, 1] = omega * (u0 + (j - 1 + frac) * h)
+            imp[nimp, 2] = v[0]
+            nimp += 1
+        if j % stride == 0 or j == n:
+            if rec_t.shape[0] > 0:
+                rec_t[nrec] = t0 + j * h
+                s = 0.0
+                for i in range(N):
+                    s += y[i]
+                rec_ybar[nrec] = s / N
+                if rec_positions:
+                    for i in range(N):
+                        rec_pos[nrec, i] = y[i]
+                nrec += 1
+            res = _energy(y, v, a_max, y0n, P, law) - sc[_SC_E0] + (D - sc[_SC_D0]) \
+                - (W - sc[_SC_W0])
+            sc[_SC_RESMAX] = max(sc[_SC_RESMAX], abs(res))
+        if nimp == imp.shape[0]:
+            status = 1
+            break
+    sc[_SC_FFLOOR], sc[_SC_DISS], sc[_SC_WORK], sc[_SC_WABS], sc[_SC_MAXA] = f_old, D, W, Wabs, amx
+    return status, j, nrec, nimp
+
+
+# ----------------------------------------------------------------------------- state and model
+@dataclass
+class DEMState:
+    """The state at a tap start ``t = k T``: what ``state=`` accepts to continue exactly.
+
+    ``a_max[0]`` is the floor contact's history, ``a_max[i]`` that of the pair ``(i, i+1)``
+    (spheres counted from 1); ``acc`` the accelerations of the last force evaluation (Verlet's
+    first half-kick uses them); ``f_floor`` the last floor force (for the floor-work trapezoid).
+    ``dissipated`` and ``floor_work`` accumulate over all runs that led here.
+    """
+
+    model: str
+    k: int
+    t: float
+    y: np.ndarray
+    v: np.ndarray
+    acc: np.ndarray
+    a_max: np.ndarray
+    f_floor: float
+    params: dict
+    dissipated: float = 0.0
+    floor_work: float = 0.0
+
+    def copy(self) -> "DEMState":
+        return replace(self, y=self.y.copy(), v=self.v.copy(), acc=self.acc.copy(),
+                       a_max=self.a_max.copy(), params=dict(self.params))
+
+
+@dataclass
+class _Model:
+    """What the generic driver needs: the kernel's parameter vector and how to report."""
+
+    name: str
+    params: ColumnParams
+    P: np.ndarray
+    law: int
+    n: int
+    dt_stable: float
+    dt_default: float
+    ybar_scale: float = 1.0
+    recordable: tuple = RECORDABLE
+    extra: dict = field(default_factory=dict)
+
+
+def _law_code(params: ColumnParams) -> int:
+    return LAW_WB if params.contact_law == "walton-braun" else LAW_BILINEAR
+
+
+def _kappa_eps(K1: float, e: float) -> tuple[float, float]:
+    """Law B: ``kappa (1 + eps) = K1``, ``eps = (1 - e^2)/(1 + e^2)``."""
+    eps = (1.0 - e * e) / (1.0 + e * e)
+    return K1 / (1.0 + eps), eps
+
+
+def _param_vector(params: ColumnParams, m: float, g: float) -> np.ndarray:
+    kapf, epsf = _kappa_eps(params.K1, params.e_f)
+    kapp, epsp = _kappa_eps(params.K1, params.e_p)
+    P = np.zeros(15)
+    P[[_M, _G, _R, _D, _K1, _K2F, _K2P]] = (m, g, params.r, params.d, params.K1,
+                                            params.K2_floor, params.K2_pair)
+    P[[_KAPF, _EPSF, _KAPP, _EPSP]] = kapf, epsf, kapp, epsp
+    P[[_A, _OMEGA, _SP, _VDB]] = (params.a, params.omega, config.PENALTY_ONSET,
+                                  DEAD_BAND * math.sqrt(params.g * params.d))
+    return P
+
+
+def _dem_model(params: ColumnParams) -> _Model:
+    return _Model("dem", params, _param_vector(params, params.m, params.g), _law_code(params),
+                  params.N, params.dt_stable, params.dt_default)
+
+
+def _rest_stiffness(params: ColumnParams) -> tuple[float, float]:
+    """Floor and pair stiffness at zero velocity: ``K1`` (law A's loading branch) or ``kappa``
+    (law B)."""
+    if params.contact_law == "walton-braun":
+        return params.K1, params.K1
+    return _kappa_eps(params.K1, params.e_f)[0], _kappa_eps(params.K1, params.e_p)[0]
+
+
+def equilibrium(params: ColumnParams) -> tuple[np.ndarray, np.ndarray]:
+    """The static start ``(y, v)`` (the paper's linear solve of eq. 2 at rest, floor at 0).
+
+    ``a_0 = N m g / k_f``, ``a_i = (N - i) m g / k_p``; ``k = K1`` for law A, ``kappa`` for B.
+    """
+    kf, kp = _rest_stiffness(params)
+    N, w = params.N, params.m * params.g
+    y = np.empty(N)
+    y[0] = params.r - N * w / kf
+    for i in range(1, N):
+        y[i] = y[i - 1] + params.d - (N - i) * w / kp
+    return y, np.zeros(N)
+
+
+def _overlaps(model: _Model, y: np.ndarray, y0: float = 0.0) -> np.ndarray:
+    """Floor overlap then pair overlaps (index as ``DEMState.a_max``)."""
+    P = model.P
+    return np.concatenate(([P[_R] - (y[0] - y0)], P[_D] - np.diff(y)))
+
+
+def make_state(model: _Model, y, v, k: int = 0, a_max=None) -> DEMState:
+    """A state at ``t = kT`` from positions and velocities; ``a_max`` defaults to the current
+    overlaps (every closed contact on its loading branch)."""
+    y = np.array(y, dtype=float).reshape(-1)
+    v = np.array(v, dtype=float).reshape(-1)
+    if y.shape != (model.n,) or v.shape != (model.n,):
+        raise ValueError(f"state needs {model.n} positions and velocities, got {y.shape}, "
+                         f"{v.shape}")
+    if a_max is None:
+        a_max = np.maximum(_overlaps(model, y), 0.0)
+    a_max = np.array(a_max, dtype=float)
+    acc = np.empty(model.n)
+    f_floor = _static_accelerations(y, a_max, 0.0, model.P, model.law, acc)
+    return DEMState(model.name, int(k), k * model.params.T, y, v, acc, a_max, float(f_floor),
+                    model.params.values())
+
+
+def dem_state(params: ColumnParams, y, v, k: int = 0, a_max=None) -> DEMState:
+    """A DEM state from positions and velocities at ``t = kT`` (e.g. to drop a column)."""
+    return make_state(_dem_model(params), y, v, k, a_max)
+
+
+# ----------------------------------------------------------------------------- the driver
+def _check_dt(model: _Model, dt) -> float:
+    if dt is None:
+        return model.dt_default
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) \
+            or not math.isfinite(dt) or dt <= 0:
+        raise ValueError(f"dt = {dt!r} must be a finite number > 0 (the stability limit is "
+                         f"dt_stable = {model.dt_stable:.6g} s)")
+    if dt > model.dt_stable:
+        raise ValueError(f"dt = {dt:.6g} s exceeds the stability limit dt_stable = "
+                         f"{model.dt_stable:.6g} s (2/omega_max); the default is "
+                         f"{model.dt_default:.6g} s")
+    return float(dt)
+
+
+def _check_record(model: _Model, record, record_dt) -> tuple[tuple, float]:
+    record = tuple(record) if record is not None else ()
+    bad = [x for x in record if x not in model.recordable]
+    if bad:
+        raise ValueError(f"record = {record!r}: {bad} not in {model.recordable}")
+    p = model.params
+    if record_dt is None:
+        return record, default_record_dt(p)
+    if isinstance(record_dt, bool) or not isinstance(record_dt, (int, float, np.floating)) \
+            or not math.isfinite(record_dt) or record_dt <= 0:
+        raise ValueError(f"record_dt = {record_dt!r} must be a finite number > 0")
+    return record, float(record_dt)
+
+
+def default_record_dt(params: ColumnParams) -> float:
+    """Sampling interval for ``t``/``ybar``/``positions`` when ``record_dt=None``: 20 samples per
+    pulse and 200 per tap at least (smooth plots of every bounce)."""
+    return min(params.pulse_duration / 20.0, params.T / 200.0)
+
+
+def _check_taps(taps) -> int:
+    if isinstance(taps, bool) or not isinstance(taps, (int, np.integer)) or taps < 0:
+        raise ValueError(f"taps = {taps!r} must be an integer >= 0")
+    return int(taps)
+
+
+def _segments(params: ColumnParams, dt: float) -> list[tuple]:
+    """``(pulse, n, h, u0)`` of the pulse segment and (if ``tau_r > 0``) the rest segment."""
+    L1 = params.pulse_duration
+    n1 = max(1, math.ceil(L1 / dt))
+    segs = [(True, n1, L1 / n1, 0.0)]
+    if params.tau_r > 0:
+        n2 = max(1, math.ceil(params.tau_r / dt))
+        segs.append((False, n2, params.tau_r / n2, L1))
+    return segs
+
+
+def _check_state(model: _Model, state) -> DEMState:
+    if state is None:
+        y, v = equilibrium(model.params) if model.name == "dem" else model.extra["start"]
+        return make_state(model, y, v)
+    if not isinstance(state, DEMState) or state.model != model.name:
+        raise ValueError(f"state must be the final_state of a {model.name!r} result, "
+                         f"got {type(state).__name__}"
+                         f"{'' if not isinstance(state, DEMState) else ' of ' + state.model}")
+    if state.y.shape != (model.n,):
+        raise ValueError(f"state has {state.y.shape[0]} spheres, the model {model.n}")
+    state = state.copy()
+    if state.params != model.params.values():
+        # Changed parameters: forces of the old ones no longer apply.
+        state.f_floor = float(_static_accelerations(state.y, state.a_max, 0.0, model.P,
+                                                    model.law, state.acc))
+        state.params = model.params.values()
+        state.t = state.k * model.params.T
+    return state
+
+
+def _error_message(model: _Model, err: np.ndarray, h: float) -> str:
+    kind, contact, t, wh = int(err[0]), int(err[1]), err[2], err[3]
+    where = "the floor contact of sphere 1" if contact == 0 else \
+        f"the contact of spheres {contact} and {contact + 1}"
+    if kind == PASSED_THROUGH:
+        return (f"{model.name}: at t = {t:.9g} s a sphere passed through {where} (overlap "
+                f"reached the centre distance); use the penalty (penalty=True), a gentler tap or "
+                f"a smaller dt (now {h:.3g} s)")
+    return (f"{model.name}: at t = {t:.9g} s the penalty at {where} made the step unstable "
+            f"(omega_loc h = {wh:.3g} > {PENALTY_OMEGA_H}); a step of "
+            f"{h * PENALTY_OMEGA_H / wh:.3g} s or less would be needed (now {h:.3g} s)")
+
+
+def _run(model: _Model, taps: int, dt: float, record: tuple, record_dt: float,
+         state: DEMState, include_start: bool) -> Result:
+    """Integrate ``taps`` whole taps from ``state`` (a copy is advanced)."""
+    wall0 = time.perf_counter()
+    p, N, P = model.params, model.n, model.P
+    segs = _segments(p, dt) if taps > 0 else []
+    strides = [max(1, int(record_dt / h)) for _, _, h, _ in segs]
+    per_tap = sum(n // s + (1 if n % s else 0) for (_, n, _, _), s in zip(segs, strides))
+    want = bool(record)
+    nsamp = taps * per_tap + (1 if include_start else 0) if want else 0
+    rec_t, rec_ybar = np.empty(nsamp), np.empty(nsamp)
+    rec_pos = np.empty((nsamp if "positions" in record else 0, N))
+    nrec = 0
+    if want and include_start:
+        rec_t[0], rec_ybar[0] = state.t, state.y.mean()
+        if rec_pos.shape[0]:
+            rec_pos[0] = state.y
+        nrec = 1
+    y, v, acc, a_max = state.y, state.v, state.acc, state.a_max
+    sc = np.zeros(_NSC)
+    E0 = _energy(y, v, a_max, 0.0, P, model.law)
+    sc[[_SC_FFLOOR, _SC_DISS, _SC_WORK, _SC_E0, _SC_D0, _SC_W0]] = (
+        state.f_floor, state.dissipated, state.floor_work, E0, state.dissipated,
+        state.floor_work)
+    sc[_SC_MAXA] = max(0.0, _overlaps(model, y).max())
+    taps_out = np.zeros(taps + (1 if include_start else 0), dtype=TAP_DTYPE)
+    nt = 0
+    if include_start:
+        taps_out[0] = (state.k, state.t, y.mean(), v.mean())
+        nt = 1
+    imp = np.empty((IMPACT_BUFFER, 3))
+    impacts, nimp = [], 0
+    err = np.zeros(4)
+    chunk = max(1, CHUNK_SPHERE_STEPS // N)
+    pen = 1 if p.penalty else 0
+    steps, res_end = 0, 0.0
+    for _ in range(taps):
+        k = state.k
+        for (pulse, n, h, u0), stride in zip(segs, strides):
+            t0 = k * p.T + u0
+            j = 0
+            while j < n:
+                status, j, nrec, nimp = _advance(
+                    y, v, acc, a_max, sc, P, model.law, pen, pulse, n, j, min(n, j + chunk), h,
+                    t0, u0, stride, rec_t, rec_ybar, rec_pos, nrec, imp, nimp, err)
+                if status == 2:
+                    raise SimulationError(_error_message(model, err, h))
+                if not (np.isfinite(y).all() and np.isfinite(v).all()):
+                    raise SimulationError(f"{model.name}: NaN or inf in the state by t = "
+                                          f"{t0 + j * h:.9g} s (tap {k}); check the parameters "
+                                          f"and the start state")
+                if nimp == IMPACT_BUFFER or (j == n and nimp):
+                    impacts.append(imp[:nimp].copy())
+                    nimp = 0
+            steps += n
+            res_end = _energy(y, v, a_max, 0.0, P, model.law) - E0 \
+                + (sc[_SC_DISS] - sc[_SC_D0]) - (sc[_SC_WORK] - sc[_SC_W0])
+            sc[_SC_RESMAX] = max(sc[_SC_RESMAX], abs(res_end))
+        state.k = k + 1
+        state.t = state.k * p.T
+        taps_out[nt] = (state.k, state.t, y.mean(), v.mean())
+        nt += 1
+    state.f_floor = float(sc[_SC_FFLOOR])
+    state.dissipated, state.floor_work = float(sc[_SC_DISS]), float(sc[_SC_WORK])
+    return _result(model, state, taps_out, impacts, record, rec_t[:nrec], rec_ybar[:nrec],
+                   rec_pos[:nrec], sc, steps, segs, res_end, time.perf_counter() - wall0)
+
+
+def _result(model, state, taps_out, impacts, record, rec_t, rec_ybar, rec_pos, sc, steps, segs,
+            res_end, wall) -> Result:
+    p, s = model.params, model.ybar_scale
+    taps_out["ybar"] *= s
+    taps_out["w"] *= s
+    fi = np.zeros(sum(len(a) for a in impacts), dtype=IMPACT_DTYPE)
+    if impacts:
+        allimp = np.concatenate(impacts)
+        fi["t"], fi["phase"], fi["v"] = allimp[:, 0], allimp[:, 1], allimp[:, 2]
+    w_abs = float(sc[_SC_WABS])
+    scale = w_abs if w_abs > 0 else p.N * p.m * p.g * p.d
+    stats = {
+        "steps": int(steps), "wall_s": wall, "dt": max((h for _, _, h, _ in segs), default=0.0),
+        "max_overlap": float(sc[_SC_MAXA]) / p.d,
+        "energy_residual": float(abs(res_end) / scale),
+        "energy_residual_max": float(sc[_SC_RESMAX]) / scale,
+        "energy_residual_abs": float(abs(res_end)), "energy_residual_max_abs": float(sc[_SC_RESMAX]),
+        "energy_scale": scale, "dissipated": float(sc[_SC_DISS] - sc[_SC_D0]),
+        "floor_work": float(sc[_SC_WORK] - sc[_SC_W0]), "floor_work_abs": w_abs,
+        "sphere_steps": int(steps) * model.n,
+    }
+    return Result(model=model.name, params=p.values(), tap_samples=taps_out, floor_impacts=fi,
+                  final_state=state, stats=stats,
+                  t=rec_t if record else None,
+                  ybar=rec_ybar * s if "ybar" in record else None,
+                  positions=rec_pos if "positions" in record else None,
+                  extra=dict(model.extra.get("result_extra", {})))
+
+
+# ----------------------------------------------------------------------------- public API
+def simulate_dem(params: ColumnParams, taps: int, *, dt=None, record=("ybar",), record_dt=None,
+                 state=None) -> Result:
+    """Run the DEM for ``taps`` whole taps and return a ``Result`` (model ``"dem"``).
+
+    ``dt=None`` uses ``params.dt_default``; a ``dt`` above ``params.dt_stable`` is a
+    ``ValueError``.  ``record`` is a subset of ``("ybar", "positions")`` (``t`` comes with either);
+    ``record_dt`` defaults to ``default_record_dt(params)``.  Without ``state`` the column starts
+    at its static equilibrium (``equilibrium``) and the samples include ``t = 0``; a run continued
+    from ``state`` (an earlier ``final_state``) holds only the samples after its start, so the
+    two concatenate to the long run.  ``stats`` holds ``steps``, ``wall_s``, ``dt`` (largest step
+    used), ``max_overlap`` (over ``d``), ``energy_residual`` (``|E - E0 + D - W|`` at the end
+    over ``energy_scale``, the total absolute floor work or ``N m g d`` if none) and the absolute
+    values.  ``floor_impacts.v`` is sphere 1's lab-frame velocity after the step that opened the
+    floor contact.  Raises ``SimulationError`` on NaN, a sphere passing through, or an unstable
+    penalty step.
+    """
+    model = _dem_model(params)
+    return _simulate(model, taps, dt, record, record_dt, state)
+
+
+def _simulate(model, taps, dt, record, record_dt, state):
+    taps = _check_taps(taps)
+    dt = _check_dt(model, dt)
+    record, record_dt = _check_record(model, record, record_dt)
+    fresh = state is None
+    state = _check_state(model, state)
+    return _run(model, taps, dt, record, record_dt, state, include_start=fresh)
+
+
+def _iterate(model, taps, dt, record, record_dt, state):
+    if taps is not None:
+        taps = _check_taps(taps)
+    dt = _check_dt(model, dt)
+    record, record_dt = _check_record(model, record, record_dt)
+    fresh = state is None
+    state = _check_state(model, state)
+    done = 0
+    while taps is None or done < taps:
+        res = _run(model, 1, dt, record, record_dt, state, include_start=fresh)
+        fresh = False
+        state = res.final_state.copy()
+        done += 1
+        yield res
+
+
+def iter_dem(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), record_dt=None,
+             state=None):
+    """Yield one ``Result`` per tap (forever if ``taps`` is None); see ``simulate_dem``.
+
+    Each chunk's ``final_state`` continues into the next, and the chunks concatenate to the one
+    long run (only the first, when started fresh, holds the ``t = 0`` samples).
+    """
+    return _iterate(_dem_model(params), taps, dt, record, record_dt, state)
