@@ -1,0 +1,40 @@
+"""The ``tapcore`` console script: a dispatcher to subcommands, each in its own module.
+
+A subcommand module provides ``main(argv, prog) -> int``; it is imported only when its command
+runs, so ``tapcore --help`` stays fast and one command's dependencies do not load for another.
+To add one, add a line to ``COMMANDS``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+#: name -> (module with ``main(argv, prog)``, one-line help)
+COMMANDS = {
+    "sweep": ("tapcore.sweep.cli", "run a parameter sweep on Dask into a resumable Zarr store"),
+}
+
+
+def usage() -> str:
+    lines = ["usage: tapcore COMMAND [ARGS...]", "", "commands:"]
+    lines += [f"  {name:<10} {help_}" for name, (_, help_) in COMMANDS.items()]
+    lines += ["", "`tapcore COMMAND --help` for a command's arguments."]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage())
+        return 0 if argv else 2
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"tapcore: unknown command {name!r}\n\n{usage()}", file=sys.stderr)
+        return 2
+    module = importlib.import_module(COMMANDS[name][0])
+    return module.main(rest, prog=f"tapcore {name}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,308 @@
+"""The grid of a sweep: model, parameter axes, taps, transient and accuracy preset.
+
+A ``GridSpec`` is validated in full when it is built, before any work is scheduled: an unknown
+parameter, an empty or repeated axis, or a value ``ColumnParams`` refuses raises ``ValueError``
+naming the axis, the value and the allowed range.  The grid's points are the Cartesian product of
+the axes in C order (the last axis varies fastest); point ``i`` belongs to batch
+``i // batch_size``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..params import ColumnParams
+
+MODELS = ("map", "hard_ball", "reduced", "dem")
+STEPPED = ("reduced", "dem")  # the models that take a step dt
+
+#: Accuracy presets of the stepped models (dem, reduced).  ``"default"`` is the model's own
+#: ``dt=None`` choice, ``"paper"`` the paper's ``1e-3 sqrt(m/K1)``; ``"interactive"`` is chosen
+#: by the accuracy report (issue 5) and read from ``config.PRESETS`` once it is there.
+PRESETS = ("default", "interactive", "paper")
+
+#: Model options a grid may set, with their allowed values.
+MODEL_OPTIONS = {
+    "map": {"gamma_kind": ("gamma", "gamma_N")},  # as tapcore.analysis: with g or with g/N
+    "hard_ball": {"gravity": ("g/N", "g")},
+    "reduced": {"integrator": None},  # None: any string the model accepts
+    "dem": {},
+}
+
+#: ``e`` sets ``e_p`` and ``e_f`` together; ``gamma`` (the map only) replaces the ``gamma``
+#: derived from ``a_over_d``, ``f`` and ``e_f``.
+AXIS_ALIASES = {"e": ("e_p", "e_f")}
+MAP_ONLY_AXES = ("gamma",)
+
+UNITS = {"N": "1", "d": "m", "rho": "kg/m^3", "K1": "N/m", "e_p": "1", "e_f": "1", "e": "1",
+         "a_over_d": "1", "f": "Hz", "tau_r": "s", "g": "m/s^2", "gamma": "1"}
+
+_NUMERIC = ("N", "d", "rho", "K1", "e_p", "e_f", "a_over_d", "f", "tau_r", "g")
+_SETTABLE = _NUMERIC + ("contact_law", "penalty")
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """A sweep: ``model`` over the Cartesian product of ``axes`` (name -> values).
+
+    ``base`` holds the fixed ``ColumnParams`` values; ``taps`` samples are kept per point after
+    ``transient`` taps (iterates, for the map); ``preset`` picks the step of the stepped models;
+    ``lyapunov`` asks for the largest exponent per point; ``batch_size`` points make one task.
+    """
+
+    model: str
+    axes: dict
+    taps: int = 100
+    transient: int = 0
+    preset: str = "default"
+    base: dict = field(default_factory=dict)
+    options: dict = field(default_factory=dict)
+    lyapunov: bool = True
+    batch_size: int = 8
+
+    def __post_init__(self):
+        axes = {str(k): _axis_values(k, v) for k, v in dict(self.axes).items()}
+        object.__setattr__(self, "axes", axes)
+        object.__setattr__(self, "base", dict(self.base))
+        object.__setattr__(self, "options", dict(self.options))
+        _validate(self)
+
+    # -- shape --------------------------------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(v) for v in self.axes.values())
+
+    @property
+    def n_points(self) -> int:
+        return math.prod(self.shape)
+
+    @property
+    def n_batches(self) -> int:
+        return -(-self.n_points // self.batch_size)
+
+    def batch_slice(self, b: int) -> slice:
+        return slice(b * self.batch_size, min((b + 1) * self.batch_size, self.n_points))
+
+    def point_coords(self, i: int) -> dict:
+        """The axis values of flat point ``i``."""
+        idx = np.unravel_index(i, self.shape)
+        return {k: v[j] for (k, v), j in zip(self.axes.items(), idx)}
+
+    def flat_coords(self) -> dict:
+        """Each axis's value at every point, as flat arrays (C order)."""
+        mesh = np.meshgrid(*[np.asarray(v) for v in self.axes.values()], indexing="ij")
+        return {k: m.ravel() for k, m in zip(self.axes, mesh)}
+
+    def point_params(self, i: int) -> ColumnParams:
+        """The ``ColumnParams`` of point ``i`` (``gamma``, if an axis, is not one of them)."""
+        return column_params(self.base, self.point_coords(i))
+
+    # -- serialisation ------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> "GridSpec":
+        return cls(**json.loads(text))
+
+    @classmethod
+    def from_toml(cls, path, **overrides) -> "GridSpec":
+        """Read a grid file (see ``parse_toml``); ``overrides`` replace its top-level keys."""
+        with open(path, "rb") as fh:
+            return cls(**{**parse_toml(tomllib.load(fh)), **overrides})
+
+
+def preset_dt(preset: str, params) -> float | None:
+    """The step of the stepped models under ``preset`` (None: the model's own default)."""
+    if preset == "default":
+        return None
+    if preset == "paper":
+        return 1e-3 * math.sqrt(params.m / params.K1)  # the paper's step
+    from .. import config
+    presets = getattr(config, "PRESETS", {})
+    if preset not in presets:
+        raise ValueError(f"preset = {preset!r} is not defined yet: the accuracy report "
+                         f"(tapcore accuracy) sets it in tapcore.config.PRESETS")
+    return presets[preset] * math.sqrt(params.m / params.K1)
+
+
+def column_params(base: dict, coords: dict) -> ColumnParams:
+    """``ColumnParams`` from the fixed values and one point's axis values (``e`` expanded)."""
+    values = {}
+    for name, value in base.items():  # "e" may be fixed too
+        values.update({t: value for t in AXIS_ALIASES.get(name, (name,))})
+    for name, value in coords.items():
+        if name in MAP_ONLY_AXES:
+            continue
+        for target in AXIS_ALIASES.get(name, (name,)):
+            integral = target == "N" and float(value).is_integer()
+            values[target] = int(value) if integral else float(value)
+    return ColumnParams(**values)
+
+
+def parse_toml(doc: dict) -> dict:
+    """The ``GridSpec`` keywords of a grid file.
+
+    Example::
+
+        model = "dem"
+        taps = 100
+        transient = 50
+        preset = "interactive"
+        [base]                  # fixed ColumnParams values
+        N = 20
+        [axes]                  # a list, or {start, stop, num} for a linspace
+        a_over_d = [0.25, 0.5, 0.75]
+        f = {start = 5, stop = 30, num = 6}
+        [options]               # model keywords, e.g. gravity = "g" for the hard ball
+    """
+    known = set(GridSpec.__dataclass_fields__)
+    unknown = set(doc) - known
+    if unknown:
+        raise ValueError(f"grid file: unknown key(s) {sorted(unknown)}; known: {sorted(known)}")
+    if "axes" not in doc or "model" not in doc:
+        raise ValueError("grid file: 'model' and an [axes] table are required")
+    return dict(doc)
+
+
+def parse_axis(text: str) -> tuple[str, list]:
+    """``"name=v1,v2,..."`` or ``"name=start:stop:num"`` (a linspace) from the command line."""
+    name, sep, values = text.partition("=")
+    if not sep or not name.strip():
+        raise ValueError(f"axis {text!r}: expected name=v1,v2,... or name=start:stop:num")
+    values = values.strip()
+    try:
+        if ":" in values:
+            start, stop, num = values.split(":")
+            return name.strip(), {"start": float(start), "stop": float(stop), "num": int(num)}
+        return name.strip(), [float(v) for v in values.split(",") if v.strip()]
+    except ValueError:
+        raise ValueError(f"axis {text!r}: values must be numbers "
+                         f"(name=v1,v2,... or name=start:stop:num)") from None
+
+
+def parse_setting(text: str) -> tuple[str, object]:
+    """``"name=value"`` for a fixed parameter or model option: number, bool or string."""
+    name, sep, value = text.partition("=")
+    if not sep:
+        raise ValueError(f"setting {text!r}: expected name=value")
+    value = value.strip()
+    for convert in (int, float):
+        try:
+            return name.strip(), convert(value)
+        except ValueError:
+            pass
+    if value.lower() in ("true", "false"):
+        return name.strip(), value.lower() == "true"
+    return name.strip(), value
+
+
+# -- validation -------------------------------------------------------------------------------
+def _axis_values(name, values) -> list:
+    if isinstance(values, dict):
+        if set(values) != {"start", "stop", "num"}:
+            raise ValueError(f"axis {name}: a range needs exactly start, stop and num; "
+                             f"got {sorted(values)}")
+        values = np.linspace(values["start"], values["stop"], int(values["num"])).tolist()
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
+        raise ValueError(f"axis {name}: expected a list of values, got {values!r}")
+    out = []
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+            raise ValueError(f"axis {name}: value {v!r} is not a number")
+        # A non-integer N is kept as a float so that ColumnParams refuses it by name.
+        out.append(int(v) if name == "N" and float(v).is_integer() else float(v))
+    return out
+
+
+def _validate(spec: GridSpec) -> None:
+    if spec.model not in MODELS:
+        raise ValueError(f"model = {spec.model!r} is not one of {MODELS}")
+    if spec.preset not in PRESETS:
+        raise ValueError(f"preset = {spec.preset!r} is not one of {PRESETS}")
+    _check_count("taps", spec.taps, 1)
+    _check_count("transient", spec.transient, 0)
+    _check_count("batch_size", spec.batch_size, 1)
+    if not isinstance(spec.lyapunov, bool):
+        raise ValueError(f"lyapunov = {spec.lyapunov!r} must be true or false")
+    _check_base(spec)
+    _check_options(spec)
+    _check_axes(spec)
+    if spec.model in STEPPED:
+        preset_dt(spec.preset, column_params(spec.base, {}))  # the preset is defined
+
+
+def _check_count(name, value, lo):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
+        raise ValueError(f"{name} = {value!r} must be an integer >= {lo}")
+
+
+def _check_base(spec):
+    unknown = set(spec.base) - set(_SETTABLE) - set(AXIS_ALIASES)
+    if unknown:
+        raise ValueError(f"base: unknown parameter(s) {sorted(unknown)}; "
+                         f"known: {sorted(_SETTABLE)}")
+    clash = _targets(spec.base) & _targets(spec.axes)
+    if clash:
+        raise ValueError(f"parameter(s) {sorted(clash)} given both by an axis and in base")
+    both = [a for a, targets in AXIS_ALIASES.items() if a in spec.base
+            and set(targets) & set(spec.base)]
+    if both:
+        raise ValueError(f"base: {both[0]!r} sets {AXIS_ALIASES[both[0]]}; do not give both")
+    column_params(spec.base, {})  # each fixed value in range
+
+
+def _check_options(spec):
+    allowed = MODEL_OPTIONS[spec.model]
+    for key, value in spec.options.items():
+        if key not in allowed:
+            raise ValueError(f"option {key!r} is not one of model {spec.model!r}'s options "
+                             f"{sorted(allowed)}")
+        if allowed[key] is not None and value not in allowed[key]:
+            raise ValueError(f"option {key} = {value!r} is not one of {allowed[key]}")
+
+
+def _check_axes(spec):
+    if not spec.axes:
+        raise ValueError("the grid has no axes; give at least one (e.g. a_over_d=0.25,0.5)")
+    known = _NUMERIC + tuple(AXIS_ALIASES) + (MAP_ONLY_AXES if spec.model == "map" else ())
+    for name, values in spec.axes.items():
+        if name not in known:
+            raise ValueError(f"axis {name!r} is not a parameter of model {spec.model!r}; "
+                             f"known: {sorted(known)}")
+        if not values:
+            raise ValueError(f"axis {name} is empty; give at least one value")
+        if len(set(values)) != len(values):
+            raise ValueError(f"axis {name} repeats a value: {values}")
+        for v in values:
+            _check_axis_value(spec, name, v)
+    both = [a for a, targets in AXIS_ALIASES.items() if a in spec.axes
+            and set(targets) & set(spec.axes)]
+    if both:
+        raise ValueError(f"axis {both[0]!r} sets {AXIS_ALIASES[both[0]]}; "
+                         f"do not give those as axes too")
+
+
+def _check_axis_value(spec, name, value):
+    if name in MAP_ONLY_AXES:
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"axis gamma: gamma = {value!r} is outside the allowed range "
+                             f"[0, inf)")
+        return
+    try:
+        column_params(spec.base, {name: value})
+    except ValueError as err:
+        raise ValueError(f"axis {name}: {err}") from None
+
+
+def _targets(names) -> set:
+    """The ColumnParams values that ``names`` set (``e`` sets two)."""
+    return {t for n in names for t in AXIS_ALIASES.get(n, (n,))}
