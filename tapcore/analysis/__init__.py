@@ -1,13 +1,18 @@
 """tapcore.analysis: one set of verbs for the four models (issue 3).
 
 ``orbit_diagram``/``iter_orbit_diagram`` (orbits.py), ``classify`` (periods.py), ``lyapunov``
-(lyapunov.py), ``phase_map`` (phase.py), ``poincare`` (poincare.py), ``regime_map`` (regimes.py).
-``model`` is one of ``"map"``, ``"hard_ball"``, ``"reduced"``, ``"dem"`` everywhere.
+(lyapunov.py), ``phase_map`` (phase.py), ``poincare`` (poincare.py), ``regime_map`` (regimes.py),
+``period1_state`` (seeds.py).  ``model`` is one of ``"map"``, ``"hard_ball"``, ``"reduced"``,
+``"dem"`` everywhere.
 """
 
 from ._models import MODELS, PARAMS
+from .lyapunov import LyapunovResult, lyapunov
 from .orbits import OrbitDiagram, iter_orbit_diagram, orbit_diagram
 from .periods import KINDS, Classification, classify
+from .phase import PhaseMap, phase_map
+from .poincare import PoincareSection, poincare
 
 __all__ = ["MODELS", "PARAMS", "KINDS", "Classification", "classify", "OrbitDiagram",
-           "orbit_diagram", "iter_orbit_diagram"]
+           "orbit_diagram", "iter_orbit_diagram", "LyapunovResult", "lyapunov", "PhaseMap",
+           "phase_map", "PoincareSection", "poincare"]

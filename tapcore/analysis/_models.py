@@ -143,3 +143,46 @@ def rest_flags(model: str, params: ColumnParams, tap_samples) -> np.ndarray:
     dy = np.abs(tap_samples["ybar"] - y_rest) / params.d
     dw = np.abs(tap_samples["w"]) / math.sqrt(params.g * params.d)
     return (dy <= REST_TOL_Y) & (dw <= REST_TOL_W)
+
+
+# -- states in scaled coordinates (for Benettin's two trajectories) ---------------------------
+def state_coords(model: str, params: ColumnParams, state) -> np.ndarray:
+    """A tap-start state as one vector: positions over ``d``, then velocities over ``sqrt(g d)``.
+
+    DEM: the ``N`` centres and velocities.  Reduced model: ``z = N Y`` and ``dz/dt`` (the ball's
+    lab height ``Y`` is what its state holds).  Hard ball: its ``ybar`` and ``w`` equivalents.
+    """
+    scale = _coord_scale(model, params)
+    y, v = _state_yv(model, state)
+    return np.concatenate((np.atleast_1d(y) * scale / params.d,
+                           np.atleast_1d(v) * scale / math.sqrt(params.g * params.d)))
+
+
+def state_with_coords(model: str, params: ColumnParams, state, coords) -> object:
+    """``state`` with its positions and velocities replaced by ``coords`` (``state_coords``'
+    layout); the contact history is kept and the forces are re-evaluated for the new positions.
+    """
+    scale = _coord_scale(model, params)
+    n = coords.size // 2
+    y = coords[:n] * params.d / scale
+    v = coords[n:] * math.sqrt(params.g * params.d) / scale
+    if model == "dem":
+        from ..dem import dem_state
+        return dem_state(params, y, v, state.k, state.a_max)
+    if model == "reduced":
+        from ..dem import make_state
+        from ..reduced import reduced_model
+        return make_state(reduced_model(params), y, v, state.k, state.a_max)
+    from ..hard_ball import hard_ball_state_with
+    return hard_ball_state_with(state, params, y, v)
+
+
+def _coord_scale(model, params):
+    return float(params.N) if model == "reduced" else 1.0
+
+
+def _state_yv(model, state):
+    if model in ("dem", "reduced"):
+        return state.y, state.v
+    from ..hard_ball import hard_ball_state_yv
+    return hard_ball_state_yv(state)

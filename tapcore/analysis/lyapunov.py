@@ -1,0 +1,136 @@
+"""Lyapunov exponents: ``lyapunov(model, params, ...)``.
+
+- The map (eqs. 13-14): both exponents per iterate from products of its Jacobian
+  ``[[1, 1], [gamma W', e + gamma W']]`` with Gram-Schmidt QR re-orthonormalisation every
+  iterate; ``l1 + l2 = ln e`` on orbits that never rest.
+- The hard ball, the reduced model and the DEM: the largest exponent of the tap-to-tap map
+  (per tap), by Benettin's method.  A reference and a perturbed trajectory are run one tap at a
+  time through the models' ``state=`` continuation; their distance is measured in the scaled
+  coordinates of ``_models.state_coords`` (positions over ``d``, velocities over
+  ``sqrt(g d)``) and the perturbed state is pulled back to distance ``delta0`` after every tap.
+
+A locked orbit (relaunched from rest, so that every tap forgets the state) has exponent
+``-inf``: for the map a relaunch (zero Jacobian), for the simulated models two trajectories that
+become identical.  The result then says so in ``reason``; it is never NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import ColumnParams
+from . import _models
+
+#: Defaults: map iterates / simulated taps, and their transients.
+N_MAP, TRANSIENT_MAP = 20000, 1000
+N_SIM, TRANSIENT_SIM = 100, 20
+
+#: Benettin's separation, in the scaled coordinates (a fraction of ``d`` / ``sqrt(g d)``).
+DELTA0 = 1e-7
+
+
+@dataclass(frozen=True)
+class LyapunovResult:
+    """Exponents (largest first) and the running estimate of each after every iterate/tap.
+
+    ``per`` is ``"iterate"`` (map) or ``"tap"``; ``running[k]`` is the estimate after ``k + 1``.
+    ``locked`` orbits have ``-inf`` exponents and a ``reason``.  ``drift`` is the change of the
+    largest running estimate over the second half of the run, a convergence measure.
+    """
+
+    model: str
+    exponents: tuple
+    running: np.ndarray
+    per: str
+    locked: bool
+    reason: str
+
+    @property
+    def largest(self) -> float:
+        return self.exponents[0]
+
+    @property
+    def drift(self) -> float:
+        r = self.running[:, 0] if self.running.ndim == 2 else self.running
+        if self.locked:
+            return 0.0
+        return float(abs(r[-1] - r[len(r) // 2]))
+
+
+def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, gamma_kind="gamma",
+             theta0=0.0, v0=None, state=None, delta0=DELTA0, seed=0) -> LyapunovResult:
+    """Lyapunov exponent(s) of ``model`` at ``params`` (see the module docstring).
+
+    The map: ``n`` iterates after ``transient`` from ``(theta0, v0)`` (``v0=None``: the physical
+    start ``(0, gamma)``); ``gamma`` overrides ``params.gamma``/``gamma_N`` (``gamma_kind``).
+    Simulated models: ``n`` taps after ``transient`` taps from ``state`` (``None``: at rest),
+    initial separation ``delta0`` in a random direction (``seed``).
+    """
+    _models.check_model(model)
+    params = ColumnParams() if params is None else params
+    if model == "map":
+        g, e, omega_T = _models.map_args(params, gamma_kind, gamma)
+        return map_lyapunov(g, e, omega_T, N_MAP if n is None else n,
+                            TRANSIENT_MAP if transient is None else transient, theta0, v0)
+    return benettin(model, params, N_SIM if n is None else n,
+                    TRANSIENT_SIM if transient is None else transient, state, delta0, seed)
+
+
+def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0, v0=None):
+    """Both exponents of the impact map with their running estimates (``running`` is ``(n, 2)``)."""
+    from ._map_kernels import lyapunov_running
+
+    n, transient = _count("n", n, 1), _count("transient", transient, 0)
+    if not (gamma >= 0 and 0 < e <= 1 and omega_T > math.pi):
+        raise ValueError(f"(gamma, e, omega_T) = ({gamma}, {e}, {omega_T}) outside "
+                         "gamma >= 0, e in (0, 1], omega_T > pi")
+    v0 = gamma if v0 is None else v0
+    running = np.empty((n, 2))
+    k = lyapunov_running(float(theta0), float(v0), float(gamma), float(e), float(omega_T),
+                         transient, running)
+    if k >= 0:
+        reason = (f"locked: the orbit relaunches from rest at iterate {transient + k + 1} "
+                  "(zero Jacobian), so both exponents are -inf")
+        return LyapunovResult("map", (-math.inf, -math.inf), running, "iterate", True, reason)
+    return LyapunovResult("map", (float(running[-1, 0]), float(running[-1, 1])), running,
+                          "iterate", False, "")
+
+
+def benettin(model, params, n=N_SIM, transient=TRANSIENT_SIM, state=None, delta0=DELTA0,
+             seed=0) -> LyapunovResult:
+    """Largest exponent of the tap-to-tap map of a simulated model, per tap (Benettin)."""
+    n, transient = _count("n", n, 1), _count("transient", transient, 0)
+    if not (0 < delta0 < 1e-2):
+        raise ValueError(f"delta0 = {delta0!r} is outside the allowed range (0, 0.01)")
+    ref = _models.simulate(model, params, max(transient, 1), state=state).final_state
+    x_ref = _models.state_coords(model, params, ref)
+    u = np.random.default_rng(seed).standard_normal(x_ref.size)
+    pert = _models.state_with_coords(model, params, ref, x_ref + delta0 * u / np.linalg.norm(u))
+    logs = np.empty(n)
+    for k in range(n):
+        ref = _models.simulate(model, params, 1, state=ref).final_state
+        pert = _models.simulate(model, params, 1, state=pert).final_state
+        x_ref = _models.state_coords(model, params, ref)
+        dx = _models.state_coords(model, params, pert) - x_ref
+        dist = float(np.linalg.norm(dx))
+        if dist == 0.0:
+            logs[k:] = -np.inf
+            running = np.full(n, -np.inf)
+            running[:k] = np.cumsum(logs[:k]) / np.arange(1, k + 1)
+            reason = (f"locked: the perturbed and reference trajectories coincide after tap "
+                      f"{k + 1} (the orbit comes to rest and is relaunched), so the exponent "
+                      "is -inf")
+            return LyapunovResult(model, (-math.inf,), running, "tap", True, reason)
+        logs[k] = math.log(dist / delta0)
+        pert = _models.state_with_coords(model, params, pert, x_ref + dx * (delta0 / dist))
+    running = np.cumsum(logs) / np.arange(1, n + 1)
+    return LyapunovResult(model, (float(running[-1]),), running, "tap", False, "")
+
+
+def _count(name, value, lo):
+    if isinstance(value, bool) or int(value) != value or value < lo:
+        raise ValueError(f"{name} = {value!r} must be an integer in [{lo}, inf)")
+    return int(value)
