@@ -1,6 +1,129 @@
-"""The tapcolumn explorer (placeholder until the app lands): ``panel serve app/explorer.py``."""
+"""The tapcolumn explorer: ``panel serve app/explorer.py``.
 
-import panel as pn
+One session = one ``ExplorerState`` (logic, no Panel) shown by thin views.  Worker threads
+deliver their chunks through ``doc.add_next_tick_callback``, which runs them on the session's
+event loop holding the document lock: the Bokeh sources are only ever touched there.
+"""
 
-pn.extension()
-pn.pane.Markdown("# tapcolumn\nThe explorer is being built.").servable(title="tapcolumn")
+from __future__ import annotations
+
+import io
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # run from a checkout without installing
+    sys.path.insert(0, str(ROOT))
+
+import panel as pn  # noqa: E402
+from bokeh.embed import file_html  # noqa: E402
+from bokeh.layouts import column as bokeh_column  # noqa: E402
+from bokeh.resources import CDN  # noqa: E402
+
+from app.bifurcation_view import BifurcationView  # noqa: E402
+from app.column_view import ColumnView  # noqa: E402
+from app.controls_view import ControlsView  # noqa: E402
+from app.fig5_view import Fig5View  # noqa: E402
+from app.map_view import MapView  # noqa: E402
+from app.overlay_view import OverlayView  # noqa: E402
+from app.scenes import SCENES  # noqa: E402
+from app.state import ExplorerState  # noqa: E402
+
+ASSETS = ROOT / "assets"
+TITLES = {"column": "Column trajectories", "overlay": "Mass-centre overlay",
+          "map": "Impact-map orbit", "bifurcation": "Bifurcation diagram",
+          "fig5": "Fig. 5: mass centre at two frequencies"}
+VIEWS = {"column": ColumnView, "overlay": OverlayView, "map": MapView,
+         "bifurcation": BifurcationView, "fig5": Fig5View}
+
+pn.extension(raw_css=[(ASSETS / "style.css").read_text()], notifications=False)
+
+
+class Explorer:
+    """Builds one session's page around its state."""
+
+    def __init__(self, state: ExplorerState):
+        self.state = state
+        self.views = {k: cls(state) for k, cls in VIEWS.items()}
+        self.cards = {k: pn.Card(v, title=TITLES[k], collapsible=False,
+                                 css_classes=[f"panel-{k}"], sizing_mode="stretch_width")
+                      for k, v in self.views.items()}
+        self.scene_text = pn.pane.Markdown("", css_classes=["scene-text"])
+        self.alert = pn.pane.Alert("", alert_type="danger", visible=False,
+                                   css_classes=["app-message"])
+        self.gamma_toggle = pn.widgets.RadioButtonGroup.from_param(
+            state.param.gamma_mode, name="map parameter", button_type="light")
+        state.param.watch(self._show_scene, "scene")
+        state.param.watch(self._show_message, "message")
+        self._show_scene()
+
+    def _show_scene(self, *_):
+        scene = SCENES[self.state.scene]
+        self.scene_text.object = f"**{scene.name}.** {scene.text}"
+        for key, card in self.cards.items():
+            card.visible = key in scene.panels
+
+    def _show_message(self, *_):
+        self.alert.object = self.state.message
+        self.alert.visible = bool(self.state.message)
+
+    def csv(self):
+        return io.StringIO(self.state.csv())
+
+    def html(self):
+        shown = [k for k in self.views if k in SCENES[self.state.scene].panels]
+        figs = [self.views[k].export_figure() for k in shown]
+        return io.StringIO(file_html(bokeh_column(figs, sizing_mode="stretch_width"), CDN,
+                                     title=f"tapcolumn: {self.state.scene}"))
+
+    def downloads(self):
+        return pn.Column(
+            pn.widgets.FileDownload(callback=self.csv, filename="tapcolumn_run.csv",
+                                    label="Download run (CSV)", button_type="primary"),
+            pn.widgets.FileDownload(callback=self.html, filename="tapcolumn_figures.html",
+                                    label="Download figures (HTML)"),
+            sizing_mode="stretch_width")
+
+    def main(self):
+        map_card = self.cards["map"]
+        map_card.insert(0, self.gamma_toggle)
+        intro = pn.Column(self.scene_text, self.alert, sizing_mode="stretch_width")
+        return [intro, *self.cards.values()]
+
+
+def url_query() -> dict:
+    args = pn.state.session_args or {}
+    return {k: v[0].decode() if isinstance(v[0], bytes) else v[0] for k, v in args.items() if v}
+
+
+def serve_session():
+    state = ExplorerState()
+    doc = pn.state.curdoc
+    if doc is not None and doc.session_context is not None:
+        state.dispatch = doc.add_next_tick_callback  # thread-safe: runs under the doc lock
+        pn.state.on_session_destroyed(lambda _ctx: state.close())
+    state.apply_query(url_query())
+    explorer = Explorer(state)
+    controls = ControlsView(state)
+    template = pn.template.FastListTemplate(
+        title="tapcolumn: the tapped granular column", favicon=str(ASSETS / "icon.svg"),
+        sidebar=[controls, explorer.downloads()], main=explorer.main(),
+        accent="#3182bd", sidebar_width=330)
+
+    def sync_url(*_):
+        if pn.state.location is not None:
+            pn.state.location.update_query(**state.query())
+
+    state.param.watch(sync_url, ["scene", "a_over_d", "f", "e", "e_f", "N", "tau_r", "taps",
+                                 "contact_law", "preset", "d", "K1", "gamma_mode", "bif_axis",
+                                 "f2"])
+    def start():
+        state.start()
+        sync_url()
+
+    pn.state.onload(start)
+    return template
+
+
+if __name__.startswith("bokeh"):
+    serve_session().servable()

@@ -1,0 +1,95 @@
+"""Panel 4: the impact map's orbit diagram over ``gamma``, ``a/d`` or ``f``, rasterised, with a
+marker at the current parameter.  Clicking the diagram sets the parameter.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import panel as pn
+from bokeh.events import Tap
+from bokeh.models import ColumnDataSource, LogColorMapper, Span
+
+from .plotting import clone_source, new_figure
+
+#: Raster size (bins along the parameter and along v).
+BINS_X, BINS_V = 300, 220
+AXIS_LABELS = {"gamma": "γ", "a_over_d": "a/d", "f": "f (Hz)"}
+
+
+def rasterise(data: dict) -> dict:
+    """Counts of the diagram's points on a grid: dense orbits drawn as one image."""
+    lo, hi = data["range"]
+    v = data["v"]
+    top = float(np.quantile(v, 0.999)) if len(v) else 1.0
+    top = max(top, 1e-9) * 1.05
+    counts, _, _ = np.histogram2d(data["x"], v, bins=(BINS_X, BINS_V),
+                                  range=((lo, hi), (0.0, top)))
+    image = np.where(counts.T > 0, counts.T, np.nan)
+    return {"image": [image], "x": [lo], "y": [0.0], "dw": [hi - lo], "dh": [top]}
+
+
+def bifurcation_figure(sources: dict, axis: str, marker: float):
+    fig = new_figure("bifurcation-figure", "Impact-map orbit diagram (click to set)",
+                     AXIS_LABELS[axis], "v (last iterates)", height=340)
+    mapper = LogColorMapper(palette="Viridis256", low=1, nan_color=(0, 0, 0, 0))
+    fig.image(image="image", x="x", y="y", dw="dw", dh="dh", source=sources["raster"],
+              color_mapper=mapper)
+    fig.add_layout(Span(location=marker, dimension="height", line_color="#e6550d",
+                        line_width=2, name="bif-marker"))
+    return fig
+
+
+class BifurcationView(pn.viewable.Viewer):
+    def __init__(self, state, **params):
+        super().__init__(**params)
+        self.state = state
+        self.sources = {"raster": ColumnDataSource(
+            {"image": [], "x": [], "y": [], "dw": [], "dh": []}, name="bif-raster")}
+        self.axis = state.bif_axis
+        self._shown = None
+        self.header = pn.pane.Markdown("", margin=(0, 10))
+        self.pane = pn.pane.Bokeh(sizing_mode="stretch_width")
+        self._build(0.0)
+        self.axis_select = pn.widgets.RadioButtonGroup.from_param(
+            state.param.bif_axis, name="axis", button_type="light", width=240)
+        state.listeners.append(self.on_event)
+
+    def _build(self, marker):
+        fig = bifurcation_figure(self.sources, self.axis, marker)
+        fig.on_event(Tap, self._on_tap)
+        self.pane.object = fig
+
+    @property
+    def marker(self):
+        return next(r for r in self.pane.object.center if getattr(r, "name", "") == "bif-marker")
+
+    def _on_tap(self, event):
+        self.state.set_from_bifurcation(event.x)
+
+    def on_event(self, event, payload):
+        if event != "bifurcation":
+            return
+        if payload is None:
+            self.header.object = "*The impact map is not available yet.*"
+            return
+        if payload["axis"] != self.axis:
+            self.axis = payload["axis"]
+            self._build(payload["marker"])
+        if payload.get("raster") is None:
+            payload["raster"] = rasterise(payload)  # once per diagram, not per marker move
+        if payload["raster"] is not self._shown:
+            self._shown = payload["raster"]
+            self.sources["raster"].data = payload["raster"]
+        self.marker.location = payload["marker"]
+        which = "γ_N = N γ" if payload["mode"] == "gamma_N" else "γ"
+        self.header.object = (f"Map (eq. 13) with {which}, from rest at a tap start; "
+                              f"marker at {AXIS_LABELS[self.axis]} = "
+                              f"**{payload['marker']:.4g}**")
+
+    def export_figure(self):
+        return bifurcation_figure({k: clone_source(s) for k, s in self.sources.items()},
+                                  self.axis, self.marker.location)
+
+    def __panel__(self):
+        return pn.Column(pn.Row(self.header, self.axis_select), self.pane,
+                         sizing_mode="stretch_width")

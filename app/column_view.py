@@ -1,0 +1,87 @@
+"""Panel 1: the column's trajectories ``y_i/d`` against ``t`` (the style of the paper's Figs. 1-4).
+
+The DEM streams one chunk per tap; each chunk is appended to the sources, so pan and zoom keep
+working while the run goes on.  The mass centre is drawn in bold dots, the tap starts as
+triangles on the floor.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import panel as pn
+from bokeh.models import ColumnDataSource
+
+from tapcore.floor import floor_position
+
+from .plotting import SPHERE_COLORS, clone_source, new_figure
+
+#: One mass-centre dot per this many recorded samples (a dotted line, as in the paper).
+DOT_EVERY = 10
+
+
+def column_figure(sources: dict, n_spheres: int):
+    fig = new_figure("column-figure", "Column trajectories (DEM)", "t (s)", "y / d")
+    fig.line("t", "floor", source=sources["lines"], color="#999999", line_width=1,
+             legend_label="floor y0")
+    for i in range(n_spheres):
+        fig.line("t", f"y{i}", source=sources["lines"],
+                 color=SPHERE_COLORS[i % len(SPHERE_COLORS)], line_width=1)
+    fig.scatter("t", "ybar", source=sources["dots"], color="black", size=4,
+                legend_label="mass centre ybar/d")
+    fig.scatter("t", "y", source=sources["taps"], marker="triangle", size=10, color="#444444",
+                legend_label="tap start")
+    fig.legend.location = "top_left"
+    fig.legend.click_policy = "hide"
+    return fig
+
+
+class ColumnView(pn.viewable.Viewer):
+    def __init__(self, state, **params):
+        super().__init__(**params)
+        self.state = state
+        self.n_spheres = 0
+        self.params = None
+        self.sources = {}
+        self.note = pn.pane.Markdown("", margin=(0, 10))
+        self.pane = pn.pane.Bokeh(sizing_mode="stretch_width")
+        self._reset(state.N, None, 0)
+        state.listeners.append(self.on_event)
+
+    def _reset(self, n_spheres, params, taps):
+        taps_t = [k * params.T for k in range(taps)] if params is not None else []
+        if n_spheres != self.n_spheres:
+            cols = {"t": [], "floor": [], **{f"y{i}": [] for i in range(n_spheres)}}
+            self.sources = {"lines": ColumnDataSource(cols, name="column-lines"),
+                            "dots": ColumnDataSource({"t": [], "ybar": []}, name="column-dots"),
+                            "taps": ColumnDataSource({"t": [], "y": []}, name="column-taps")}
+            self.n_spheres = n_spheres
+            self.pane.object = column_figure(self.sources, n_spheres)
+        else:
+            self.sources["lines"].data = {k: [] for k in self.sources["lines"].data}
+            self.sources["dots"].data = {"t": [], "ybar": []}
+        self.sources["taps"].data = {"t": taps_t, "y": [0.0] * len(taps_t)}
+
+    def on_event(self, event, payload):
+        if event == "run_start":
+            self.params = payload["params"]
+            self._reset(self.params.N, self.params, payload["taps"])
+            missing = "dem" in payload["missing"]
+            self.note.object = "*The DEM is not available yet.*" if missing else ""
+        elif event == "dem_chunk" and payload.positions is not None:
+            self._append(payload)
+
+    def _append(self, chunk):
+        p = self.params
+        y = chunk.positions / p.d
+        new = {"t": chunk.t, "floor": floor_position(chunk.t, p.a, p.omega, p.T) / p.d,
+               **{f"y{i}": y[:, i] for i in range(y.shape[1])}}
+        self.sources["lines"].stream(new)
+        self.sources["dots"].stream({"t": chunk.t[::DOT_EVERY],
+                                     "ybar": chunk.ybar[::DOT_EVERY] / p.d})
+
+    def export_figure(self):
+        return column_figure({k: clone_source(s) for k, s in self.sources.items()},
+                             self.n_spheres)
+
+    def __panel__(self):
+        return pn.Column(self.note, self.pane, sizing_mode="stretch_width")

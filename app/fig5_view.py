@@ -1,0 +1,50 @@
+"""The Fig. 5 panel: the DEM mass centre ``ybar/d`` at two frequencies, solid and dotted."""
+
+from __future__ import annotations
+
+import panel as pn
+from bokeh.models import ColumnDataSource
+
+from .plotting import clone_source, new_figure
+
+
+def fig5_figure(sources: dict, labels: dict):
+    fig = new_figure("fig5-figure", "Mass centre (DEM) at two frequencies", "t (s)", "ybar / d")
+    fig.line("t", "y", source=sources["f"], color="#222222", line_width=2,
+             legend_label=labels["f"])
+    fig.line("t", "y", source=sources["f2"], color="#e6550d", line_width=2,
+             line_dash="dotted", legend_label=labels["f2"])
+    fig.legend.location = "top_left"
+    return fig
+
+
+class Fig5View(pn.viewable.Viewer):
+    def __init__(self, state, **params):
+        super().__init__(**params)
+        self.state = state
+        self.sources = {k: ColumnDataSource({"t": [], "y": []}, name=f"fig5-{k}")
+                        for k in ("f", "f2")}
+        self.labels = {"f": "f", "f2": "f2"}
+        self.note = pn.pane.Markdown("", margin=(0, 10))
+        self.pane = pn.pane.Bokeh(fig5_figure(self.sources, self.labels),
+                                  sizing_mode="stretch_width")
+        state.listeners.append(self.on_event)
+
+    def on_event(self, event, payload):
+        if event == "run_start":
+            self.d = payload["params"].d
+            for s in self.sources.values():
+                s.data = {"t": [], "y": []}
+            self.labels = {"f": f"f = {self.state.f:g} Hz", "f2": f"f = {self.state.f2:g} Hz"}
+            self.pane.object = fig5_figure(self.sources, self.labels)
+            missing = "dem" in payload["missing"]
+            self.note.object = "*The DEM is not available yet.*" if missing else ""
+        elif event == "fig5_chunk":
+            for key, chunk in payload.items():
+                self.sources[key].stream({"t": chunk.t, "y": chunk.ybar / self.d})
+
+    def export_figure(self):
+        return fig5_figure({k: clone_source(s) for k, s in self.sources.items()}, self.labels)
+
+    def __panel__(self):
+        return pn.Column(self.note, self.pane, sizing_mode="stretch_width")

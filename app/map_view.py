@@ -1,0 +1,100 @@
+"""Panel 3: the impact map's orbit ``(theta mod omega T, v)`` (eqs. 13-14) at the current
+parameters, with its period and Lyapunov exponent, and the floor impacts of the DEM's sphere 1
+and of the reduced model in the same coordinates (``v = 2 omega V / g_eff``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import panel as pn
+from bokeh.models import BoxAnnotation, ColumnDataSource
+
+from .plotting import MODEL_COLORS, clone_source, new_figure
+
+
+def map_figure(sources: dict, omega_T: float):
+    fig = new_figure("map-figure", "Impact map orbit", "θ mod ωT (phase of the impact)",
+                     "v = 2ωV/g", height=340)
+    fig.add_layout(BoxAnnotation(left=0, right=math.pi, fill_color="#fdd0a2", fill_alpha=0.3))
+    fig.scatter("theta", "v", source=sources["orbit"], color=MODEL_COLORS["map"], size=5,
+                legend_label="map orbit")
+    fig.scatter("theta", "v", source=sources["dem"], color=MODEL_COLORS["dem"], size=6,
+                marker="x", legend_label="DEM sphere 1 impacts")
+    fig.scatter("theta", "v", source=sources["reduced"], color=MODEL_COLORS["reduced"], size=6,
+                marker="circle", fill_alpha=0.2, legend_label="reduced-model impacts")
+    fig.x_range.start, fig.x_range.end = 0.0, omega_T
+    fig.legend.location = "top_right"
+    fig.legend.click_policy = "hide"
+    return fig
+
+
+def describe(data: dict, mode: str) -> str:
+    """The header line: which gamma, its value, the period and the largest exponent."""
+    name = "γ" if mode == "gamma" else "γ_N = N γ (gravity g/N)"
+    parts = [f"{name} = **{data['gamma']:.4g}**", f"ωT = {data['omega_T']:.4g}",
+             f"e = {data['e']:.3g}"]
+    c = data["period"]
+    if c is None:
+        parts.append("period: *classify not available yet*")
+    elif c.kind == "periodic":
+        parts.append(f"period **{c.period}**")
+    else:
+        parts.append(f"**{c.kind}**")
+    lam = data["lyapunov"]
+    if lam is None:
+        parts.append("λ: *not available yet*")
+    elif lam == -math.inf:
+        parts.append("λ₁ = **−∞** (relaunched from rest: superstable)")
+    else:
+        parts.append(f"λ₁ = **{lam:.3g}** per impact")
+    return " · ".join(parts)
+
+
+class MapView(pn.viewable.Viewer):
+    def __init__(self, state, **params):
+        super().__init__(**params)
+        self.state = state
+        self.sources = {k: ColumnDataSource({"theta": [], "v": []}, name=f"map-{k}")
+                        for k in ("orbit", "dem", "reduced")}
+        self.header = pn.pane.Markdown("", name="map-header", margin=(0, 10))
+        self.omega_T = 2 * math.pi
+        self.pane = pn.pane.Bokeh(map_figure(self.sources, self.omega_T),
+                                  sizing_mode="stretch_width")
+        state.listeners.append(self.on_event)
+
+    def on_event(self, event, payload):
+        if event == "map":
+            self._show_orbit(payload)
+            self._show_impacts("dem")
+            self._show_impacts("reduced")
+        elif event == "run_start":
+            for k in ("dem", "reduced"):
+                self.sources[k].data = {"theta": [], "v": []}
+        elif event == "dem_chunk":
+            self._show_impacts("dem")
+        elif event == "reduced":
+            self._show_impacts("reduced")
+
+    def _show_orbit(self, data):
+        if data is None:
+            self.header.object = "*The impact map is not available yet.*"
+            self.sources["orbit"].data = {"theta": [], "v": []}
+            return
+        self.sources["orbit"].data = {"theta": data["theta"], "v": data["v"]}
+        self.header.object = describe(data, self.state.gamma_mode)
+        fig = self.pane.object
+        fig.x_range.start, fig.x_range.end = 0.0, data["omega_T"]
+        fig.yaxis.axis_label = "v = 2ωV/g" if self.state.gamma_mode == "gamma" else \
+            "v = 2ωV/(g/N)"
+        self.omega_T = data["omega_T"]
+
+    def _show_impacts(self, kind):
+        theta, v = self.state.impacts_map_coords(kind)
+        self.sources[kind].data = {"theta": theta, "v": v}
+
+    def export_figure(self):
+        return map_figure({k: clone_source(s) for k, s in self.sources.items()}, self.omega_T)
+
+    def __panel__(self):
+        return pn.Column(self.header, self.pane, sizing_mode="stretch_width")

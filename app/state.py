@@ -1,0 +1,524 @@
+"""The explorer's state and logic (``param``, no Panel): controls, derived numbers, scenes, URL
+state, and the runs that feed the panels.
+
+Views subscribe with ``state.listeners.append(fn)``; ``fn(event, payload)`` is called through
+``state.dispatch`` (the served app routes it onto the document's event loop; headless it is called
+directly).  Every event carries the run generation so that a superseded run's late chunks are
+dropped.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import threading
+
+import numpy as np
+import param
+
+from tapcore import ColumnParams
+
+from . import compute
+from .scenes import DEFAULT_SCENE, SCENES, needs
+
+log = logging.getLogger(__name__)
+
+#: Parameters of ``ColumnParams`` the explorer exposes (``e`` sets both restitutions).
+PHYSICAL = ("a_over_d", "f", "e", "N", "tau_r", "e_f", "contact_law", "d", "K1")
+#: URL keys (``ColumnParams`` names, plus ``e``, ``taps`` and the view settings).
+URL_KEYS = ("scene", "a_over_d", "f", "e", "e_p", "e_f", "N", "tau_r", "taps", "contact_law",
+            "preset", "d", "K1", "gamma_mode", "bif_axis", "f2")
+
+#: Server protection (issue 7): the largest ``N x taps`` one run may ask for.
+MAX_SPHERE_TAPS = int(os.environ.get("TAPCOLUMN_MAX_SPHERE_TAPS", "40000"))
+MAX_TAPS = 500
+
+#: Samples recorded per tap for the plots (the kernel's own step is much finer).
+SAMPLES_PER_TAP = 400
+#: Map orbit: iterates computed, and the last ones kept as the attractor.
+MAP_ITERATES, MAP_KEEP = 1200, 400
+#: Bifurcation diagram: parameter values, iterates, kept iterates.
+BIF_VALUES, BIF_ITERATES, BIF_KEEP = 300, 700, 200
+
+
+class ExplorerState(param.Parameterized):
+    """Everything one session of the explorer knows."""
+
+    # The five sliders, with the taps
+    a_over_d = param.Number(0.5, softbounds=(0.0, 3.0), step=0.01, label="a/d")
+    f = param.Number(15.0, softbounds=(1.0, 60.0), step=0.5, label="f (Hz)")
+    e = param.Number(0.95, softbounds=(0.05, 1.0), step=0.01, label="e",
+                     doc="restitution, sets e_p and (unless given separately) e_f")
+    N = param.Integer(20, softbounds=(1, 100), label="N")
+    tau_r = param.Number(0.4, softbounds=(0.0, 1.0), step=0.01, label="τ_r (s)")
+    taps = param.Integer(10, softbounds=(1, 100), label="taps")
+    # Advanced
+    e_f = param.Number(None, allow_None=True, softbounds=(0.05, 1.0), step=0.01,
+                       label="e_f (floor)", doc="None: the floor restitution follows e")
+    contact_law = param.Selector(default="walton-braun", objects=["walton-braun", "bilinear"])
+    preset = param.Selector(default="interactive", objects=["interactive", "paper"],
+                            label="accuracy")
+    d = param.Number(0.01, softbounds=(0.001, 0.05), label="d (m)")
+    K1 = param.Number(2.8e5, softbounds=(1e3, 1e7), label="K1 (N/m)")
+    # View settings
+    scene = param.Selector(default=DEFAULT_SCENE, objects=list(SCENES))
+    gamma_mode = param.Selector(default="gamma", objects=["gamma", "gamma_N"])
+    bif_axis = param.Selector(default="gamma", objects=["gamma", "a_over_d", "f"])
+    f2 = param.Number(20.0, softbounds=(1.0, 60.0), label="second f (Hz)",
+                      doc="Fig. 5 scene: the dotted run's frequency")
+    # Output
+    message = param.String("", doc="a problem to show in the page (bad input, failed run)")
+    status = param.String("")
+
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self.calls = compute.ModelCalls()
+        self.runner = compute.Runner()
+        self.listeners = [self._own_events]
+        self.dispatch = lambda fn: fn()
+        self._idle = threading.Event()
+        self._idle.set()
+        self._bif_key = None
+        self.map_data = None
+        self.bif_data = None
+        self.run = {"params": None, "dem": [], "fig5": {"f": [], "f2": []}}
+        self._started = False
+        self.sticky = ""  # the URL's complaints stay shown until the user changes something
+
+    # -- parameters ---------------------------------------------------------------------------
+    def column_params(self, **override) -> ColumnParams:
+        """The ``ColumnParams`` of the current controls (``ValueError`` if they are invalid)."""
+        v = {k: getattr(self, k) for k in PHYSICAL}
+        v.update(override)
+        e_f = v.pop("e_f")
+        e = v.pop("e")
+        return ColumnParams(e_p=e, e_f=e if e_f is None else e_f, **v)
+
+    def dt(self, p: ColumnParams) -> float:
+        """The step of the accuracy preset (until the accuracy issue refines the choice)."""
+        if self.preset == "paper":
+            return 1e-3 * math.sqrt(p.m / p.K1)
+        return p.dt_default
+
+    def derived(self, **override) -> dict:
+        """Live derived numbers for the sidebar (``ValueError`` if the controls are invalid)."""
+        p = self.column_params(**override)
+        return {"gamma": p.gamma, "gamma_N": p.gamma_N, "omega T": p.omega_T,
+                "contact time (s)": p.contact_time, "step (s)": self.dt(p),
+                "steps per tap": p.T / self.dt(p)}
+
+    def map_gamma(self, p: ColumnParams) -> float:
+        return p.gamma if self.gamma_mode == "gamma" else p.gamma_N
+
+    def g_eff(self, p: ColumnParams) -> float:
+        """The gravity the map's ``v = 2 omega V / g`` uses: ``g`` or ``g/N``."""
+        return p.g if self.gamma_mode == "gamma" else p.g / p.N
+
+    # -- URL ------------------------------------------------------------------------------------
+    def query(self) -> dict:
+        """The state as URL parameters; values the scene itself sets are left out (short links)."""
+        implied = {k: self.param[k].default for k in URL_KEYS if k != "e_p"}
+        implied.update(self.scene_values(self.scene))
+        out = {"scene": self.scene}
+        for key, ref in implied.items():
+            value = getattr(self, key)
+            if value != ref:
+                out[key] = "none" if value is None else value
+        return out
+
+    def apply_query(self, query: dict) -> list[str]:
+        """Apply URL parameters; bad ones are skipped and described in the returned messages."""
+        errors, values = [], {}
+        for key, raw in query.items():
+            if key not in URL_KEYS:
+                errors.append(f"unknown URL parameter {key!r}; known: {', '.join(URL_KEYS)}")
+                continue
+            try:
+                values["e" if key == "e_p" else key] = self._parse(key, raw)
+            except ValueError as exc:
+                errors.append(f"URL {key}={raw!r}: {exc}")
+        scene = values.pop("scene", None)
+        base = self.scene_values(scene) if scene is not None else {}
+        errors += self.set_values(values, source="URL", base=base)
+        self.sticky = " · ".join(errors)
+        self.message = self.sticky
+        return errors
+
+    def _parse(self, key, raw):
+        raw = raw.decode() if isinstance(raw, bytes) else str(raw)
+        p = self.param[key]
+        if isinstance(p, param.Selector):
+            if raw not in p.objects:
+                raise ValueError(f"{raw!r} is not one of {list(p.objects)}")
+            return raw
+        if key == "e_f" and raw.lower() in ("", "none"):
+            return None
+        try:
+            value = float(raw)
+        except ValueError:
+            raise ValueError(f"{raw!r} is not a number") from None
+        if isinstance(p, param.Integer):
+            if not math.isfinite(value) or value != int(value):
+                raise ValueError(f"{key} = {raw} is not an integer")
+            value = int(value)
+        return value
+
+    def set_values(self, values: dict, source="input", base=None) -> list[str]:
+        """Set control values (over ``base``, unchecked) in one batch, after checking each
+        against ``ColumnParams`` and the budget; the bad ones are left out and described."""
+        errors = []
+        if source != "URL":
+            self.sticky = ""
+        for key, value in list(values.items()):
+            problem = self.check(key, value)
+            if problem:
+                errors.append(f"{source} {key}={value!r}: {problem}")
+                values.pop(key)
+        values = {**(base or {}), **values}
+        if values:
+            self.param.update(**values)
+        return errors
+
+    def check(self, key, value) -> str | None:
+        """What is wrong with setting ``key`` to ``value``, or ``None``."""
+        if key == "taps":
+            if not 1 <= value <= MAX_TAPS:
+                return f"taps = {value} is outside the allowed range [1, {MAX_TAPS}]"
+            return self._check_budget(self.N, value)
+        if key in PHYSICAL:
+            try:
+                p = self.column_params(**{key: value})
+            except ValueError as exc:
+                return str(exc)
+            if key == "N":
+                return self._check_budget(p.N, self.taps)
+        if key == "f2" and not (isinstance(value, (int, float)) and 0 < value < 1e3):
+            return f"f2 = {value} is outside the allowed range (0, 1000)"
+        return None
+
+    @staticmethod
+    def _check_budget(n, taps):
+        if n * taps > MAX_SPHERE_TAPS:
+            return (f"N x taps = {n} x {taps} = {n * taps} exceeds this server's budget of "
+                    f"{MAX_SPHERE_TAPS} sphere-taps (TAPCOLUMN_MAX_SPHERE_TAPS)")
+        return None
+
+    # -- scenes ---------------------------------------------------------------------------------
+    @property
+    def scene_obj(self):
+        return SCENES[self.scene]
+
+    def needs(self) -> set[str]:
+        return needs(self.scene_obj)
+
+    @staticmethod
+    def scene_values(name: str) -> dict:
+        scene = SCENES[name]
+        return {"scene": name, "gamma_mode": scene.gamma_mode, **scene.values}
+
+    def apply_scene(self, name: str) -> None:
+        self.param.update(**self.scene_values(name))
+
+    # -- events ----------------------------------------------------------------------------------
+    def emit(self, event: str, payload=None, gen: int | None = None) -> None:
+        """Send ``event`` to the views; a run's events (``gen`` given) only while it is current."""
+        def deliver():
+            if gen is not None and gen != self.runner.generation:
+                return  # a newer run superseded this one
+            for fn in list(self.listeners):
+                try:
+                    fn(event, payload)
+                except Exception as exc:  # one broken view must not silence the others
+                    log.exception("view failed on %s", event)
+                    self.message = f"display error on {event}: {type(exc).__name__}: {exc}"
+        self.dispatch(deliver)
+
+    def _own_events(self, event, payload) -> None:
+        if event == "message":
+            self.message = payload
+
+    def fail(self, text: str) -> None:
+        self.message = text
+
+    # -- computation -----------------------------------------------------------------------------
+    @param.depends(*PHYSICAL, "taps", "preset", "scene", "gamma_mode", "bif_axis", "f2",
+                   watch=True)
+    def refresh(self) -> None:
+        """Recompute what the scene's panels show: the map at once, the simulations in a worker."""
+        if not self._started or self.runner.closed:
+            return
+        try:
+            self._refresh()
+        except Exception as exc:  # shown in the page; the session and the server live on
+            self.fail(f"{type(exc).__name__}: {exc}")
+
+    def _refresh(self) -> None:
+        try:
+            p = self.column_params()
+        except ValueError as exc:
+            self.fail(str(exc))
+            return
+        problem = self._check_budget(p.N, self.taps)
+        if problem:
+            self.fail(problem)
+            return
+        self.message = self.sticky
+        wanted = self.needs()
+        if "map" in wanted:
+            self.compute_map(p)
+            if "bifurcation" in self.scene_obj.panels:
+                self.compute_bifurcation(p)
+        self.start_run(p, wanted)
+
+    def start(self) -> None:
+        """The first computation of a new session (changes before it only set values)."""
+        self._started = True
+        self.refresh()
+
+    def compute_map(self, p: ColumnParams) -> None:
+        orbit, lyap, classify = compute.model("map"), compute.model("lyapunov"), \
+            compute.model("classify")
+        if orbit is None:
+            self.map_data = None
+        else:
+            self.calls["map"] += 1
+            gamma = self.map_gamma(p)
+            theta, v = orbit(gamma, p.e_f, p.omega_T, MAP_ITERATES)
+            data = {"theta": theta[-MAP_KEEP:], "v": v[-MAP_KEEP:], "gamma": gamma,
+                    "omega_T": p.omega_T, "e": p.e_f, "period": None, "lyapunov": None}
+            if lyap is not None:
+                data["lyapunov"] = float(lyap(gamma, p.e_f, p.omega_T, MAP_ITERATES)[0])
+            if classify is not None:
+                data["period"] = classify(v[-MAP_KEEP:])
+            self.map_data = data
+        self.emit("map", self.map_data)
+
+    # The bifurcation diagram depends on everything but its own axis parameter.
+    _AXIS_REFERENCE = {"gamma": {"a_over_d": 1.0}, "a_over_d": {"a_over_d": 1.0}, "f": {"f": 1.0}}
+
+    def bifurcation_range(self, p: ColumnParams) -> tuple[float, float]:
+        if self.bif_axis == "a_over_d":
+            return 0.0, 2.0
+        if self.bif_axis == "f":
+            return 1.0, 40.0
+        return 0.0, 2.0 * self.map_gamma(p.copy(a_over_d=1.0))
+
+    def bifurcation_x(self, p: ColumnParams) -> float:
+        """The current parameter on the diagram's axis: where the marker goes."""
+        if self.bif_axis == "gamma":
+            return self.map_gamma(p)
+        return getattr(p, self.bif_axis)
+
+    def set_from_bifurcation(self, x: float) -> None:
+        """A click on the diagram at ``x`` sets the axis parameter."""
+        p = self.column_params()
+        if self.bif_axis == "gamma":
+            per_unit = self.map_gamma(p.copy(a_over_d=1.0))
+            errors = self.set_values({"a_over_d": round(max(x, 0.0) / per_unit, 4)}, "click")
+        else:
+            errors = self.set_values({self.bif_axis: round(float(x), 4)}, "click")
+        if errors:
+            self.fail("; ".join(errors))
+
+    def compute_bifurcation(self, p: ColumnParams) -> None:
+        orbit = compute.model("map")
+        if orbit is None:
+            self.bif_data = None
+            self.emit("bifurcation", None)
+            return
+        base = p.copy(**self._AXIS_REFERENCE[self.bif_axis])
+        key = (self.bif_axis, self.gamma_mode, tuple(sorted(base.values().items())))
+        if key != self._bif_key:
+            self._bif_key = key
+            self.calls["bifurcation"] += 1
+            self.bif_data = self._orbit_diagram(orbit, p)
+        self.bif_data["marker"] = self.bifurcation_x(p)
+        self.emit("bifurcation", self.bif_data)
+
+    def _orbit_diagram(self, orbit, p: ColumnParams) -> dict:
+        lo, hi = self.bifurcation_range(p)
+        x = np.linspace(lo, hi, BIF_VALUES)
+        gamma, omega_T = self._map_parameters(p, x)
+        _, v = orbit(gamma, p.e_f, omega_T, BIF_ITERATES)
+        v = v[:, -BIF_KEEP:]
+        xs = np.repeat(x, BIF_KEEP)
+        return {"x": xs, "v": v.ravel(), "range": (lo, hi), "axis": self.bif_axis,
+                "mode": self.gamma_mode, "marker": None}
+
+    def _map_parameters(self, p: ColumnParams, x: np.ndarray):
+        """Map parameters (gamma, omega T) along the diagram's axis, from ``ColumnParams``."""
+        if self.bif_axis == "gamma":
+            return x, np.full_like(x, p.omega_T)
+        if self.bif_axis == "a_over_d":
+            per_unit = self.map_gamma(p.copy(a_over_d=1.0))  # gamma is linear in a (eq. 13)
+            return x * per_unit, np.full_like(x, p.omega_T)
+        ps = [p.copy(f=float(fi)) for fi in x]
+        return (np.array([self.map_gamma(q) for q in ps]), np.array([q.omega_T for q in ps]))
+
+    # -- simulations -----------------------------------------------------------------------------
+    def start_run(self, p: ColumnParams, wanted: set[str]) -> None:
+        sims = wanted & {"dem", "reduced", "hard_ball"}
+        if not sims:
+            self.runner.cancel()
+            self._idle.set()
+            return
+        self._idle.clear()
+        self.runner.submit(lambda alive, gen: self._run(alive, gen, p, wanted),
+                           on_error=self._on_run_error)
+
+    def _on_run_error(self, exc) -> None:
+        self.emit("message", f"{type(exc).__name__}: {exc}")
+
+    def wait_idle(self, timeout=60.0) -> bool:
+        """Block until the current run has finished (headless tests)."""
+        return self._idle.wait(timeout)
+
+    def _run(self, alive, gen, p, wanted) -> None:
+        try:
+            self._run_models(alive, gen, p, wanted)
+        finally:
+            if gen == self.runner.generation or self.runner.closed:
+                self._idle.set()
+
+    def _run_models(self, alive, gen, p, wanted) -> None:
+        record_dt = p.T / SAMPLES_PER_TAP
+        self.run = {"params": p, "dem": [], "fig5": {"f": [], "f2": []}}
+        self.emit("run_start", {"params": p, "taps": self.taps, "positions": "dem_positions" in
+                                wanted, "missing": compute.missing(sorted(wanted & set(compute.MODEL_PATHS)))}, gen)
+        if "fig5" in self.scene_obj.panels:
+            self._run_fig5(alive, gen, p, record_dt)
+            return
+        after_first = [k for k in ("reduced", "hard_ball") if k in wanted]
+        if "dem" in wanted and compute.model("dem") is not None:
+            self._stream_dem(alive, gen, p, record_dt, "dem_positions" in wanted, after_first)
+        else:
+            self._run_light(alive, gen, p, record_dt, after_first)
+        if alive():
+            self.emit("run_done", {"calls": dict(self.calls)}, gen)
+
+    def _stream_dem(self, alive, gen, p, record_dt, positions, after_first) -> None:
+        iter_dem = compute.model("dem")
+        record = ("ybar", "positions") if positions else ("ybar",)
+        self.calls["dem"] += 1
+        self.calls["dem_positions"] += positions
+        chunks = iter_dem(p, self.taps, dt=self.dt(p), record=record, record_dt=record_dt)
+        try:
+            for k, chunk in enumerate(chunks):
+                if not alive():
+                    return
+                self.calls["dem_taps"] += 1
+                self.run["dem"].append(chunk)
+                self.emit("dem_chunk", chunk, gen)
+                if k == 0:  # the cheap models after the first tap, so that tap shows at once
+                    self._run_light(alive, gen, p, record_dt, after_first)
+        finally:
+            chunks.close()
+
+    def _run_light(self, alive, gen, p, record_dt, kinds) -> None:
+        for kind in kinds:
+            fn = compute.model(kind)
+            if fn is None or not alive():
+                continue
+            self.calls[kind] += 1
+            kw = {"gravity": "g/N"} if kind == "hard_ball" else {}
+            result = fn(p, self.taps, record=("ybar",), record_dt=record_dt, **kw)
+            if alive():
+                self.run[kind] = result
+                self.emit(kind, result, gen)
+
+    def _run_fig5(self, alive, gen, p, record_dt) -> None:
+        """Fig. 5: two DEM runs, at ``f`` and ``f2``, advanced tap by tap together."""
+        iter_dem = compute.model("dem")
+        if iter_dem is None:
+            return
+        runs = {}
+        for label, q in (("f", p), ("f2", p.copy(f=self.f2))):
+            self.calls["dem"] += 1
+            runs[label] = iter_dem(q, self.taps, dt=self.dt(q), record=("ybar",),
+                                   record_dt=q.T / SAMPLES_PER_TAP)
+        try:
+            for pair in zip(*runs.values()):
+                if not alive():
+                    return
+                self.calls["dem_taps"] += 2
+                for label, chunk in zip(runs, pair):
+                    self.run["fig5"][label].append(chunk)
+                self.emit("fig5_chunk", dict(zip(runs, pair)), gen)
+        finally:
+            for it in runs.values():
+                it.close()
+        if alive():
+            self.emit("run_done", {"calls": dict(self.calls)}, gen)
+
+    # -- what the panels and downloads read -----------------------------------------------------
+    def dem_series(self) -> dict | None:
+        """The DEM run so far, joined: ``t``, ``ybar`` and (if recorded) ``positions``, in SI."""
+        return join_chunks(self.run["dem"])
+
+    def impacts_map_coords(self, kind: str):
+        """Floor impacts of ``kind`` ("dem": sphere 1; "reduced": its ball) as map coordinates
+        ``(theta mod omega T, v = 2 omega V / g_eff)``, with ``g_eff`` the toggle's gravity."""
+        p = self.run["params"]
+        if kind == "dem":
+            chunks = self.run["dem"]
+            impacts = np.concatenate([c.floor_impacts for c in chunks]) if chunks else None
+        else:
+            result = self.run.get(kind)
+            impacts = None if result is None else result.floor_impacts
+        if p is None or impacts is None or len(impacts) == 0:
+            return np.zeros(0), np.zeros(0)
+        return impacts["phase"], 2.0 * p.omega * impacts["v"] / self.g_eff(p)
+
+    def discrepancy(self) -> dict:
+        """Largest gaps (over ``d``) between the mass-centre curves on the DEM's time grid."""
+        dem, p = self.dem_series(), self.run["params"]
+        out = {}
+        if dem is None or p is None:
+            return out
+        t, ybar = dem["t"], dem["ybar"]
+        for kind in ("reduced", "hard_ball"):
+            other = self.run.get(kind)
+            if other is not None and other.t is not None and len(t):
+                inside = t <= other.t[-1]
+                z = np.interp(t[inside], other.t, other.ybar)
+                out[kind] = float(np.max(np.abs(ybar[inside] - z)) / p.d) if inside.any() else None
+        if dem.get("positions") is not None and len(t):
+            out["N y_1"] = float(np.max(np.abs(p.N * dem["positions"][:, 0] - ybar)) / p.d)
+        return out
+
+    def csv(self) -> str:
+        """The current DEM run as CSV (``t`` in s, heights over ``d``), or the map orbit."""
+        dem, p = self.dem_series(), self.run["params"]
+        lines = [f"# tapcolumn {self.scene}: " + ", ".join(
+            f"{k}={v}" for k, v in (p.values() if p else {}).items())]
+        if dem is not None:
+            cols = {"t_s": dem["t"], "ybar_over_d": dem["ybar"] / p.d}
+            if dem.get("positions") is not None:
+                for i in range(dem["positions"].shape[1]):
+                    cols[f"y{i + 1}_over_d"] = dem["positions"][:, i] / p.d
+        elif self.map_data is not None:
+            cols = {"theta": self.map_data["theta"], "v": self.map_data["v"]}
+        else:
+            cols = {}
+        lines.append(",".join(cols))
+        rows = np.column_stack(list(cols.values())) if cols else np.zeros((0, 0))
+        lines += [",".join(f"{x:.9g}" for x in row) for row in rows]
+        return "\n".join(lines) + "\n"
+
+    def close(self) -> None:
+        """The session is gone: stop the worker and drop the listeners."""
+        self.runner.close()
+        self.listeners.clear()
+        self._idle.set()
+
+
+def join_chunks(chunks) -> dict | None:
+    """Concatenate the recorded arrays of a list of ``Result`` chunks."""
+    if not chunks or chunks[0].t is None:
+        return None
+    out = {"t": np.concatenate([c.t for c in chunks]),
+           "ybar": np.concatenate([c.ybar for c in chunks])}
+    if chunks[0].positions is not None:
+        out["positions"] = np.concatenate([c.positions for c in chunks])
+    return out

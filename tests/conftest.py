@@ -1,0 +1,84 @@
+"""Browser fixtures: Debian's chromium through pytest-playwright, and a served explorer.
+
+``playwright install`` cannot download browsers here, so the launch points at
+``/usr/bin/chromium``.  The server is a ``panel serve`` subprocess, killed by its PID at the end.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CHROMIUM = os.environ.get("TAPCOLUMN_CHROMIUM", "/usr/bin/chromium")
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                 "--no-first-run", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync"]
+
+
+@pytest.fixture(scope="session")
+def browser_type_launch_args(browser_type_launch_args):
+    return {**browser_type_launch_args, "executable_path": CHROMIUM, "args": CHROMIUM_ARGS}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for_http(url: str, proc, timeout=60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise RuntimeError(f"panel serve exited with {proc.returncode}")
+        try:
+            with urllib.request.urlopen(url, timeout=2):
+                return
+        except OSError:
+            time.sleep(0.2)
+    raise RuntimeError(f"panel serve did not answer at {url} within {timeout} s")
+
+
+def start_server(port: int, extra=()):
+    """``panel serve app/explorer.py`` on localhost; closed sessions are reaped within ~1 s."""
+    cmd = [sys.executable, "-m", "panel", "serve", "app/explorer.py", "--port", str(port),
+           "--address", "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}",
+           "--check-unused-sessions", "500", "--unused-session-lifetime", "500", *extra]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    return proc
+
+
+def stop_server(proc) -> str:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGTERM)  # its own process group: only what we started
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(10)
+    return proc.stdout.read().decode(errors="replace") if proc.stdout else ""
+
+
+@pytest.fixture(scope="session")
+def app_server():
+    """The explorer's base URL and its process (for CPU checks)."""
+    port = free_port()
+    proc = start_server(port)
+    url = f"http://127.0.0.1:{port}/explorer"
+    try:
+        wait_for_http(url, proc)
+        yield url, proc
+    finally:
+        log = stop_server(proc)
+        if "Traceback" in log:
+            print(log[-5000:])
