@@ -51,7 +51,7 @@ class BifurcationView(pn.viewable.Viewer):
         self.pane = pn.pane.Bokeh(sizing_mode="stretch_width")
         self._build(0.0)
         self.axis_select = pn.widgets.RadioButtonGroup.from_param(
-            state.param.bif_axis, name="axis", button_type="light", width=240)
+            state.param.bif_axis, name="axis", width=240)
         state.listeners.append(self.on_event)
 
     def _build(self, marker):

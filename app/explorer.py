@@ -52,7 +52,7 @@ class Explorer:
         self.alert = pn.pane.Alert("", alert_type="danger", visible=False,
                                    css_classes=["app-message"])
         self.gamma_toggle = pn.widgets.RadioButtonGroup.from_param(
-            state.param.gamma_mode, name="map parameter", button_type="light")
+            state.param.gamma_mode, name="map parameter")
         state.param.watch(self._show_scene, "scene")
         state.param.watch(self._show_message, "message")
         self._show_scene()

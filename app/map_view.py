@@ -8,14 +8,14 @@ from __future__ import annotations
 import math
 
 import panel as pn
-from bokeh.models import BoxAnnotation, ColumnDataSource
+from bokeh.models import BoxAnnotation, ColumnDataSource, Range1d
 
 from .plotting import MODEL_COLORS, clone_source, new_figure
 
 
 def map_figure(sources: dict, omega_T: float):
     fig = new_figure("map-figure", "Impact map orbit", "θ mod ωT (phase of the impact)",
-                     "v = 2ωV/g", height=340)
+                     "v = 2ωV/g", height=340, x_range=Range1d(0.0, omega_T))
     fig.add_layout(BoxAnnotation(left=0, right=math.pi, fill_color="#fdd0a2", fill_alpha=0.3))
     fig.scatter("theta", "v", source=sources["orbit"], color=MODEL_COLORS["map"], size=5,
                 legend_label="map orbit")
@@ -23,7 +23,6 @@ def map_figure(sources: dict, omega_T: float):
                 marker="x", legend_label="DEM sphere 1 impacts")
     fig.scatter("theta", "v", source=sources["reduced"], color=MODEL_COLORS["reduced"], size=6,
                 marker="circle", fill_alpha=0.2, legend_label="reduced-model impacts")
-    fig.x_range.start, fig.x_range.end = 0.0, omega_T
     fig.legend.location = "top_right"
     fig.legend.click_policy = "hide"
     return fig

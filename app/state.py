@@ -135,7 +135,8 @@ class ExplorerState(param.Parameterized):
                 errors.append(f"unknown URL parameter {key!r}; known: {', '.join(URL_KEYS)}")
                 continue
             try:
-                values["e" if key == "e_p" else key] = self._parse(key, raw)
+                name = "e" if key == "e_p" else key  # e_p is the pair restitution, i.e. e
+                values[name] = self._parse(name, raw)
             except ValueError as exc:
                 errors.append(f"URL {key}={raw!r}: {exc}")
         scene = values.pop("scene", None)

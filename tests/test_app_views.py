@@ -1,0 +1,104 @@
+"""The views' Bokeh data sources after parameter changes (headless: no server, no browser)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.explorer import Explorer
+from app.state import ExplorerState
+
+
+@pytest.fixture
+def explorer_page():
+    state = ExplorerState(taps=3)
+    explorer = Explorer(state)
+    state.start()
+    assert state.wait_idle(120)
+    yield state, explorer
+    state.close()
+
+
+def settle(state):
+    assert state.wait_idle(120)
+
+
+def test_column_sources_hold_every_sphere_over_d(explorer_page):
+    state, ex = explorer_page
+    src = ex.views["column"].sources["lines"].data
+    dem = state.dem_series()
+    p = state.column_params()
+    assert len(src["t"]) == len(dem["t"]) > 3 * 100  # three taps streamed
+    for i in (0, p.N - 1):
+        np.testing.assert_allclose(src[f"y{i}"], dem["positions"][:, i] / p.d)
+    taps = ex.views["column"].sources["taps"].data["t"]
+    np.testing.assert_allclose(taps, [0.0, p.T, 2 * p.T])  # the tap-start triangles
+
+
+def test_a_slider_change_replaces_the_plotted_run(explorer_page):
+    state, ex = explorer_page
+    before = np.array(ex.views["column"].sources["lines"].data["y0"])
+    state.a_over_d = 1.0
+    settle(state)
+    after = np.array(ex.views["column"].sources["lines"].data["y0"])
+    assert len(after) == len(before)
+    assert np.max(after) > np.max(before)  # a larger tap throws sphere 1 higher
+    # the overlay's DEM curve is the same run's mass centre
+    np.testing.assert_allclose(ex.views["overlay"].sources["dem"].data["y"],
+                               state.dem_series()["ybar"] / state.d)
+
+
+def test_overlay_draws_each_model_and_n_y1(explorer_page):
+    state, ex = explorer_page
+    src = ex.views["overlay"].sources
+    p = state.column_params()
+    np.testing.assert_allclose(src["N y_1"].data["y"],
+                               p.N * state.dem_series()["positions"][:, 0] / p.d)
+    for kind in ("reduced", "hard_ball"):
+        np.testing.assert_allclose(src[kind].data["y"], state.run[kind].ybar / p.d)
+    assert "max |ybar − z|" in ex.views["overlay"].numbers.object
+
+
+def test_map_source_is_the_orbit_and_the_toggle_rescales_the_impacts(explorer_page):
+    state, ex = explorer_page
+    src = ex.views["map"].sources
+    np.testing.assert_array_equal(src["orbit"].data["v"], state.map_data["v"])
+    v_g = np.array(src["dem"].data["v"])
+    assert len(v_g) > 0
+    state.gamma_mode = "gamma_N"
+    settle(state)
+    np.testing.assert_allclose(ex.views["map"].sources["dem"].data["v"], state.N * v_g)
+    assert state.map_data["gamma"] == pytest.approx(state.column_params().gamma_N)
+    assert "γ_N" in ex.views["map"].header.object
+
+
+def test_bifurcation_marker_follows_a_over_d_and_the_raster_counts_every_point(explorer_page):
+    state, ex = explorer_page
+    view = ex.views["bifurcation"]
+    assert view.marker.location == pytest.approx(state.column_params().gamma)
+    image = view.sources["raster"].data["image"][0]
+    assert np.nansum(image) == pytest.approx(len(state.bif_data["v"]), rel=2e-3)
+    state.a_over_d = 0.8
+    assert view.marker.location == pytest.approx(state.column_params().gamma)
+    state.bif_axis = "f"
+    settle(state)
+    assert view.marker.location == state.f
+    assert view.pane.object.xaxis.axis_label == "f (Hz)"
+
+
+def test_scene_switch_shows_only_its_panels(explorer_page):
+    state, ex = explorer_page
+    state.apply_scene("Period-doubling route")
+    shown = {k for k, c in ex.cards.items() if c.visible}
+    assert shown == {"map", "bifurcation"}
+    state.apply_scene("Fig. 2")
+    assert {k for k, c in ex.cards.items() if c.visible} == {"column"}
+    assert "Fig. 2" in ex.scene_text.object
+
+
+def test_standalone_html_has_the_shown_figures(explorer_page):
+    state, ex = explorer_page
+    html = ex.html().getvalue()
+    for name in ("column-figure", "overlay-figure", "map-figure", "bifurcation-figure"):
+        assert name in html
+    assert "fig5-figure" not in html
