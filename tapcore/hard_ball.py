@@ -1,0 +1,495 @@
+"""The exact hard ball on the tapped floor (physics.md "Exact hard ball"; issue 2, part 4).
+
+The ``K1 -> inf`` limit of the reduced model (eqs. 8-11): one rigid ball, centre ``Y``, on the
+floor of eq. 1, under gravity ``g_b``.  With ``gravity="g/N"`` (default) it is the reduced model's
+ball: ``Y >= y0 + r``, and ``ybar = N Y``, ``w = N dY/dt`` compare with ``z``.  With ``gravity="g"``
+it is one ball of diameter ``d`` under ``g`` and ``ybar = Y``.
+
+Event-driven, no high-bounce approximation:
+
+* Flights are parabolas.  Landings are located against the moving floor: exactly (a quadratic)
+  in the rest window; in the pulse by conservative advancement on the gap ``h = Y - r - y0``.
+  There ``h'' = -g_b + a omega^2 sin(omega u) >= -g_b`` (``sin >= 0`` on the pulse), so
+  ``h + h' s - g_b s^2/2`` bounds ``h`` from below and its positive root is a step that cannot
+  pass the first landing; steps are repeated until ``h <= H_TOL``.
+* Impact law ``V' = U - e (V - U)``, ``U`` the floor velocity, ``e = e_f``.
+* Chattering is summed.  In the rest window the floor is still and the rebounds ``w e^k`` of a
+  relative take-off speed ``w`` end, exactly, at ``t + 2 w/(g_b (1 - e))``: if that is before the
+  next tap the ball sticks there (the same rule as the impact map's relaunch).  In the pulse the
+  series is summed with the local relative gravity ``g_rel = g_b + y0''`` frozen at the impact,
+  when ``g_rel > 0`` and the chatter lasts less than ``CHATTER_PHASE/omega`` (then ``g_rel``
+  changes by less than ``CHATTER_PHASE`` of ``a omega^2`` over it): an approximation of that
+  relative order.  Otherwise the impacts are iterated one by one.
+* Sticking: a ball on the floor stays on it while the floor's deceleration ``a omega^2 sin`` is
+  below ``g_b``; it leaves at ``sin(omega u) = g_b/(a omega^2)`` when the floor can pull away.
+* Kicks: at a tap start a resting ball meets the floor's jump to ``a omega`` and leaves with
+  ``(1 + e) a omega``; at a tap end a ball riding the floor down at ``-a omega`` meets the stopped
+  floor and leaves with ``e a omega``.
+
+Energy balance (``stats["energy_residual"]``): per unit mass, ``E = V^2/2 + g_b Y`` at the end
+minus at the start, minus the floor's work (impulses ``J U`` at impacts, the work carrying a
+sticking ball), plus the dissipation (``(1 - e^2)(V - U)^2/2`` per impact, the relative kinetic
+energy ``w^2/2`` of a summed chatter), over the total absolute floor work.  The ball is placed on
+the floor at every located landing, so the residual measures the landing error and the summed
+chatter's approximation.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numba import njit
+
+from .errors import SimulationError
+from .params import ColumnParams
+from .result import IMPACT_DTYPE, TAP_DTYPE, Result
+
+GRAVITIES = ("g/N", "g")
+RECORDABLE = ("ybar", "positions")
+
+#: A landing is located when the gap is below this fraction of ``r``.
+H_TOL_OVER_R = 1e-12
+#: Pulse chatter is summed when it lasts less than this phase (``omega`` times its duration).
+CHATTER_PHASE = 1e-3
+#: Relative take-off speeds below this fraction of ``sqrt(g_b r)`` count as sticking at once.
+W_STICK = 1e-12
+#: Conservative-advancement steps allowed for one landing before it is an error.
+MAX_ADVANCE = 100_000
+#: Events allowed in one tap before it is an error (an unsummable chatter, e.g. ``e = 1``).
+MAX_EVENTS_PER_TAP = 5_000_000
+
+FLIGHT, STUCK = 0, 1
+# Kernel parameter vector.
+_A, _OMEGA, _T, _G, _E, _R, _HTOL, _WSTICK, _RDT = range(9)
+# Energy accumulators (per unit mass): floor work, its absolute value, dissipation.
+_WORK, _WABS, _DISS = range(3)
+# Kernel status.
+_OK, _FULL, _STALL, _TOO_MANY = range(4)
+
+
+@dataclass
+class HardBallState:
+    """The ball at a tap start ``t = k T``: what ``state=`` accepts to continue exactly.
+
+    ``Y``, ``V``: centre height and velocity (m, m/s); ``stuck``: resting on the floor.
+    ``floor_work`` and ``dissipated`` (per unit mass) accumulate over the runs that led here.
+    """
+
+    k: int
+    t: float
+    Y: float
+    V: float
+    stuck: bool
+    gravity: str
+    params: dict
+    floor_work: float = 0.0
+    floor_work_abs: float = 0.0
+    dissipated: float = 0.0
+
+    def copy(self) -> "HardBallState":
+        return replace(self, params=dict(self.params))
+
+
+# ----------------------------------------------------------------------------- floor and recording
+@njit(cache=True, nogil=True)
+def _floor(t, k, P):
+    """Floor ``(y0, U, acc)`` at ``t`` inside tap ``k`` (pulse on ``[kT, kT + pi/omega)``)."""
+    a, omega = P[_A], P[_OMEGA]
+    s = omega * (t - k * P[_T])
+    if 0.0 <= s < math.pi:
+        return a * math.sin(s), a * omega * math.cos(s), -a * omega * omega * math.sin(s)
+    return 0.0, 0.0, 0.0
+
+
+@njit(cache=True, nogil=True)
+def _floor_left(t, k, P):
+    """The floor's left limit at ``t`` (at the tap end: ``y0 = 0``, ``U = -a omega``)."""
+    a, omega = P[_A], P[_OMEGA]
+    s = omega * (t - k * P[_T])
+    if 0.0 < s <= math.pi:
+        return a * math.sin(s), a * omega * math.cos(s), -a * omega * omega * math.sin(s)
+    return 0.0, 0.0, 0.0
+
+
+@njit(cache=True, nogil=True)
+def _chatter_rel(s, w, e, gc):
+    """Relative height and velocity ``s`` after a take-off ``w`` of a chatter under ``gc``."""
+    x = 1.0 - s * gc * (1.0 - e) / (2.0 * w)
+    if x <= 0.0:
+        return 0.0, 0.0
+    kk = math.floor(math.log(x) / math.log(e))
+    if kk < 0.0:
+        kk = 0.0
+    wk = w * e**kk
+    tau = s - 2.0 * w * (1.0 - e**kk) / (gc * (1.0 - e))
+    if tau < 0.0:
+        tau = 0.0
+    return max(0.0, wk * tau - 0.5 * gc * tau * tau), wk - gc * tau
+
+
+@njit(cache=True, nogil=True)
+def _record(kind, ta, tb, Ya, Va, w, gc, k, P, rec_t, rec_Y, j, nrec, j_end):
+    """Write the grid points ``t_j = j rdt`` in ``[ta, tb)`` of one segment (analytically)."""
+    rdt = P[_RDT]
+    while j < j_end and j * rdt < tb:
+        t = j * rdt
+        if t >= ta:
+            if kind == FLIGHT:
+                s = t - ta
+                Y = Ya + Va * s - 0.5 * P[_G] * s * s
+            else:
+                y0 = _floor(t, k, P)[0]
+                Y = P[_R] + y0
+                if kind == 2:
+                    Y += _chatter_rel(t - ta, w, P[_E], gc)[0]
+            rec_t[nrec] = t
+            rec_Y[nrec] = Y
+            nrec += 1
+        j += 1
+    return j, nrec
+
+
+# ----------------------------------------------------------------------------- landings
+@njit(cache=True, nogil=True)
+def _first_root(h, dh, g):
+    """Positive root of ``h + dh s - g s^2/2`` (``h >= 0``), free of cancellation."""
+    q = math.sqrt(dh * dh + 2.0 * g * h)
+    if dh >= 0.0:
+        return (dh + q) / g
+    return 2.0 * h / (q - dh)
+
+
+@njit(cache=True, nogil=True)
+def _landing_rest(Y, V, t, t_end, P):
+    """First landing after ``t`` on the still floor (``y0 = 0``) before ``t_end``, or -1."""
+    g, h = P[_G], Y - P[_R]
+    s = _first_root(max(h, 0.0), V, g)
+    if t + s < t_end:
+        return t + s
+    return -1.0
+
+
+@njit(cache=True, nogil=True)
+def _landing_pulse(Y, V, t, t_from, t_end, k, P):
+    """First landing in ``[t_from, t_end)`` of the flight ``(t, Y, V)`` on the pulse, or -1.
+
+    Returns ``(t_land, iterations)``; ``iterations < 0`` when ``MAX_ADVANCE`` was exceeded.
+    """
+    g, r, htol = P[_G], P[_R], P[_HTOL]
+    tc = t_from
+    for it in range(MAX_ADVANCE):
+        s = tc - t
+        y0, U, _ = _floor(tc, k, P)
+        h = Y + V * s - 0.5 * g * s * s - r - y0
+        dh = V - g * s - U
+        # The gap cannot be resolved below the round-off of the terms that make it.
+        tol = htol + 4e-16 * (abs(Y) + abs(V * s) + 0.5 * g * s * s)
+        if h <= tol and (it > 0 or dh < 0.0):
+            return tc, it
+        tc += _first_root(max(h, 0.0), dh, g)
+        if tc >= t_end:
+            return -1.0, it
+    return -1.0, -1
+
+
+# ----------------------------------------------------------------------------- one tap
+@njit(cache=True, nogil=True)
+def _impact(t, V, U, e, acc):
+    """Impact law ``V' = U - e (V - U)``; books the floor's work and the dissipation."""
+    x = V - U
+    Vn = U - e * x
+    work = (Vn - V) * U
+    acc[_WORK] += work
+    acc[_WABS] += abs(work)
+    acc[_DISS] += 0.5 * (1.0 - e * e) * x * x
+    return Vn
+
+
+@njit(cache=True, nogil=True)
+def _carry(t0, t1, k, P, acc):
+    """Floor work carrying a sticking ball from ``t0`` to ``t1``: the change of its energy."""
+    y0a, Ua, _ = _floor(t0, k, P)
+    y0b, Ub, _ = _floor_left(t1, k, P)
+    work = 0.5 * (Ub * Ub - Ua * Ua) + P[_G] * (y0b - y0a)
+    acc[_WORK] += work
+    acc[_WABS] += abs(work)
+
+
+@njit(cache=True, nogil=True)
+def _push(imp, nimp, t, phase, v):
+    if nimp >= imp.shape[0]:
+        return nimp + 1
+    imp[nimp, 0] = t
+    imp[nimp, 1] = phase
+    imp[nimp, 2] = v
+    return nimp + 1
+
+
+@njit(cache=True, nogil=True)
+def _one_tap(k, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end):
+    """Advance ``st = [Y, V, mode]`` from ``t = kT`` to ``(k + 1) T``.
+
+    Returns ``(status, nimp, j, nrec, events)``.
+    """
+    a, omega, T, g, e, r = P[_A], P[_OMEGA], P[_T], P[_G], P[_E], P[_R]
+    t = k * T
+    t_pend = t + math.pi / omega
+    t_next = (k + 1) * T
+    Y, V, mode = st[0], st[1], int(st[2])
+    events = 0
+    t_free = t  # no landing is searched before this (after a release from sticking)
+    if mode == STUCK and a > 0.0:
+        V = _impact(t, V, a * omega, e, acc)  # the floor jumps to a omega under the ball
+        nimp = _push(imp, nimp, t, 0.0, V)
+        mode = FLIGHT
+        events += 1
+    while t < t_next:
+        if events > MAX_EVENTS_PER_TAP:
+            return _TOO_MANY, nimp, j, nrec, events
+        if mode == STUCK:
+            t_leave = t_next
+            if t < t_pend and a > 0.0:
+                t_leave = t_pend
+                if a * omega * omega > g:
+                    s_rel = math.asin(g / (a * omega * omega))
+                    s_now = omega * (t - k * T)
+                    if s_now < math.pi - s_rel:
+                        t_leave = max(t, k * T + s_rel / omega)
+            j, nrec = _record(STUCK, t, t_leave, 0.0, 0.0, 0.0, 0.0, k, P, rec_t, rec_Y, j,
+                              nrec, j_end)
+            _carry(t, t_leave, k, P, acc)
+            events += 1
+            if t_leave >= t_next:
+                t = t_next
+                Y, V = r, 0.0
+                break
+            if t_leave == t_pend:
+                # Riding down at -a omega, the ball meets the stopped floor.
+                t = t_pend
+                Y = r
+                V = _impact(t, -a * omega, 0.0, e, acc)
+                nimp = _push(imp, nimp, t, math.pi, V)
+                mode = FLIGHT
+                t_free = t
+                w = V
+                if w <= P[_WSTICK]:
+                    mode = STUCK
+                elif e < 1.0 and t + 2.0 * w / (g * (1.0 - e)) < t_next:
+                    t_stick = t + 2.0 * w / (g * (1.0 - e))
+                    j, nrec = _record(2, t, t_stick, 0.0, 0.0, w, g, k, P, rec_t, rec_Y, j,
+                                      nrec, j_end)
+                    acc[_DISS] += 0.5 * w * w
+                    t, Y, V, mode = t_stick, r, 0.0, STUCK
+                continue
+            # Released: the gap is convex until the floor's deceleration falls below g again.
+            y0, U, _ = _floor(t_leave, k, P)
+            t, Y, V, mode = t_leave, r + y0, U, FLIGHT
+            t_free = k * T + (math.pi - math.asin(g / (a * omega * omega))) / omega
+            continue
+        # Flight from (t, Y, V): find the first landing.
+        t_land = -1.0
+        if t < t_pend:
+            t_land, it = _landing_pulse(Y, V, t, max(t, t_free), t_pend, k, P)
+            if it < 0:
+                st[0], st[1] = t, V
+                return _STALL, nimp, j, nrec, events
+        if t_land < 0.0:
+            t0 = max(t, t_pend)
+            s0 = t0 - t
+            Y0, V0 = Y + V * s0 - 0.5 * g * s0 * s0, V - g * s0
+            t_land = _landing_rest(Y0, V0, t0, t_next, P)
+        t_stop = t_next if t_land < 0.0 else t_land
+        j, nrec = _record(FLIGHT, t, t_stop, Y, V, 0.0, 0.0, k, P, rec_t, rec_Y, j, nrec, j_end)
+        s = t_stop - t
+        Yl, Vl = Y + V * s - 0.5 * g * s * s, V - g * s
+        if t_land < 0.0:
+            t, Y, V = t_next, Yl, Vl
+            break
+        events += 1
+        y0, U, A = _floor(t_land, k, P)
+        t, Y = t_land, r + y0
+        V = _impact(t, Vl, U, e, acc)
+        w = V - U
+        nimp = _push(imp, nimp, t, omega * (t - k * T), V)
+        t_free = t
+        g_rel = g + A
+        if g_rel <= 0.0:
+            # The floor falls away faster than g_b: the gap is convex until the floor's
+            # deceleration drops below g_b again, so no landing before that.
+            t_free = k * T + (math.pi - math.asin(g / (a * omega * omega))) / omega
+            continue
+        if w <= P[_WSTICK] + 1e-12 * abs(U):
+            mode = STUCK
+            continue
+        if e >= 1.0:
+            continue
+        t_stick = t + 2.0 * w / (g_rel * (1.0 - e))
+        rest = U == 0.0 and A == 0.0
+        if (rest and t_stick < t_next) or \
+                (not rest and t_stick < t_pend and omega * (t_stick - t) < CHATTER_PHASE):
+            j, nrec = _record(2, t, t_stick, 0.0, 0.0, w, g_rel, k, P, rec_t, rec_Y, j, nrec,
+                              j_end)
+            acc[_DISS] += 0.5 * w * w
+            if not rest:
+                # The floor's impulses carry the ball: its work as if sticking, less the
+                # relative momentum w it absorbs at the floor's speed (first order in time).
+                _carry(t, t_stick, k, P, acc)
+                acc[_WORK] -= U * w
+                acc[_WABS] += abs(U * w)
+            y0, U, _ = _floor(t_stick, k, P)
+            t, Y, V, mode = t_stick, r + y0, U, STUCK
+    st[0], st[1], st[2] = Y, V, mode
+    return _OK, nimp, j, nrec, events
+
+
+@njit(cache=True, nogil=True)
+def _run_taps(k0, ntaps, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end, taps_out, nt):
+    """Run whole taps; stops early (status ``_FULL``) before a tap that overflowed ``imp``."""
+    events = 0
+    save = st.copy()
+    acc_save = acc.copy()
+    for i in range(ntaps):
+        save[:] = st
+        acc_save[:] = acc
+        n0, j0, r0 = nimp, j, nrec
+        status, nimp, j, nrec, ev = _one_tap(k0 + i, st, P, acc, imp, nimp, rec_t, rec_Y, j,
+                                             nrec, j_end)
+        if status == _OK and nimp > imp.shape[0]:
+            status = _FULL
+        if status != _OK:
+            if status == _FULL:
+                st[:] = save
+                acc[:] = acc_save
+                return status, i, n0, j0, r0, events, nt
+            return status, i, nimp, j, nrec, events, nt
+        events += ev
+        taps_out[nt, 0] = (k0 + i + 1) * P[_T]
+        taps_out[nt, 1] = st[0]
+        taps_out[nt, 2] = st[1]
+        nt += 1
+    return _OK, ntaps, nimp, j, nrec, events, nt
+
+
+# ----------------------------------------------------------------------------- public API
+def _check(params, taps, gravity, record, record_dt, state):
+    if not isinstance(params, ColumnParams):
+        raise ValueError(f"params must be a ColumnParams, got {type(params).__name__}")
+    if isinstance(taps, bool) or not isinstance(taps, (int, np.integer)) or taps < 0:
+        raise ValueError(f"taps = {taps!r} must be an integer >= 0")
+    if gravity not in GRAVITIES:
+        raise ValueError(f"gravity = {gravity!r} is not one of {GRAVITIES}")
+    record = tuple(record) if record is not None else ()
+    bad = [x for x in record if x not in RECORDABLE]
+    if bad:
+        raise ValueError(f"record = {record!r}: {bad} not in {RECORDABLE}")
+    if record_dt is None:
+        record_dt = min(params.pulse_duration / 20.0, params.T / 200.0)
+    elif isinstance(record_dt, bool) or not isinstance(record_dt, (int, float, np.floating)) \
+            or not math.isfinite(record_dt) or record_dt <= 0:
+        raise ValueError(f"record_dt = {record_dt!r} must be a finite number > 0")
+    if state is not None and not isinstance(state, HardBallState):
+        raise ValueError(f"state must be the final_state of a hard_ball result, "
+                         f"got {type(state).__name__}")
+    if state is not None and state.gravity != gravity:
+        raise ValueError(f"state was run with gravity = {state.gravity!r}, not {gravity!r}")
+    return int(taps), record, float(record_dt)
+
+
+def _param_vector(params, gravity, record_dt):
+    g_b = params.g / params.N if gravity == "g/N" else params.g
+    return np.array([params.a, params.omega, params.T, g_b, params.e_f, params.r,
+                     H_TOL_OVER_R * params.r, W_STICK * math.sqrt(g_b * params.r), record_dt])
+
+
+def simulate_hard_ball(params: ColumnParams, taps: int, *, gravity="g/N", record=("ybar",),
+                       record_dt=None, state=None) -> Result:
+    """Run the exact hard ball for ``taps`` whole taps; a ``Result`` with ``model="hard_ball"``.
+
+    Starts at rest on the floor at ``t = 0`` (or continues ``state``, an earlier
+    ``final_state``).  Conventions as ``tapcore.dem.simulate_dem``: a fresh run's tap samples and
+    records include ``t = 0``; a continued run's hold only what follows its start, so the two
+    concatenate to the long run.  Records are on the global grid ``t = j record_dt``, evaluated
+    analytically from the events.  ``floor_impacts.v`` is the ball centre's take-off velocity
+    (m/s, lab frame); ``stats``: ``steps`` (events), ``wall_s``, ``dt = None``,
+    ``max_overlap = 0``, ``energy_residual`` (module docstring), ``floor_work``, ``dissipated``.
+    """
+    wall0 = time.perf_counter()
+    taps, record, record_dt = _check(params, taps, gravity, record, record_dt, state)
+    fresh = state is None
+    if fresh:
+        state = HardBallState(0, 0.0, params.r, 0.0, True, gravity, params.values())
+    state = state.copy()
+    P = _param_vector(params, gravity, record_dt)
+    scale = params.N if gravity == "g/N" else 1.0
+    g_b = P[_G]
+    t0, t1 = state.k * params.T, (state.k + taps) * params.T
+    j = math.ceil(t0 / record_dt)
+    j_end = math.ceil(t1 / record_dt) if record else j
+    nsamp = max(0, j_end - j) + 1
+    rec_t, rec_Y = np.empty(nsamp), np.empty(nsamp)
+    nrec = 0
+    st = np.array([state.Y, state.V, float(STUCK if state.stuck else FLIGHT)])
+    acc = np.array([state.floor_work, state.floor_work_abs, state.dissipated])
+    acc0 = acc.copy()
+    E0 = 0.5 * state.V**2 + g_b * state.Y
+    taps_out = np.zeros((taps + 1, 3))
+    nt = 0
+    if fresh:
+        taps_out[0] = (t0, state.Y, state.V)
+        nt = 1
+    imp = np.empty((max(64, 8 * taps), 3))
+    nimp, done, events = 0, 0, 0
+    while done < taps:
+        status, n_done, nimp, j, nrec, ev, nt = _run_taps(
+            state.k + done, taps - done, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end,
+            taps_out, nt)
+        done += n_done
+        events += ev
+        if status == _FULL:
+            imp = np.concatenate([imp[:nimp], np.empty((2 * imp.shape[0], 3))])
+        elif status == _STALL:
+            raise SimulationError(f"hard_ball: a landing was not located in {MAX_ADVANCE} "
+                                  f"steps near t = {st[0]:.9g} s (tap {state.k + done})")
+        elif status == _TOO_MANY:
+            raise SimulationError(f"hard_ball: more than {MAX_EVENTS_PER_TAP} impacts in tap "
+                                  f"{state.k + done}: a chatter that cannot be summed (e = 1?)")
+    if not np.isfinite(st).all():
+        raise SimulationError(f"hard_ball: NaN or inf in the state by tap {state.k + done}")
+    state.k += taps
+    state.t = state.k * params.T
+    state.Y, state.V, state.stuck = float(st[0]), float(st[1]), bool(st[2] == STUCK)
+    state.floor_work, state.floor_work_abs, state.dissipated = (float(x) for x in acc)
+    state.params = params.values()
+    return _result(params, gravity, state, taps_out[:nt], imp[:nimp], record, rec_t[:nrec],
+                   rec_Y[:nrec], scale, E0, acc - acc0, events, time.perf_counter() - wall0)
+
+
+def _result(params, gravity, state, taps_out, imp, record, rec_t, rec_Y, scale, E0, dacc,
+            events, wall):
+    g_b = params.g / params.N if gravity == "g/N" else params.g
+    samples = np.zeros(len(taps_out), dtype=TAP_DTYPE)
+    samples["t"] = taps_out[:, 0]
+    samples["k"] = np.rint(taps_out[:, 0] / params.T).astype(np.int64)
+    samples["ybar"] = scale * taps_out[:, 1]
+    samples["w"] = scale * taps_out[:, 2]
+    fi = np.zeros(len(imp), dtype=IMPACT_DTYPE)
+    fi["t"], fi["phase"], fi["v"] = imp[:, 0], imp[:, 1], imp[:, 2]
+    E1 = 0.5 * state.V**2 + g_b * state.Y
+    residual = E1 - E0 - dacc[_WORK] + dacc[_DISS]
+    denom = dacc[_WABS] if dacc[_WABS] > 0 else g_b * params.d
+    stats = {"steps": int(events), "wall_s": wall, "dt": None, "max_overlap": 0.0,
+             "energy_residual": float(abs(residual) / denom),
+             "floor_work": float(dacc[_WORK]), "dissipated": float(dacc[_DISS]),
+             "gravity": gravity, "g_b": g_b}
+    return Result(model="hard_ball", params=params.values(), tap_samples=samples,
+                  floor_impacts=fi, final_state=state, stats=stats,
+                  t=rec_t if record else None,
+                  ybar=scale * rec_Y if "ybar" in record else None,
+                  positions=rec_Y[:, None] if "positions" in record else None,
+                  extra={"gravity": gravity})
+
+
+__all__ = ["simulate_hard_ball", "HardBallState", "GRAVITIES"]
