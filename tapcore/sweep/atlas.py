@@ -20,11 +20,17 @@ def open_atlas(store) -> xr.Dataset:
     """The store as a Dataset with one dimension per parameter axis (and ``tap``).
 
     Points not yet computed read as NaN / ``regime = 0`` ("not computed") and have
-    ``completed = False``.
+    ``completed = False``.  The arrays are numpy, not dask: reading never goes through a Dask
+    scheduler (with a ``distributed.Client`` open, dask would send the reads to its workers,
+    which need not see this store).
     """
-    ds = xr.open_zarr(store, consolidated=True)
+    ds = xr.open_zarr(store, consolidated=True, chunks=None)
     axes = json.loads(ds.attrs["axes"])
-    return ds.set_index(point=axes).unstack("point").transpose(*axes, "tap")
+    if len(axes) == 1:  # one axis: a plain index, nothing to unstack
+        grid = ds.swap_dims(point=axes[0]).drop_vars("point", errors="ignore")
+    else:
+        grid = ds.set_index(point=axes).unstack("point")
+    return grid.transpose(*axes, "tap")
 
 
 def regime_slice(ds: xr.Dataset, x: str, y: str, **fixed) -> dict:

@@ -106,8 +106,10 @@ def _simulated_point(spec, i, out):
     n = spec.transient + spec.taps
     result = simulate(spec, p, n)
     samples = result.tap_samples[-spec.taps:]
-    if samples.shape[0] < spec.taps:
-        raise RuntimeError(f"{spec.model} returned {samples.shape[0]} tap samples for {n} taps")
+    expected = spec.transient + 1 + np.arange(spec.taps)  # the store's tap coordinate
+    if samples.shape[0] != spec.taps or np.any(samples["k"] != expected):
+        raise RuntimeError(f"{spec.model} returned tap samples k = {samples['k']} for {n} taps; "
+                           f"expected the last {spec.taps}")
     out["ybar"], out["w"] = samples["ybar"] / p.d, samples["w"].copy()
     for k in STAT_KEYS[spec.model]:
         out[f"stat_{k}"] = float(result.stats.get(k, np.nan))

@@ -92,7 +92,7 @@ def open_or_create(path, spec: GridSpec | None) -> GridSpec:
             raise ValueError(f"store {path} does not exist; give a grid to start a sweep")
         create_store(path, spec)
         return spec
-    attrs = xr.open_zarr(path, consolidated=True).attrs
+    attrs = xr.open_zarr(path, consolidated=True, chunks=None).attrs
     if "grid" not in attrs:
         raise ValueError(f"{path} exists but is not a tapcore sweep store")
     stored = GridSpec.from_json(attrs["grid"])
@@ -107,7 +107,7 @@ def open_or_create(path, spec: GridSpec | None) -> GridSpec:
 
 
 def completed_mask(path) -> np.ndarray:
-    return xr.open_zarr(path, consolidated=True)["completed"].values
+    return xr.open_zarr(path, consolidated=True, chunks=None)["completed"].values
 
 
 def pending_batches(path, spec: GridSpec) -> list[int]:

@@ -1,0 +1,262 @@
+"""tapcore.sweep: a Dask sweep equals the points run directly, resumes without recomputing, and
+refuses bad grids before any work is scheduled.
+
+The cluster is a 2-worker LocalCluster of threads (processes=False): it starts in well under a
+second and shares this process's compiled numba kernels, and the scheduling, batching and store
+paths under test are the same as with worker processes.  Grids use the impact map (fast) and a
+tiny DEM (the stepped path, its stats and ``ybar/d``).
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+distributed = pytest.importorskip("distributed")
+
+from tapcore import ColumnParams  # noqa: E402
+from tapcore.impact_map import impact_map_lyapunov, impact_map_orbit  # noqa: E402
+from tapcore.sweep import GridSpec, open_atlas, point_setup, regime_slice, run_sweep  # noqa: E402
+from tapcore.sweep import cli as sweep_cli  # noqa: E402
+from tapcore.sweep.points import FAILED, REGIME_CODES  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+MAP_GRID = dict(model="map", axes={"a_over_d": [0.1, 0.5, 1.0], "f": [5.0, 10.0, 15.0]},
+                taps=64, transient=200, batch_size=2)
+
+
+@pytest.fixture(scope="module")
+def client():
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as cl:
+            yield cl
+
+
+def _data(ds):
+    """Every stored variable except the wall times (which differ run to run)."""
+    return ds.drop_vars(["wall_s"]).load()
+
+
+# -- a cluster run equals the points run directly ---------------------------------------------
+def test_map_sweep_on_two_workers_equals_direct_runs(client, tmp_path):
+    spec = GridSpec(**MAP_GRID)
+    report = run_sweep(spec, tmp_path / "a.zarr", client=client, progress=False)
+    assert sorted(report.computed) == list(range(5)) and report.skipped == 0
+    ds = open_atlas(tmp_path / "a.zarr")
+    assert ds.completed.all()
+    for a in MAP_GRID["axes"]["a_over_d"]:
+        for f in MAP_GRID["axes"]["f"]:
+            p = ColumnParams(a_over_d=a, f=f)
+            theta, v = impact_map_orbit(p.gamma, p.e_f, p.omega_T, 264)
+            cell = ds.sel(a_over_d=a, f=f)
+            np.testing.assert_array_equal(cell.theta.values, theta[-64:])
+            np.testing.assert_array_equal(cell.v.values, v[-64:])
+            l1, _ = impact_map_lyapunov(p.gamma, p.e_f, p.omega_T, 64, transient=200)
+            assert cell.lyapunov.item() == l1
+    assert set(np.unique(ds.regime.values)) <= set(REGIME_CODES) - {0, FAILED}
+
+
+def test_both_workers_share_the_batches(client, tmp_path):
+    spec = GridSpec(**{**MAP_GRID, "batch_size": 1})
+    with distributed.get_task_stream(client) as ts:
+        run_sweep(spec, tmp_path / "b.zarr", client=client, progress=False)
+    workers = {t["worker"] for t in ts.data if t["key"].startswith("tapcore-batch-")}
+    assert len(workers) == 2
+
+
+def test_dem_sweep_equals_direct_runs(client, tmp_path):
+    from tapcore.dem import simulate_dem
+    spec = GridSpec("dem", {"N": [2, 3], "a_over_d": [0.5, 1.0]}, taps=4, transient=1,
+                    lyapunov=False, batch_size=3)
+    run_sweep(spec, tmp_path / "d.zarr", client=client, progress=False)
+    ds = open_atlas(tmp_path / "d.zarr")
+    for N in (2, 3):
+        for a in (0.5, 1.0):
+            p = ColumnParams(N=N, a_over_d=a)
+            r = simulate_dem(p, 5, record=())
+            cell = ds.sel(N=N, a_over_d=a)
+            np.testing.assert_array_equal(cell.ybar.values, r.tap_samples["ybar"][-4:] / p.d)
+            np.testing.assert_array_equal(cell.w.values, r.tap_samples["w"][-4:])
+            assert cell.stat_steps.item() == r.stats["steps"]
+            assert cell.stat_max_overlap.item() == r.stats["max_overlap"]
+    np.testing.assert_array_equal(ds.tap.values, [2, 3, 4, 5])
+    assert np.isnan(ds.lyapunov.values).all()  # not asked for: NaN, never a made-up number
+
+
+def test_failed_point_is_recorded_not_hidden(client, tmp_path):
+    # Without the penalty, a tap of 20 d at 100 Hz on soft springs drives sphere 1 through the
+    # floor: simulate_dem raises SimulationError there, and the sweep must say so per point.
+    spec = GridSpec("dem", {"a_over_d": [0.5, 20.0]}, taps=4, lyapunov=False,
+                    base={"N": 2, "K1": 1e3, "f": 100.0, "penalty": False})
+    run_sweep(spec, tmp_path / "f.zarr", client=client, progress=False)
+    ds = open_atlas(tmp_path / "f.zarr")
+    bad, good = ds.sel(a_over_d=20.0), ds.sel(a_over_d=0.5)
+    assert bad.regime.item() == FAILED and "passed through" in bad.error.item()
+    assert np.isnan(bad.ybar.values).all() and bad.completed.item()
+    assert good.regime.item() > 0 and good.error.item() == ""
+    assert np.isfinite(good.ybar.values).all()
+
+
+# -- interrupted sweeps resume without recomputing ------------------------------------------
+def test_interrupted_sweep_resumes_computing_only_the_rest(client, tmp_path):
+    spec = GridSpec(**MAP_GRID)
+    run_sweep(spec, tmp_path / "ref.zarr", client=client, progress=False)
+
+    def stop_after_two(b, report):
+        if len(report.computed) == 2:
+            raise KeyboardInterrupt
+
+    store = tmp_path / "cut.zarr"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, store, client=client, progress=False, on_batch=stop_after_two)
+    first = xr.open_zarr(store, chunks=None).load()
+    done = first.completed.values
+    assert done.sum() == 4  # two whole batches of 2 points, nothing half-written
+    resumed = run_sweep(None, store, client=client, progress=False)  # the store's own grid
+    assert resumed.skipped == 2 and len(resumed.computed) == 3
+    again = xr.open_zarr(store, chunks=None).load()
+    # The points stored before the interrupt were not recomputed: their wall times are intact.
+    np.testing.assert_array_equal(again.wall_s.values[done], first.wall_s.values[done])
+    xr.testing.assert_identical(_data(again), _data(xr.open_zarr(tmp_path / "ref.zarr", chunks=None)))
+    assert run_sweep(spec, store, client=client, progress=False).computed == []
+
+
+def test_killed_sweep_process_resumes(client, tmp_path):
+    """SIGKILL `tapcore sweep` mid-sweep (no cleanup at all), resume: nothing lost or redone."""
+    store = tmp_path / "k.zarr"
+    args = [sys.executable, "-m", "tapcore.cli", "sweep", str(store), "--model", "map",
+            "--axis", "gamma=0.5:6:12", "--taps", "32", "--transient", "500000",
+            "--batch-size", "1", "--workers", "1", "--no-progress"]
+    env = {**os.environ, "PYTHONPATH": ROOT}
+    proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and proc.poll() is None and _n_done(store) == 0:
+            time.sleep(0.02)
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    before = xr.open_zarr(store, chunks=None, consolidated=True).load()
+    done = before.completed.values
+    assert 0 < done.sum() < 12, "the kill did not land mid-sweep"
+    report = run_sweep(None, store, client=client, progress=False)
+    assert sorted(report.computed) == list(np.flatnonzero(~done))  # batch i = point i here
+    ds = xr.open_zarr(store, chunks=None).load()
+    assert ds.completed.all()
+    np.testing.assert_array_equal(ds.wall_s.values[done], before.wall_s.values[done])
+    omega_T = ColumnParams().omega_T
+    for i, g in enumerate(np.linspace(0.5, 6, 12)):
+        assert ds.gamma.values[i] == g
+        np.testing.assert_array_equal(ds.v.values[i],
+                                      impact_map_orbit(g, 0.95, omega_T, 500032)[1][-32:])
+
+
+def _n_done(store):
+    try:
+        return int(xr.open_zarr(store, chunks=None, consolidated=True).completed.values.sum())
+    except Exception:  # store not fully created yet
+        return 0
+
+
+# -- bad grids are refused before any work -------------------------------------------------
+BAD_GRIDS = [
+    (["--model", "dem", "--axis", "alpha=1,2"], "axis 'alpha' is not a parameter"),
+    (["--model", "dem", "--axis", "f="], "axis f is empty"),
+    (["--model", "dem", "--axis", "f=1:5:0"], "axis f is empty"),
+    (["--model", "dem", "--axis", "e_p=0.5,1.5"], "e_p = 1.5 is outside the allowed range (0, 1]"),
+    (["--model", "dem", "--axis", "N=1,2.5"], "N = 2.5 is not an integer"),
+    (["--model", "dem", "--axis", "tau_r=-0.1"], "tau_r = -0.1 is outside"),
+    (["--model", "dem", "--axis", "f=5,5"], "repeats a value"),
+    (["--model", "dem", "--axis", "gamma=1,2"], "axis 'gamma' is not a parameter"),
+    (["--model", "dem", "--axis", "e=0.5", "--set", "e_f=0.9"], "given both"),
+    (["--model", "dem", "--axis", "f=5", "--set", "K1=-1"], "K1 = -1"),
+    (["--model", "dem", "--axis", "f=5", "--preset", "fast"], "preset = 'fast'"),
+    (["--model", "dem", "--axis", "f=5", "--taps", "0"], "taps = 0"),
+    (["--model", "hard_ball", "--axis", "f=5", "--option", "gravity=2g"], "gravity = '2g'"),
+    (["--model", "ball", "--axis", "f=5"], None),  # argparse refuses the model name
+    (["--axis", "f=5"], "needs --model"),
+]
+
+
+@pytest.mark.parametrize("argv,message", BAD_GRIDS)
+def test_bad_grids_are_refused_before_any_work(argv, message, tmp_path, monkeypatch, capsys):
+    def no_cluster(*a, **k):
+        raise AssertionError("a cluster was started for a bad grid")
+    monkeypatch.setattr(distributed, "LocalCluster", no_cluster)
+    monkeypatch.setattr(distributed, "Client", no_cluster)
+    store = tmp_path / "bad.zarr"
+    try:
+        code = sweep_cli.main([str(store), *argv])
+    except SystemExit as exit_:  # argparse's own refusal
+        code = exit_.code
+    assert code == 2
+    if message is not None:
+        assert message in capsys.readouterr().err
+    assert not store.exists()
+
+
+def test_resuming_with_a_different_grid_is_refused(client, tmp_path):
+    store = tmp_path / "s.zarr"
+    spec = GridSpec("map", {"gamma": [1.0, 2.0]}, taps=4)
+    run_sweep(spec, store, client=client, progress=False)
+    other = GridSpec("map", {"gamma": [1.0, 3.0]}, taps=4)
+    with pytest.raises(ValueError, match=r"different grid \(differs in \['axes'\]\)"):
+        run_sweep(other, store, client=client, progress=False)
+
+
+# -- grid files, layout, loader ------------------------------------------------------------
+def test_toml_file_and_command_line_give_the_same_grid(tmp_path):
+    path = tmp_path / "grid.toml"
+    path.write_text('model = "dem"\ntaps = 50\ntransient = 10\npreset = "paper"\n'
+                    '[base]\nN = 20\n[axes]\na_over_d = [0.25, 0.5]\n'
+                    'f = {start = 5, stop = 30, num = 6}\n')
+    from_file = GridSpec.from_toml(path)
+    args = sweep_cli.parser().parse_args(
+        ["x.zarr", "--model", "dem", "--taps", "50", "--transient", "10", "--preset", "paper",
+         "--set", "N=20", "--axis", "a_over_d=0.25,0.5", "--axis", "f=5:30:6"])
+    assert sweep_cli.spec_from_args(args) == from_file
+    assert from_file.axes["f"] == [5.0, 10.0, 15.0, 20.0, 25.0, 30.0]
+    assert from_file.shape == (2, 6) and from_file.n_batches == 2
+
+
+def test_store_layout_units_provenance_and_chunks(client, tmp_path):
+    spec = GridSpec("map", {"e": [0.8, 0.9, 0.95], "tau_r": [0.2, 0.4]}, taps=16,
+                    batch_size=4, base={"f": 10.0})
+    run_sweep(spec, tmp_path / "l.zarr", client=client, progress=False)
+    raw = xr.open_zarr(tmp_path / "l.zarr", chunks=None)
+    assert raw.v.encoding["chunks"] == (4, 16) and raw.completed.encoding["chunks"] == (4,)
+    assert raw.tau_r.attrs["units"] == "s" and raw.e.attrs["units"] == "1"
+    assert raw.attrs["tapcore_version"] == __import__("tapcore").__version__
+    assert json.loads(raw.attrs["params"])["f"] == 10.0 and raw.attrs["preset"] == "default"
+    assert GridSpec.from_json(raw.attrs["grid"]) == spec
+    from tapcore.analysis import KINDS  # stored codes are 1 + the analysis' own kind index
+    assert [REGIME_CODES[1 + i] for i in range(len(KINDS))] == list(KINDS)
+    ds = open_atlas(tmp_path / "l.zarr")
+    assert ds.v.dims == ("e", "tau_r", "tap")
+    # The flat point order is C order over the axes: check one cell against a direct run.
+    p = ColumnParams(e_p=0.9, e_f=0.9, tau_r=0.2, f=10.0)
+    np.testing.assert_array_equal(ds.v.sel(e=0.9, tau_r=0.2).values,
+                                  impact_map_orbit(p.gamma, 0.9, p.omega_T, 16)[1])
+
+
+def test_regime_slice_and_point_setup(client, tmp_path):
+    spec = GridSpec("map", {"a_over_d": [0.5, 1.0], "f": [10.0, 15.0], "tau_r": [0.2, 0.4]},
+                    taps=32, transient=100)
+    run_sweep(spec, tmp_path / "r.zarr", client=client, progress=False)
+    ds = open_atlas(tmp_path / "r.zarr")
+    sl = regime_slice(ds, "a_over_d", "f", tau_r=0.4)
+    assert sl["regime"].shape == (2, 2) and sl["fixed"] == {"tau_r": 0.4}
+    assert sl["regime"][1, 0] == ds.regime.sel(a_over_d=0.5, f=15.0, tau_r=0.4).item()
+    setup = point_setup(ds, a_over_d=1.0, f=15.0, tau_r=0.2)
+    assert setup["model"] == "map" and setup["params"].a_over_d == 1.0
+    assert setup["params"].tau_r == 0.2 and setup["taps"] == 32
+    with pytest.raises(ValueError, match="not an axis"):
+        regime_slice(ds, "a_over_d", "N")
