@@ -12,7 +12,10 @@ from .orbits import OrbitDiagram, iter_orbit_diagram, orbit_diagram
 from .periods import KINDS, Classification, classify
 from .phase import PhaseMap, phase_map
 from .poincare import PoincareSection, poincare
+from .regimes import RegimeMap, iter_regime_map, regime_map
+from .seeds import period1_seed, period1_state
 
 __all__ = ["MODELS", "PARAMS", "KINDS", "Classification", "classify", "OrbitDiagram",
            "orbit_diagram", "iter_orbit_diagram", "LyapunovResult", "lyapunov", "PhaseMap",
-           "phase_map", "PoincareSection", "poincare"]
+           "phase_map", "PoincareSection", "poincare", "RegimeMap", "regime_map",
+           "iter_regime_map", "period1_state", "period1_seed"]

@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -173,16 +174,16 @@ def state_with_coords(model: str, params: ColumnParams, state, coords) -> object
         from ..dem import make_state
         from ..reduced import reduced_model
         return make_state(reduced_model(params), y, v, state.k, state.a_max)
-    from ..hard_ball import hard_ball_state_with
-    return hard_ball_state_with(state, params, y, v)
+    # Hard ball: a ball put above the floor's rest height (y0 = 0 at a tap start) is in flight.
+    Y = max(float(y[0]), params.r)
+    return replace(state, Y=Y, V=float(v[0]), stuck=False, params=dict(state.params))
 
 
 def _coord_scale(model, params):
-    return float(params.N) if model == "reduced" else 1.0
+    return float(params.N) if model in ("reduced", "hard_ball") else 1.0
 
 
 def _state_yv(model, state):
     if model in ("dem", "reduced"):
         return state.y, state.v
-    from ..hard_ball import hard_ball_state_yv
-    return hard_ball_state_yv(state)
+    return state.Y, state.V

@@ -28,8 +28,16 @@ from . import _models
 N_MAP, TRANSIENT_MAP = 20000, 1000
 N_SIM, TRANSIENT_SIM = 100, 20
 
-#: Benettin's separation, in the scaled coordinates (a fraction of ``d`` / ``sqrt(g d)``).
-DELTA0 = 1e-7
+#: Benettin's separation in the scaled coordinates (a fraction of ``d`` / ``sqrt(g d)``), per
+#: model.  The exact hard ball takes an infinitesimal one.  The soft models (reduced, DEM) need
+#: one above their integrator's ripple: at the default step an impact's restitution error,
+#: ~(h/t_c)^2 ~ 1e-3, depends on where the contact starts within a step, so the tap map has a
+#: steep numerical ripple of period ~h V (~1e-3 d).  Measured on the reduced model's period-1
+#: orbit (N=1, f=10 Hz, a/d=0.16): dY'/dY ~ 700 per tap and a Benettin estimate of +5.4 per
+#: tap for every delta0 <= 1e-5, against a physical -0.026.  A finite delta0 = 0.03 averages
+#: over the ripple (a finite-size exponent); see the tests for its sign agreement with
+#: ``classify``.
+DELTA0 = {"hard_ball": 1e-7, "reduced": 0.03, "dem": 0.03}
 
 
 @dataclass(frozen=True)
@@ -61,13 +69,13 @@ class LyapunovResult:
 
 
 def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, gamma_kind="gamma",
-             theta0=0.0, v0=None, state=None, delta0=DELTA0, seed=0) -> LyapunovResult:
+             theta0=0.0, v0=None, state=None, delta0=None, seed=0) -> LyapunovResult:
     """Lyapunov exponent(s) of ``model`` at ``params`` (see the module docstring).
 
     The map: ``n`` iterates after ``transient`` from ``(theta0, v0)`` (``v0=None``: the physical
     start ``(0, gamma)``); ``gamma`` overrides ``params.gamma``/``gamma_N`` (``gamma_kind``).
     Simulated models: ``n`` taps after ``transient`` taps from ``state`` (``None``: at rest),
-    initial separation ``delta0`` in a random direction (``seed``).
+    separation ``delta0`` (default ``DELTA0[model]``) in a random direction (``seed``).
     """
     _models.check_model(model)
     params = ColumnParams() if params is None else params
@@ -99,12 +107,15 @@ def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0
                           "iterate", False, "")
 
 
-def benettin(model, params, n=N_SIM, transient=TRANSIENT_SIM, state=None, delta0=DELTA0,
+def benettin(model, params, n=N_SIM, transient=TRANSIENT_SIM, state=None, delta0=None,
              seed=0) -> LyapunovResult:
     """Largest exponent of the tap-to-tap map of a simulated model, per tap (Benettin)."""
+    if model not in DELTA0:
+        raise ValueError(f"model = {model!r}: Benettin is for {tuple(DELTA0)}")
+    delta0 = DELTA0[model] if delta0 is None else delta0
     n, transient = _count("n", n, 1), _count("transient", transient, 0)
-    if not (0 < delta0 < 1e-2):
-        raise ValueError(f"delta0 = {delta0!r} is outside the allowed range (0, 0.01)")
+    if not (0 < delta0 <= 1.0):
+        raise ValueError(f"delta0 = {delta0!r} is outside the allowed range (0, 1]")
     ref = _models.simulate(model, params, max(transient, 1), state=state).final_state
     x_ref = _models.state_coords(model, params, ref)
     u = np.random.default_rng(seed).standard_normal(x_ref.size)

@@ -19,7 +19,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+from functools import lru_cache
+
 import numpy as np
+from numba import njit
 
 KINDS = ("rest", "periodic", "quasi-periodic", "chaotic")
 
@@ -95,23 +99,43 @@ def zero_one_test(x, *, n_c=64, seed=0) -> float:
     ``n`` for ``n <= len(x)/10``.  ``K ~ 0``: regular motion, ``K ~ 1``: chaos.
     """
     x = np.asarray(x, dtype=float)
+    return float(np.median(_zero_one_K(x, _frequencies(n_c, seed), max(x.size // 10, 2))))
+
+
+@lru_cache(maxsize=8)
+def _frequencies(n_c, seed):
+    return np.random.default_rng(seed).uniform(np.pi / 5, 4 * np.pi / 5, n_c)
+
+
+@njit(cache=True, nogil=True)
+def _zero_one_K(x, c, n_cut):
+    """``K_c`` for every frequency ``c`` (translation variables, ``D_c``, correlation with n)."""
     n = x.size
-    n_cut = max(n // 10, 2)
-    c = np.random.default_rng(seed).uniform(np.pi / 5, 4 * np.pi / 5, n_c)[:, None]
-    j = np.arange(1, n + 1)[None, :]
-    p = np.cumsum(x * np.cos(j * c), axis=1)
-    q = np.cumsum(x * np.sin(j * c), axis=1)
-    lags = np.arange(1, n_cut + 1)
-    M = np.stack([np.mean((p[:, k:] - p[:, :-k]) ** 2 + (q[:, k:] - q[:, :-k]) ** 2, axis=1)
-                  for k in lags], axis=1)
     mean2 = np.mean(x) ** 2
-    D = M - mean2 * (1 - np.cos(lags[None, :] * c)) / (1 - np.cos(c))
-    K = [_corr(lags, row) for row in D]
-    return float(np.median(K))
+    lags = np.arange(1, n_cut + 1).astype(np.float64)
+    dl = lags - lags.mean()
+    K = np.zeros(c.size)
+    p = np.empty(n)
+    q = np.empty(n)
+    D = np.empty(n_cut)
+    for i in range(c.size):
+        sp = 0.0
+        sq = 0.0
+        for j in range(n):
+            sp += x[j] * math.cos((j + 1) * c[i])
+            sq += x[j] * math.sin((j + 1) * c[i])
+            p[j] = sp
+            q[j] = sq
+        for k in range(1, n_cut + 1):
+            acc = 0.0
+            for j in range(n - k):
+                dp = p[j + k] - p[j]
+                dq = q[j + k] - q[j]
+                acc += dp * dp + dq * dq
+            D[k - 1] = acc / (n - k) - mean2 * (1 - math.cos(k * c[i])) / (1 - math.cos(c[i]))
+        dD = D - D.mean()
+        norm = math.sqrt(np.sum(dl * dl) * np.sum(dD * dD))
+        K[i] = np.sum(dl * dD) / norm if norm > 0 else 0.0
+    return K
 
 
-def _corr(a, b) -> float:
-    sa, sb = np.std(a), np.std(b)
-    if sb == 0.0:
-        return 0.0
-    return float(np.mean((a - a.mean()) * (b - b.mean())) / (sa * sb))
