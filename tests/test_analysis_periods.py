@@ -1,0 +1,62 @@
+"""classify: known periods on synthetic sequences, the 0-1 test on chaotic and quasi-periodic
+sequences, rest, and the tolerance's meaning (relative to the sample scale)."""
+
+import numpy as np
+import pytest
+
+from tapcore.analysis import KINDS, classify
+from tapcore.analysis.periods import RTOL, zero_one_test
+
+
+def _noisy_cycle(values, n, noise, seed=0):
+    x = np.tile(np.asarray(values, dtype=float), n // len(values) + 1)[:n]
+    return x + np.random.default_rng(seed).uniform(-noise, noise, n)
+
+
+@pytest.mark.parametrize("cycle", [[3.0], [3.0, 5.0], [3.0, 5.0, 4.0], [3.0, 5.0, 4.0, 6.0]])
+def test_known_periods_with_noise_below_tolerance(cycle):
+    tol = RTOL * 6.0  # scale = max |x| ~ 6
+    x = _noisy_cycle(cycle, 400, 0.2 * tol)  # differences <= 0.4 tol
+    c = classify(x)
+    assert (c.kind, c.period) == ("periodic", len(cycle))
+
+
+def test_noise_above_tolerance_is_not_periodic():
+    x = _noisy_cycle([3.0, 5.0], 400, 50 * RTOL * 5.0)
+    assert classify(x).period == 0
+
+
+def test_tolerance_is_relative_to_the_sample_scale():
+    x = _noisy_cycle([1.0, 2.0], 400, 1e-3)
+    assert classify(x).period == 0
+    assert classify(1e3 * x + 1e6).period == 2  # same noise, larger scale: within tolerance
+    assert classify(x, rtol=1e-2).period == 2
+
+
+def test_logistic_map_is_chaotic_and_rotation_is_quasi_periodic():
+    x = np.empty(1000)
+    x[0] = 0.3
+    for i in range(999):
+        x[i + 1] = 3.9 * x[i] * (1 - x[i])
+    c = classify(x)
+    assert c.kind == "chaotic" and c.K > 0.9
+    n = np.arange(1000)
+    q = np.cos(2 * np.pi * n * (np.sqrt(5) - 1) / 2)  # irrational rotation
+    c = classify(q)
+    assert c.kind == "quasi-periodic" and abs(c.K) < 0.2
+    assert zero_one_test(q) < 0.2 < 0.9 < zero_one_test(x)
+
+
+def test_rest_flag_makes_a_periodic_orbit_rest():
+    x = np.tile([0.0, 1.0, 2.0], 50)
+    rest = x == 0.0
+    c = classify(x, rest=rest)
+    assert (c.kind, c.period, c.code) == ("rest", 3, KINDS.index("rest"))
+    assert classify(x).kind == "periodic"
+
+
+def test_bad_samples_raise():
+    with pytest.raises(ValueError, match="NaN"):
+        classify([1.0, np.nan, 1.0])
+    with pytest.raises(ValueError, match="at least 2"):
+        classify([1.0])
