@@ -114,8 +114,8 @@ def _simulated_point(spec, i, out):
     for k in STAT_KEYS[spec.model]:
         out[f"stat_{k}"] = float(result.stats.get(k, np.nan))
     _classify(out, out["ybar"], _rest_flags(spec.model, p, samples))
-    if spec.lyapunov:
-        out["lyapunov"] = _largest_exponent(spec, p)
+    if spec.lyapunov and lyapunov_supported(spec):
+        out["lyapunov"] = _largest_exponent(spec, p, result.final_state)
 
 
 def simulate(spec: GridSpec, params, taps: int, state=None):
@@ -130,6 +130,18 @@ def simulate(spec: GridSpec, params, taps: int, state=None):
         return simulate_reduced(params, taps, dt=dt, record=(), state=state, **opts)
     from ..dem import simulate_dem
     return simulate_dem(params, taps, dt=dt, record=(), state=state)
+
+
+def lyapunov_supported(spec: GridSpec) -> bool:
+    """Whether ``tapcore.analysis``'s Benettin estimate runs the model exactly as the sweep does.
+
+    It runs the models at their defaults (the default step, the hard ball under ``g/N``, the
+    reduced model's default integrator); under another preset or option the exponent would
+    belong to another model, so it is left NaN ("not computed").
+    """
+    if spec.model == "map":
+        return True
+    return spec.preset == "default" and spec.options in ({}, {"gravity": "g/N"})
 
 
 def _rest_flags(model, params, samples):
@@ -149,10 +161,12 @@ def _classify(out, samples, rest):
     out["regime"], out["period"], out["K01"] = np.int8(1 + c.code), np.int16(c.period), c.K
 
 
-def _largest_exponent(spec, params) -> float:
-    """Largest exponent per tap of the tap-to-tap map (Benettin), or NaN if not available."""
+def _largest_exponent(spec, params, state) -> float:
+    """Largest exponent per tap of the tap-to-tap map (Benettin) over ``taps`` taps from
+    ``state``, the end of the sampled run (as ``tapcore.analysis.regime_map`` does); NaN if
+    the analysis is not available."""
     try:
-        from ..analysis import lyapunov
+        from ..analysis.lyapunov import benettin
     except ImportError:
         return np.nan
-    return float(lyapunov(spec.model, params, taps=spec.taps, transient=spec.transient))
+    return float(benettin(spec.model, params, spec.taps, 0, state=state).largest)
