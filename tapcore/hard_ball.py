@@ -95,22 +95,31 @@ class HardBallState:
 
 # ----------------------------------------------------------------------------- floor and recording
 @njit(cache=True, nogil=True)
-def _floor(t, k, P):
-    """Floor ``(y0, U, acc)`` at ``t`` inside tap ``k`` (pulse on ``[kT, kT + pi/omega)``)."""
+def _t_pend(k, P):
+    """The end of tap ``k``'s pulse; every test against it uses this one rounded value."""
+    return k * P[_T] + math.pi / P[_OMEGA]
+
+
+@njit(cache=True, nogil=True)
+def _pulse_state(t, k, P):
     a, omega = P[_A], P[_OMEGA]
-    s = omega * (t - k * P[_T])
-    if 0.0 <= s < math.pi:
-        return a * math.sin(s), a * omega * math.cos(s), -a * omega * omega * math.sin(s)
+    s = min(omega * (t - k * P[_T]), math.pi)
+    return a * math.sin(s), a * omega * math.cos(s), -a * omega * omega * math.sin(s)
+
+
+@njit(cache=True, nogil=True)
+def _floor(t, k, P):
+    """Floor ``(y0, U, acc)`` at ``t`` in tap ``k``, right-continuous (pulse ``[kT, t_pend)``)."""
+    if k * P[_T] <= t < _t_pend(k, P):
+        return _pulse_state(t, k, P)
     return 0.0, 0.0, 0.0
 
 
 @njit(cache=True, nogil=True)
 def _floor_left(t, k, P):
     """The floor's left limit at ``t`` (at the tap end: ``y0 = 0``, ``U = -a omega``)."""
-    a, omega = P[_A], P[_OMEGA]
-    s = omega * (t - k * P[_T])
-    if 0.0 < s <= math.pi:
-        return a * math.sin(s), a * omega * math.cos(s), -a * omega * omega * math.sin(s)
+    if k * P[_T] < t <= _t_pend(k, P):
+        return _pulse_state(t, k, P)
     return 0.0, 0.0, 0.0
 
 
@@ -189,7 +198,10 @@ def _landing_pulse(Y, V, t, t_from, t_end, k, P):
         tol = htol + 4e-16 * (abs(Y) + abs(V * s) + 0.5 * g * s * s)
         if h <= tol and (it > 0 or dh < 0.0):
             return tc, it
-        tc += _first_root(max(h, 0.0), dh, g)
+        t_new = tc + _first_root(max(h, 0.0), dh, g)
+        if t_new == tc and it > 0:
+            return tc, it  # closer than the resolution of t: landed
+        tc = t_new
         if tc >= t_end:
             return -1.0, it
     return -1.0, -1
@@ -236,7 +248,7 @@ def _one_tap(k, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end):
     """
     a, omega, T, g, e, r = P[_A], P[_OMEGA], P[_T], P[_G], P[_E], P[_R]
     t = k * T
-    t_pend = t + math.pi / omega
+    t_pend = _t_pend(k, P)
     t_next = (k + 1) * T
     Y, V, mode = st[0], st[1], int(st[2])
     events = 0
@@ -251,22 +263,21 @@ def _one_tap(k, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end):
             return _TOO_MANY, nimp, j, nrec, events
         if mode == STUCK:
             t_leave = t_next
+            rides_to_end = False
             if t < t_pend and a > 0.0:
                 t_leave = t_pend
+                rides_to_end = True
                 if a * omega * omega > g:
                     s_rel = math.asin(g / (a * omega * omega))
                     s_now = omega * (t - k * T)
                     if s_now < math.pi - s_rel:
                         t_leave = max(t, k * T + s_rel / omega)
+                        rides_to_end = False
             j, nrec = _record(STUCK, t, t_leave, 0.0, 0.0, 0.0, 0.0, k, P, rec_t, rec_Y, j,
                               nrec, j_end)
             _carry(t, t_leave, k, P, acc)
             events += 1
-            if t_leave >= t_next:
-                t = t_next
-                Y, V = r, 0.0
-                break
-            if t_leave == t_pend:
+            if rides_to_end:
                 # Riding down at -a omega, the ball meets the stopped floor.
                 t = t_pend
                 Y = r
@@ -284,6 +295,10 @@ def _one_tap(k, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end):
                     acc[_DISS] += 0.5 * w * w
                     t, Y, V, mode = t_stick, r, 0.0, STUCK
                 continue
+            if t_leave >= t_next:
+                t = t_next
+                Y, V = r, 0.0
+                break
             # Released: the gap is convex until the floor's deceleration falls below g again.
             y0, U, _ = _floor(t_leave, k, P)
             t, Y, V, mode = t_leave, r + y0, U, FLIGHT

@@ -185,3 +185,20 @@ def test_energy_balance_closes(a_over_d, f, e_f):
     res = simulate_hard_ball(p, 20, gravity="g", record=())
     assert res.stats["energy_residual"] < 1e-9
     assert res.stats["dissipated"] > 0 and res.stats["steps"] >= len(res.floor_impacts)
+
+
+def test_random_parameters_never_below_the_floor_and_balance_energy():
+    """Property check over random taps (incl. tau_r = 0, e = 1, a = 0 and long runs whose times
+    outgrow the landing tolerance): no error, never below the floor, the energy balance closes."""
+    rng = np.random.default_rng(0)
+    for i in range(60):
+        p = ColumnParams(f=float(rng.uniform(3, 40)), N=int(rng.integers(1, 40)),
+                         a_over_d=float(rng.choice([0.0, rng.uniform(0, 3)])),
+                         e_f=float(rng.choice([1.0, rng.uniform(0.05, 1)])),
+                         tau_r=float(rng.choice([0.0, rng.uniform(0, 1)])))
+        gravity = ("g", "g/N")[i % 2]
+        res = simulate_hard_ball(p, 300, gravity=gravity, record=("positions",),
+                                 record_dt=p.T / 50)
+        gap = res.positions[:, 0] - p.r - floor_y0(p, res.t)
+        assert gap.min() > -1e-9 * p.d  # round-off of the floor evaluated here
+        assert res.stats["energy_residual"] < 1e-9
