@@ -43,7 +43,7 @@ def bench_map(repeat):
                 ("orbit", lambda: impact_map_orbit(gamma, 0.95, 28.274, N_ITER)),
                 ("orbit from period-1 seed", lambda: impact_map_orbit(
                     gamma, 0.95, 28.274, N_ITER, theta0=0.7, v0=28.274)),
-                ("lyapunov", lambda: impact_map_lyapunov(
+                ("lyapunov (a row stops at its first relaunch)", lambda: impact_map_lyapunov(
                     gamma, 0.95, 28.274, N_ITER, theta0=0.7, v0=28.274, transient=0))):
             s = best_time(fn, repeat)
             rows.append({"case": f"map {name}", "threads": numba.get_num_threads(),

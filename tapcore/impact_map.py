@@ -104,9 +104,28 @@ def _orbit_into(theta, v, gamma, e, omega_T, out_theta, out_v):
         out_v[k] = v
 
 
+@njit(cache=True, nogil=True)
+def _orbit_block4(i, theta0, v0, gamma, e, omega_T, out_theta, out_v):
+    """Rows ``i .. i+3`` interleaved: one orbit is a chain of dependent latencies (``cos``,
+    the division in ``reduce_phase``), four independent ones fill the pipeline (~3x faster)."""
+    t0, t1, t2, t3 = theta0[i], theta0[i + 1], theta0[i + 2], theta0[i + 3]
+    w0, w1, w2, w3 = v0[i], v0[i + 1], v0[i + 2], v0[i + 3]
+    for k in range(out_theta.shape[1]):
+        t0, w0, _ = map_step(t0, w0, gamma[i], e[i], omega_T[i])
+        t1, w1, _ = map_step(t1, w1, gamma[i + 1], e[i + 1], omega_T[i + 1])
+        t2, w2, _ = map_step(t2, w2, gamma[i + 2], e[i + 2], omega_T[i + 2])
+        t3, w3, _ = map_step(t3, w3, gamma[i + 3], e[i + 3], omega_T[i + 3])
+        out_theta[i, k], out_theta[i + 1, k] = t0, t1
+        out_theta[i + 2, k], out_theta[i + 3, k] = t2, t3
+        out_v[i, k], out_v[i + 1, k], out_v[i + 2, k], out_v[i + 3, k] = w0, w1, w2, w3
+
+
 @njit(cache=True, nogil=True, parallel=True)
 def _orbits(theta0, v0, gamma, e, omega_T, out_theta, out_v):
-    for i in prange(gamma.shape[0]):
+    nblocks = gamma.shape[0] // 4
+    for b in prange(nblocks):
+        _orbit_block4(4 * b, theta0, v0, gamma, e, omega_T, out_theta, out_v)
+    for i in range(4 * nblocks, gamma.shape[0]):
         _orbit_into(theta0[i], v0[i], gamma[i], e[i], omega_T[i], out_theta[i], out_v[i])
 
 

@@ -133,11 +133,15 @@ def test_orbit_equals_plain_python_reference():
 
 
 def test_vectorised_rows_equal_scalar_runs():
-    gammas = np.array([0.3, 2.0, 4.3, 9.0])
-    e = np.array([0.95, 0.8, 0.95, 0.5])
+    # Six rows: one interleaved block of four and two left over.
+    gammas = np.array([0.3, 2.0, 4.3, 9.0, 4.25, 1e-3])
+    e = np.array([0.95, 0.8, 0.95, 0.5, 0.95, 1.0])
     t, v = impact_map_orbit(gammas, e, 28.274, 500, theta0=0.7, v0=28.274)
-    assert t.shape == v.shape == (4, 500)
-    for i in range(4):
+    assert t.shape == v.shape == (6, 500)
+    t2, _ = impact_map_orbit(gammas.reshape(2, 3), e.reshape(2, 3), 28.274, 500, theta0=0.7,
+                             v0=28.274)
+    np.testing.assert_array_equal(t2.reshape(6, 500), t)
+    for i in range(6):
         ts, vs = impact_map_orbit(gammas[i], e[i], 28.274, 500, theta0=0.7, v0=28.274)
         np.testing.assert_array_equal(t[i], ts)
         np.testing.assert_array_equal(v[i], vs)
