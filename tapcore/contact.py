@@ -49,14 +49,11 @@ def walton_braun(a, a_max, K1, K2):
     """
     if a <= 0.0:
         return 0.0, 0.0, 0.0
-    dD = 0.0
-    if a > a_max:
-        dD = 0.5 * (1.0 - K1 / K2) * K1 * (a * a - a_max * a_max)
-        a_max = a
-    F = min(K1 * a, K2 * (a - a_max * (1.0 - K1 / K2)))
-    if F < 0.0:
-        F = 0.0
-    return F, a_max, dD
+    # branch-free: at rest a hovers at a_max by rounding, and a branch there mispredicts
+    new_max = max(a, a_max)
+    dD = 0.5 * (1.0 - K1 / K2) * K1 * (new_max * new_max - a_max * a_max)
+    F = max(0.0, min(K1 * a, K2 * (a - new_max * (1.0 - K1 / K2))))
+    return F, new_max, dD
 
 
 @njit(cache=True, nogil=True)

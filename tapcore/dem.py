@@ -60,7 +60,7 @@ _NSC = 9
 
 
 # ----------------------------------------------------------------------------- numba kernels
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _floor_at(pulse, j, n, h, a, omega):
     """Floor ``(y0, v0)`` at step ``j`` of a segment (left limit at the pulse's end)."""
     if not pulse:
@@ -109,6 +109,39 @@ def _static_force(a, a_max, law, K1, K2, kappa):
 
 
 @njit(cache=True, nogil=True)
+def _mean(y):
+    """``ybar`` (one summation order for samples and tap samples alike)."""
+    s = 0.0
+    for i in range(y.shape[0]):
+        s += y[i]
+    return s / y.shape[0]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _contact(a, a_old, a_max, law, K1, K2, kappa, eps, band, L, s_p, k_branch, m_eff, h, pen):
+    """One contact's force: the law, then the penalty beyond its onset ``s_p L``.
+
+    Returns ``(F, a_max, dD, status, omega_loc h)``; ``a - a_old`` gives the approach sign.
+    """
+    if law == LAW_WB:
+        F, a_max, dD = walton_braun(a, a_max, K1, K2)
+    else:
+        F, dD = bilinear(a, a_old, a - a_old, band, kappa, eps)
+    if a > s_p * L:
+        F, dP, st, wh = penalty(F, a, a - a_old, band, L, s_p, k_branch, m_eff, h, pen)
+        return F, a_max, dD + dP, st, wh
+    return F, a_max, dD, 0, 0.0
+
+
+@njit(cache=True, nogil=True)
+def _sample(y, nrec, rec_t, rec_ybar, rec_pos, t):
+    rec_t[nrec] = t
+    rec_ybar[nrec] = _mean(y)
+    if rec_pos.shape[0] > 0:
+        rec_pos[nrec, :] = y
+
+
+@njit(cache=True, nogil=True)
 def _advance(y, v, acc, a_max, sc, P, law, pen, pulse, n, j0, j1, h, t0, u0, stride,
              rec_t, rec_ybar, rec_pos, nrec, imp, nimp, err):
     """Integrate steps ``j0+1 .. j1`` of one segment of ``n`` steps of length ``h``, in place.
@@ -117,6 +150,10 @@ def _advance(y, v, acc, a_max, sc, P, law, pen, pulse, n, j0, j1, h, t0, u0, str
     Samples (t, ybar, positions if ``rec_pos`` has rows, energy residual) are taken when
     ``j % stride == 0`` or ``j == n``.  Returns ``(status, j, nrec, nimp)``: status 0 done,
     1 impact buffer full (resume at ``j``), 2 error (details in ``err``).
+
+    One fused pass per step: the drift of sphere ``i + 1``, the force of pair ``(i, i + 1)``,
+    then the kick of sphere ``i``, so each force is computed once and nothing is stored.
+    (Separate vectorisable passes were 3x slower at N = 20 and only 1.3x faster at N = 2000.)
     """
     N = y.shape[0]
     m, g, r, d, K1 = P[_M], P[_G], P[_R], P[_D], P[_K1]
@@ -124,9 +161,8 @@ def _advance(y, v, acc, a_max, sc, P, law, pen, pulse, n, j0, j1, h, t0, u0, str
     amp, omega, s_p = P[_A], P[_OMEGA], P[_SP]
     band = P[_VDB] * h
     inv_m, hh, m_pair = 1.0 / m, 0.5 * h, 0.5 * m
-    kbf = K2f if law == LAW_WB else K1
+    kbf = K2f if law == LAW_WB else K1  # the stiffest branch, for the penalty's stability
     kbp = K2p if law == LAW_WB else K1
-    rec_positions = rec_pos.shape[0] > 0
     f_old, D, W, Wabs, amx = sc[_SC_FFLOOR], sc[_SC_DISS], sc[_SC_WORK], sc[_SC_WABS], sc[_SC_MAXA]
     y0o, v0o = _floor_at(pulse, j0, n, h, amp, omega)
     status = 0
@@ -134,70 +170,50 @@ def _advance(y, v, acc, a_max, sc, P, law, pen, pulse, n, j0, j1, h, t0, u0, str
     while j < j1:
         j += 1
         y0n, v0n = _floor_at(pulse, j, n, h, amp, omega)
-        # sphere 1 and the floor contact
         yo = y[0]
         vh = v[0] + hh * acc[0]
         yn = yo + h * vh
         af_n = r - (yn - y0n)
         af_o = r - (yo - y0o)
-        da = af_n - af_o
-        if law == LAW_WB:
-            F, a_max[0], dD = walton_braun(af_n, a_max[0], K1, K2f)
-        else:
-            F, dD = bilinear(af_n, af_o, da, band, kapf, epsf)
+        F, a_max[0], dD, st, wh = _contact(af_n, af_o, a_max[0], law, K1, K2f, kapf, epsf, band,
+                                           r, s_p, kbf, m, h, pen)
+        if st != 0:
+            err[0], err[1], err[2], err[3] = st, 0, t0 + j * h, wh
+            status = 2
+            break
         D += dD
-        if af_n > s_p * r:
-            F, dD, st, wh = penalty(F, af_n, da, band, r, s_p, kbf, m, h, pen)
-            D += dD
-            if st != 0:
-                err[0], err[1], err[2], err[3] = st, 0, t0 + j * h, wh
-                status = 2
-                break
         amx = max(amx, af_n)
         f_floor = F
-        fb = F
-        # the pairs, fused with the kicks of the sphere below each pair
+        fb = F  # force on sphere i from below
         for i in range(N - 1):
             yo2 = y[i + 1]
             vh2 = v[i + 1] + hh * acc[i + 1]
             yn2 = yo2 + h * vh2
             an = d - (yn2 - yn)
-            ao = d - (yo2 - yo)
-            da = an - ao
-            if law == LAW_WB:
-                F, a_max[i + 1], dD = walton_braun(an, a_max[i + 1], K1, K2p)
-            else:
-                F, dD = bilinear(an, ao, da, band, kapp, epsp)
+            F, a_max[i + 1], dD, st, wh = _contact(an, d - (yo2 - yo), a_max[i + 1], law, K1, K2p,
+                                                   kapp, epsp, band, d, s_p, kbp, m_pair, h, pen)
+            if st != 0:
+                err[0], err[1], err[2], err[3] = st, i + 1, t0 + j * h, wh
+                status = 2
+                break
             D += dD
-            if an > s_p * d:
-                F, dD, st, wh = penalty(F, an, da, band, d, s_p, kbp, m_pair, h, pen)
-                D += dD
-                if st != 0:
-                    err[0], err[1], err[2], err[3] = st, i + 1, t0 + j * h, wh
-                    status = 2
-                    break
             amx = max(amx, an)
             ai = (fb - F) * inv_m - g
             acc[i] = ai
             v[i] = vh + hh * ai
             y[i] = yn
-            fb = F
-            yo = yo2
-            yn = yn2
-            vh = vh2
+            fb, yo, yn, vh = F, yo2, yn2, vh2
         if status == 2:
             break
         ai = fb * inv_m - g
         acc[N - 1] = ai
         v[N - 1] = vh + hh * ai
         y[N - 1] = yn
-        dW = hh * (f_old * v0o + f_floor * v0n)
+        dW = hh * (f_old * v0o + f_floor * v0n)  # floor work, trapezoid
         W += dW
         Wabs += abs(dW)
-        f_old = f_floor
-        y0o = y0n
-        v0o = v0n
-        if af_o > 0.0 and af_n <= 0.0:
+        f_old, y0o, v0o = f_floor, y0n, v0n
+        if af_o > 0.0 and af_n <= 0.0:  # sphere 1 leaves the floor
             frac = af_o / (af_o - af_n)
             imp[nimp, 0] = t0 + (j - 1 + frac) * h
             imp[nimp, 1] = omega * (u0 + (j - 1 + frac) * h)
@@ -205,14 +221,7 @@ def _advance(y, v, acc, a_max, sc, P, law, pen, pulse, n, j0, j1, h, t0, u0, str
             nimp += 1
         if j % stride == 0 or j == n:
             if rec_t.shape[0] > 0:
-                rec_t[nrec] = t0 + j * h
-                s = 0.0
-                for i in range(N):
-                    s += y[i]
-                rec_ybar[nrec] = s / N
-                if rec_positions:
-                    for i in range(N):
-                        rec_pos[nrec, i] = y[i]
+                _sample(y, nrec, rec_t, rec_ybar, rec_pos, t0 + j * h)
                 nrec += 1
             res = _energy(y, v, a_max, y0n, P, law) - sc[_SC_E0] + (D - sc[_SC_D0]) \
                 - (W - sc[_SC_W0])
@@ -444,7 +453,7 @@ def _run(model: _Model, taps: int, dt: float, record: tuple, record_dt: float,
     rec_pos = np.empty((nsamp if "positions" in record else 0, N))
     nrec = 0
     if want and include_start:
-        rec_t[0], rec_ybar[0] = state.t, state.y.mean()
+        rec_t[0], rec_ybar[0] = state.t, _mean(state.y)
         if rec_pos.shape[0]:
             rec_pos[0] = state.y
         nrec = 1
@@ -458,7 +467,7 @@ def _run(model: _Model, taps: int, dt: float, record: tuple, record_dt: float,
     taps_out = np.zeros(taps + (1 if include_start else 0), dtype=TAP_DTYPE)
     nt = 0
     if include_start:
-        taps_out[0] = (state.k, state.t, y.mean(), v.mean())
+        taps_out[0] = (state.k, state.t, _mean(y), _mean(v))
         nt = 1
     imp = np.empty((IMPACT_BUFFER, 3))
     impacts, nimp = [], 0
@@ -490,7 +499,7 @@ def _run(model: _Model, taps: int, dt: float, record: tuple, record_dt: float,
             sc[_SC_RESMAX] = max(sc[_SC_RESMAX], abs(res_end))
         state.k = k + 1
         state.t = state.k * p.T
-        taps_out[nt] = (state.k, state.t, y.mean(), v.mean())
+        taps_out[nt] = (state.k, state.t, _mean(y), _mean(v))
         nt += 1
     state.f_floor = float(sc[_SC_FFLOOR])
     state.dissipated, state.floor_work = float(sc[_SC_DISS]), float(sc[_SC_WORK])
