@@ -1,0 +1,770 @@
+"""The reduced model (eqs. 10-11) integrated piecewise exactly: no time step (issue 5, part 3).
+
+Eq. 10 is one ball (mass ``Mb = N^2 m``, gravity ``gb = g/N``) on the floor spring.  In the
+overlap ``x = r - (Y - y0)`` it reads ``x'' = y0''(t) + gb - F/Mb``, and ``F`` is piecewise
+linear in ``x``: zero in flight, ``k (x - x_o)`` on a branch of the contact law.  Between events
+``y0'' = -a omega^2 sin(omega u)`` (pulse) or ``0`` (rest), so each piece has a closed form::
+
+    flight:  x = c0 + c1 tau + gb tau^2/2 + a sin(omega u)                  (P = a in the pulse)
+    spring:  x = x_o + gb/w^2 + P sin(omega u) + A cos(w tau) + B sin(w tau),
+             w^2 = k/Mb,  P = -a omega^2/(w^2 - omega^2)
+
+The events that end a piece are located as roots of these closed forms (first crossing, with a
+bound on the second derivative so that no crossing between samples is missed, then safeguarded
+Newton to round-off).  They are exactly the kinks that cost velocity Verlet an order:
+
+- law A (Walton-Braun): contact onset ``x = 0``; loading -> unloading at ``x' = 0`` (``a_max``
+  set, the loss ``(1 - K1/K2) K1 (a_max^2 - a_old^2)/2`` booked); the force reaching zero at
+  ``x = a_res``; reloading at ``x = a_res`` (K2 line) and at ``x = a_max`` (K1 line); the contact
+  opening at ``x = 0``, where ``a_max`` is forgotten (the rule of ``tapcore.contact``);
+- law B (bilinear): onset, the approach/separation switch at ``x' = 0``, opening.  At a turning
+  point where neither branch moves the ball away (``K1 x > Mb (y0'' + gb) > K1 e^2 x``) the
+  ball sticks at that overlap and rides with the floor (Filippov sliding) until the floor's
+  acceleration frees it; velocity Verlet reaches the same state through its dead band.
+- the floor's velocity jumps (tap start and end): segment boundaries, as in the DEM.
+
+The penalty region (overlap above ``config.PENALTY_ONSET r`` while approaching, penalty on) has
+no closed form: there the approach is integrated by classical RK4 at 1/50 of the local period
+(its fourth-order error is far below the report's smallest error), the turning point located by
+bisection on the step length.  Reaching ``x = r`` (the ball through the floor) raises
+``SimulationError``.  Floor work is integrated by 8-point Gauss-Legendre on
+sub-intervals of ``0.5/max(w, omega)`` (error far below round-off), so ``energy_residual`` checks
+the closed forms independently.  Cost: a handful of events per bounce, whatever the stiffness.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numba import njit
+
+from . import config
+from .dem import default_record_dt, equilibrium
+from .errors import SimulationError
+from .params import ColumnParams
+from .result import IMPACT_DTYPE, TAP_DTYPE, Result
+
+# Piece modes.  Law A: FREE (no history), LOAD (K1 line), UNLOAD (K2 line), FREE_H (inside the
+# residual overlap, no force, a_max kept).  Law B: FREE, LOAD = approach (K1), UNLOAD =
+# separation (K1 e^2), STUCK.
+FREE, LOAD, UNLOAD, FREE_H, STUCK, PEN = 0, 1, 2, 3, 4, 5
+MODE_NAMES = ("free", "load", "unload", "free-residual", "stuck", "penalty")
+
+# Q vector layout.
+(_MB, _GB, _R, _K1, _K2, _KS, _LAW, _A, _OM, _XLIM, _PEN, _SP) = range(12)
+_LAW_WB, _LAW_B = 0, 1
+
+# st vector layout: Y, V, mode, a_max, x_stuck.
+_Y, _V, _MODE, _AMAX, _XS = range(5)
+# acc vector layout: floor work, |floor work|, dissipated, max overlap, pieces.
+_W, _WABS, _DISS, _XMAX, _NPIECE = range(5)
+
+# Kernel status codes.
+_OK, _FULL, _LIMIT, _STALL = 0, 1, 2, 3
+
+#: Events allowed in one segment before the run is declared stalled (a law-B ball settling on
+#: the floor needs ~w tau_r/pi; this is 1e4 times that at the defaults).
+MAX_PIECES_PER_SEGMENT = 2_000_000
+
+_GL_X = np.array([-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
+                  -0.1834346424956498, 0.1834346424956498, 0.5255324099163290,
+                  0.7966664774136267, 0.9602898564975363])
+_GL_W = np.array([0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
+                  0.3626837833783620, 0.3626837833783620, 0.3137066458778873,
+                  0.2223810344533745, 0.1012285362903763])
+
+
+# ----------------------------------------------------------------------------- closed forms
+@njit(cache=True, nogil=True)
+def _floor(pulse, u, a, om):
+    """``(y0, v0, acc0)`` at tap time ``u`` (the pulse formula on its closed segment)."""
+    if not pulse:
+        return 0.0, 0.0, 0.0
+    s = om * u
+    return a * math.sin(s), a * om * math.cos(s), -a * om * om * math.sin(s)
+
+
+@njit(cache=True, nogil=True)
+def _spring(mode, st, Q):
+    """``(k, x_o)`` of the branch of ``mode`` (``k = 0`` in flight or stuck)."""
+    if mode == LOAD:
+        return Q[_K1], 0.0
+    if mode == UNLOAD:
+        if Q[_LAW] == _LAW_WB:
+            return Q[_K2], st[_AMAX] * (1.0 - Q[_K1] / Q[_K2])
+        return Q[_KS], 0.0
+    return 0.0, 0.0
+
+
+@njit(cache=True, nogil=True)
+def _piece(mode, x, xd, u_s, pulse, st, Q, pc):
+    """Fill ``pc = [c0, c1, c2, P, A, B, w, u_s, a_p]`` for a piece starting at ``(x, x')``."""
+    a_p = Q[_A] if pulse else 0.0
+    om, gb = Q[_OM], Q[_GB]
+    k, xo = _spring(mode, st, Q)
+    c0 = c1 = c2 = P = A = B = w = 0.0
+    if mode == STUCK:
+        c0 = x
+    elif k == 0.0:
+        c0 = x - a_p * math.sin(om * u_s)
+        c1 = xd - a_p * om * math.cos(om * u_s)
+        c2 = 0.5 * gb
+        P = a_p
+    else:
+        w = math.sqrt(k / Q[_MB])
+        P = -a_p * om * om / (w * w - om * om)
+        c0 = xo + gb / (w * w)
+        A = x - c0 - P * math.sin(om * u_s)
+        B = (xd - P * om * math.cos(om * u_s)) / w
+    pc[0], pc[1], pc[2], pc[3], pc[4], pc[5], pc[6], pc[7], pc[8] = c0, c1, c2, P, A, B, w, u_s, a_p
+
+
+@njit(cache=True, nogil=True)
+def _x(pc, tau, om):
+    """``(x, x', x'')`` of the piece at ``tau`` after its start."""
+    c0, c1, c2, P, A, B, w, u_s = pc[0], pc[1], pc[2], pc[3], pc[4], pc[5], pc[6], pc[7]
+    s = om * (u_s + tau)
+    sn, cs = math.sin(s), math.cos(s)
+    wc, ws = math.cos(w * tau), math.sin(w * tau)
+    x = c0 + tau * (c1 + c2 * tau) + P * sn + A * wc + B * ws
+    xd = c1 + 2.0 * c2 * tau + P * om * cs + w * (B * wc - A * ws)
+    xdd = 2.0 * c2 - P * om * om * sn - w * w * (A * wc + B * ws)
+    return x, xd, xdd
+
+
+@njit(cache=True, nogil=True)
+def _h(pc, kind, target, tau, om):
+    """Event function and its derivative: kind 0 ``x - target``, 1 ``x'``, 2 the stuck ball's
+    free acceleration ``y0'' + target`` (target ``= gb - k x_s/Mb``)."""
+    if kind == 2:
+        s = om * (pc[7] + tau)
+        return -pc[8] * om * om * math.sin(s) + target, -pc[8] * om ** 3 * math.cos(s)
+    x, xd, xdd = _x(pc, tau, om)
+    if kind == 0:
+        return x - target, xd
+    return xd, xdd
+
+
+@njit(cache=True, nogil=True)
+def _bound2(pc, kind, om):
+    """A bound on ``|h''|`` over the whole piece."""
+    R = math.hypot(pc[4], pc[5])
+    w, P = pc[6], abs(pc[3])
+    if kind == 0:
+        return 2.0 * abs(pc[2]) + P * om * om + w * w * R
+    if kind == 1:
+        return P * om ** 3 + w ** 3 * R
+    return pc[8] * om ** 4
+
+
+@njit(cache=True, nogil=True)
+def _scale(pc, kind, target, om, ts):
+    """Magnitude of the event function's terms, for its round-off tolerance."""
+    R = math.hypot(pc[4], pc[5])
+    if kind == 0:
+        return abs(target) + abs(pc[0]) + abs(pc[1]) * ts + abs(pc[2]) * ts * ts + abs(pc[3]) + R
+    if kind == 1:
+        return abs(pc[1]) + 2.0 * abs(pc[2]) * ts + abs(pc[3]) * om + R * pc[6]
+    return pc[8] * om * om + abs(target)
+
+
+@njit(cache=True, nogil=True)
+def _refine(pc, kind, target, s, a, b, om):
+    """Root of ``s h`` in ``[a, b]`` where it rises monotonically from < 0 to >= 0; returns a
+    point just past it (``s h >= 0``)."""
+    tol = 4e-16 * (pc[7] + b) + 1e-300
+    for _ in range(200):
+        if b - a <= tol:
+            break
+        ha, da = _h(pc, kind, target, a, om)
+        m = 0.5 * (a + b)
+        if da * s > 0.0:
+            nt = a - ha / da
+            if a < nt < b:
+                m = nt
+        hm, _ = _h(pc, kind, target, m, om)
+        if s * hm >= 0.0:
+            b = m
+        else:
+            a = m if m > a else 0.5 * (a + b)
+    return b
+
+
+@njit(cache=True, nogil=True)
+def _first_crossing(pc, kind, target, s, tau_max, ts, om):
+    """First ``tau`` in ``(0, tau_max]`` where ``s h`` crosses from < 0 to >= 0, or ``-1``.
+
+    A function that starts at zero (the event that began the piece, or its mirror) is armed only
+    once it is clearly negative; intervals are split until the bound on ``h''`` proves them free
+    of crossings or ``h`` monotone.
+    """
+    M = _bound2(pc, kind, om)
+    tol = 1e-13 * _scale(pc, kind, target, om, ts)
+    h0 = s * _h(pc, kind, target, 0.0, om)[0]
+    start = 0.0
+    if h0 >= -tol:
+        start = -1.0
+        dl = 1e-7 * ts
+        while dl < min(tau_max, ts):
+            if s * _h(pc, kind, target, dl, om)[0] < -tol:
+                start = dl
+                break
+            dl *= 4.0
+        if start < 0.0:
+            return -1.0
+    min_w = 1e-15 * (pc[7] + tau_max) + 1e-300
+    stack_a = np.empty(80)
+    stack_b = np.empty(80)
+    lo = start
+    while lo < tau_max:
+        hi = min(tau_max, lo + ts)
+        n = 1
+        stack_a[0], stack_b[0] = lo, hi
+        while n > 0:
+            n -= 1
+            a, b = stack_a[n], stack_b[n]
+            ha, da = _h(pc, kind, target, a, om)
+            hb = _h(pc, kind, target, b, om)[0]
+            ha, da, hb = s * ha, s * da, s * hb
+            L = b - a
+            if hb >= 0.0 and da - M * L > 0.0:
+                return _refine(pc, kind, target, s, a, b, om)
+            if hb < 0.0 and -max(ha, hb) > 0.125 * M * L * L:
+                continue
+            if L <= min_w or n >= 78:
+                if hb >= 0.0:
+                    return b
+                continue
+            m = 0.5 * (a + b)
+            stack_a[n], stack_b[n] = m, b
+            stack_a[n + 1], stack_b[n + 1] = a, m
+            n += 2
+        lo = hi
+    return -1.0
+
+
+# ----------------------------------------------------------------------------- the kernel
+@njit(cache=True, nogil=True)
+def _events(mode, st, Q, ev_kind, ev_target, ev_s):
+    """The event functions that can end a piece of ``mode``; returns their number."""
+    wb = Q[_LAW] == _LAW_WB
+    if mode == FREE:
+        ev_kind[0], ev_target[0], ev_s[0] = 0, 0.0, 1.0
+        return 1
+    if mode == LOAD:
+        ev_kind[0], ev_target[0], ev_s[0] = 1, 0.0, -1.0
+        ev_kind[1], ev_target[1], ev_s[1] = 0, Q[_XLIM], 1.0
+        return 2
+    if mode == UNLOAD and wb:
+        a_res = st[_AMAX] * (1.0 - Q[_K1] / Q[_K2])
+        ev_kind[0], ev_target[0], ev_s[0] = 0, st[_AMAX], 1.0
+        ev_kind[1], ev_target[1], ev_s[1] = 0, a_res, -1.0
+        return 2
+    if mode == UNLOAD:
+        ev_kind[0], ev_target[0], ev_s[0] = 0, 0.0, -1.0
+        ev_kind[1], ev_target[1], ev_s[1] = 1, 0.0, 1.0
+        return 2
+    if mode == FREE_H:
+        ev_kind[0], ev_target[0], ev_s[0] = 0, st[_AMAX] * (1.0 - Q[_K1] / Q[_K2]), 1.0
+        ev_kind[1], ev_target[1], ev_s[1] = 0, 0.0, -1.0
+        return 2
+    xs = st[_XS]
+    ev_kind[0], ev_target[0], ev_s[0] = 2, Q[_GB] - Q[_K1] * xs / Q[_MB], 1.0
+    ev_kind[1], ev_target[1], ev_s[1] = 2, Q[_GB] - Q[_KS] * xs / Q[_MB], -1.0
+    return 2
+
+
+@njit(cache=True, nogil=True)
+def _turn_b(x, acc0, Q, leaving_load):
+    """Law B at ``x' = 0``: the branch that moves the ball away, or STUCK if neither does."""
+    q_load = acc0 + Q[_GB] - Q[_K1] * x / Q[_MB]
+    q_sep = acc0 + Q[_GB] - Q[_KS] * x / Q[_MB]
+    if leaving_load:
+        return UNLOAD if q_sep < 0.0 else STUCK
+    return LOAD if q_load > 0.0 else STUCK
+
+
+@njit(cache=True, nogil=True)
+def _classify(x, xd, acc0, st, Q):
+    """The mode of a state met at a segment start (or a fresh start)."""
+    if x <= 0.0:
+        st[_AMAX] = 0.0
+        return FREE
+    if Q[_LAW] == _LAW_WB:
+        a_max = st[_AMAX]
+        if x < a_max * (1.0 - Q[_K1] / Q[_K2]):
+            return FREE_H
+        if x < a_max or xd < 0.0:
+            return UNLOAD
+        if xd > 0.0 or acc0 + Q[_GB] - Q[_K1] * x / Q[_MB] > 0.0:
+            return _loading(x, Q)
+        st[_AMAX] = x
+        return UNLOAD
+    if xd > 0.0:
+        return _loading(x, Q)
+    if xd < 0.0:
+        return UNLOAD
+    mode = _turn_b(x, acc0, Q, True)
+    if mode == STUCK:
+        mode = _turn_b(x, acc0, Q, False)
+    return _loading(x, Q) if mode == LOAD else mode
+
+
+@njit(cache=True, nogil=True)
+def _force(mode, x, acc0, st, Q):
+    if mode == STUCK:
+        return Q[_MB] * (acc0 + Q[_GB])
+    k, xo = _spring(mode, st, Q)
+    return k * (x - xo)
+
+
+@njit(cache=True, nogil=True)
+def _work(pc, mode, tau_end, pulse, st, Q):
+    """Floor work ``int F v0 dt`` over the piece (Gauss-Legendre), and its absolute value."""
+    if not pulse or mode == FREE or mode == FREE_H or tau_end <= 0.0:
+        return 0.0, 0.0
+    om, a = Q[_OM], Q[_A]
+    n = int(math.ceil(tau_end * max(pc[6], om) / 0.5))
+    hw = 0.5 * tau_end / n
+    W = 0.0
+    Wabs = 0.0
+    for i in range(n):
+        mid = (2 * i + 1) * hw
+        part = 0.0
+        for q in range(8):
+            tau = mid + hw * _GL_X[q]
+            x = _x(pc, tau, om)[0]
+            y0, v0, acc0 = _floor(True, pc[7] + tau, a, om)
+            part += _GL_W[q] * _force(mode, x, acc0, st, Q) * v0
+        W += hw * part
+        Wabs += abs(hw * part)
+    return W, Wabs
+
+
+@njit(cache=True, nogil=True)
+def _dissipate(mode, x_start, x_end, Q):
+    """Loss on a loading piece: law A the area between the K1 and K2 lines, law B
+    ``kappa eps (x_end^2 - x_start^2)``."""
+    if mode != LOAD:
+        return 0.0
+    K1 = Q[_K1]
+    if Q[_LAW] == _LAW_WB:
+        return 0.5 * (1.0 - K1 / Q[_K2]) * K1 * (x_end * x_end - x_start * x_start)
+    return 0.5 * (K1 - Q[_KS]) * (x_end * x_end - x_start * x_start)
+
+
+
+@njit(cache=True, nogil=True)
+def _loading(x, Q):
+    """LOAD, or PEN once the overlap is past the penalty onset (penalty on)."""
+    return PEN if Q[_PEN] > 0.0 and x >= Q[_SP] * Q[_R] else LOAD
+
+
+@njit(cache=True, nogil=True)
+def _pen_rhs(x, xd, u, pulse, Q):
+    """Eq. 10 with the penalty of ``tapcore.contact`` (approach on the K1 line): ``x''``, the
+    penalty's extra power (dissipated) and the floor's power."""
+    r, sp, K1 = Q[_R], Q[_SP], Q[_K1]
+    y0, v0, acc0 = _floor(pulse, u, Q[_A], Q[_OM])
+    s = x / r
+    z = (s - sp) / (1.0 - s) if s > sp else 0.0
+    F = K1 * x * (1.0 + z * z)
+    return acc0 + Q[_GB] - F / Q[_MB], K1 * x * z * z * xd, F * v0
+
+
+@njit(cache=True, nogil=True)
+def _rk4(x, xd, D, W, u, h, pulse, Q):
+    """One classical Runge-Kutta step of ``(x, x', D, W)``."""
+    a1, d1, w1 = _pen_rhs(x, xd, u, pulse, Q)
+    x2, v2 = x + 0.5 * h * xd, xd + 0.5 * h * a1
+    a2, d2, w2 = _pen_rhs(x2, v2, u + 0.5 * h, pulse, Q)
+    x3, v3 = x + 0.5 * h * v2, xd + 0.5 * h * a2
+    a3, d3, w3 = _pen_rhs(x3, v3, u + 0.5 * h, pulse, Q)
+    x4, v4 = x + h * v3, xd + h * a3
+    a4, d4, w4 = _pen_rhs(x4, v4, u + h, pulse, Q)
+    return (x + h * (xd + 2.0 * v2 + 2.0 * v3 + v4) / 6.0,
+            xd + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0,
+            D + h * (d1 + 2.0 * d2 + 2.0 * d3 + d4) / 6.0,
+            W + h * (w1 + 2.0 * w2 + 2.0 * w3 + w4) / 6.0)
+
+
+@njit(cache=True, nogil=True)
+def _pen_step(x, u, pulse, Q):
+    """RK4 step inside the penalty region: 1/50 of the local period (and of the pulse's)."""
+    r, sp, K1 = Q[_R], Q[_SP], Q[_K1]
+    s = min(x / r, 1.0 - 1e-12)
+    z = max(s - sp, 0.0) / (1.0 - s)
+    k_loc = K1 * (1.0 + z * z) + K1 * x * 2.0 * z * (1.0 - sp) / ((1.0 - s) ** 2 * r)
+    h = 0.02 / math.sqrt(k_loc / Q[_MB])
+    if pulse:
+        h = min(h, 0.02 / Q[_OM])
+    return h
+
+
+@njit(cache=True, nogil=True)
+def _pen_piece(st, Q, acc, pulse, u, u_end, x, xd, rec_u, rec_Y, jr):
+    """Integrate the approach inside the penalty region (RK4, no closed form) until ``x' = 0``
+    (located by bisection on the step length) or ``u_end``.  Returns ``(status, u, x, x', jr,
+    turned)``."""
+    r, a, om = Q[_R], Q[_A], Q[_OM]
+    D = 0.0
+    W = 0.0
+    x0 = x
+    for _ in range(10_000_000):
+        h = min(_pen_step(x, u, pulse, Q), u_end - u)
+        x1, v1, D1, W1 = _rk4(x, xd, D, W, u, h, pulse, Q)
+        turned = v1 <= 0.0
+        if turned:
+            lo, hi = 0.0, h
+            for _ in range(100):
+                mid = 0.5 * (lo + hi)
+                if _rk4(x, xd, D, W, u, mid, pulse, Q)[1] <= 0.0:
+                    hi = mid
+                else:
+                    lo = mid
+                if hi - lo <= 4e-16 * (u + h):
+                    break
+            h = hi
+            x1, v1, D1, W1 = _rk4(x, xd, D, W, u, h, pulse, Q)
+        if x1 >= r or not math.isfinite(x1):
+            return _LIMIT, u + h, x1, v1, jr, False
+        while jr < rec_u.shape[0] and rec_u[jr] <= u + h:
+            xr = _rk4(x, xd, D, W, u, rec_u[jr] - u, pulse, Q)[0]
+            rec_Y[jr] = r + _floor(pulse, rec_u[jr], a, om)[0] - xr
+            jr += 1
+        x, xd, D, W, u = x1, v1, D1, W1, u + h
+        if turned or u >= u_end:
+            break
+    acc[_DISS] += D + _dissipate(LOAD, x0, x, Q)
+    acc[_W] += W
+    acc[_WABS] += abs(W)
+    acc[_NPIECE] += 1.0
+    acc[_XMAX] = max(acc[_XMAX], x)
+    st[_AMAX] = max(st[_AMAX], x)
+    return _OK, u, x, xd, jr, turned
+
+
+@njit(cache=True, nogil=True)
+def _segment(st, Q, acc, pulse, u_from, u_end, fresh, t_base, rec_u, rec_Y, jr, imp, nimp):
+    """Advance ``st`` from tap time ``u_from`` to ``u_end`` within one segment.
+
+    Samples ``rec_Y[j] = Y(rec_u[j])`` for ``rec_u`` in ``(u, u_end]`` from index ``jr``;
+    floor contacts that open go to ``imp``.  Returns ``(status, u, jr, nimp)``; status
+    ``_FULL`` means ``imp`` is full: call again from ``u`` with ``fresh=False``.
+    """
+    r, om, a = Q[_R], Q[_OM], Q[_A]
+    pc = np.empty(9)
+    ev_kind = np.empty(2, np.int64)
+    ev_target = np.empty(2)
+    ev_s = np.empty(2)
+    u = u_from
+    y0, v0, acc0 = _floor(pulse, u, a, om)
+    x, xd = r - (st[_Y] - y0), v0 - st[_V]
+    mode = int(st[_MODE])
+    if fresh:
+        mode = _classify(x, xd, acc0, st, Q)
+        if mode == STUCK:
+            st[_XS] = x
+    for _ in range(MAX_PIECES_PER_SEGMENT):
+        if mode == PEN:
+            status, u, x, xd, jr, turned = _pen_piece(st, Q, acc, pulse, u, u_end, x, xd,
+                                                      rec_u, rec_Y, jr)
+            y0, v0, acc0 = _floor(pulse, u, a, om)
+            st[_Y], st[_V] = r + y0 - x, v0 - xd
+            if status != _OK or not turned:
+                st[_MODE] = mode
+                return status, u, jr, nimp
+            mode, status = _transition(LOAD, 0, x, acc0, st, Q)
+            st[_MODE] = mode
+            continue
+        _piece(mode, x, xd, u, pulse, st, Q, pc)
+        w = pc[6]
+        fast = max(w, om if pulse else 0.0)
+        ts = 0.25 / fast if fast > 0.0 else u_end - u
+        tau_max = u_end - u
+        ne = _events(mode, st, Q, ev_kind, ev_target, ev_s)
+        tau, which = tau_max, -1
+        for i in range(ne):
+            ti = _first_crossing(pc, ev_kind[i], ev_target[i], ev_s[i], tau, ts, om)
+            if ti >= 0.0 and (which < 0 or ti < tau):
+                tau, which = ti, i
+        x1, xd1, _ = _x(pc, tau, om)
+        u1 = u + tau if which >= 0 else u_end
+        while jr < rec_u.shape[0] and rec_u[jr] <= u1:
+            xr = _x(pc, rec_u[jr] - u, om)[0]
+            rec_Y[jr] = r + _floor(pulse, rec_u[jr], a, om)[0] - xr
+            jr += 1
+        dW, dWabs = _work(pc, mode, tau, pulse, st, Q)
+        acc[_W] += dW
+        acc[_WABS] += dWabs
+        acc[_NPIECE] += 1.0
+        if mode == LOAD:
+            acc[_DISS] += _dissipate(mode, x if Q[_LAW] == _LAW_B else st[_AMAX], x1, Q)
+            if Q[_LAW] == _LAW_WB:
+                st[_AMAX] = max(st[_AMAX], x1)
+        acc[_XMAX] = max(acc[_XMAX], x1)
+        y0, v0, acc0 = _floor(pulse, u1, a, om)
+        st[_Y], st[_V] = r + y0 - x1, v0 - xd1
+        x, xd, u = x1, xd1, u1
+        if which < 0:
+            st[_MODE] = mode
+            return _OK, u, jr, nimp
+        mode, status = _transition(mode, which, x, acc0, st, Q)
+        if status != _OK:
+            st[_MODE] = mode
+            return status, u, jr, nimp
+        if mode == FREE and (st[_MODE] < 0.0):
+            imp[nimp, 0] = t_base + u
+            imp[nimp, 1] = om * u
+            imp[nimp, 2] = st[_V]
+            nimp += 1
+            st[_MODE] = 0.0
+            if nimp == imp.shape[0]:
+                st[_MODE] = mode
+                return _FULL, u, jr, nimp
+        st[_MODE] = mode
+    return _STALL, u, jr, nimp
+
+
+@njit(cache=True, nogil=True)
+def _transition(mode, which, x, acc0, st, Q):
+    """The mode after event ``which`` of ``mode``; marks an opened contact by
+    ``st[_MODE] = -1``.  Returns ``(mode, status)``."""
+    wb = Q[_LAW] == _LAW_WB
+    if mode == FREE:
+        st[_AMAX] = 0.0
+        return LOAD, _OK
+    if mode == LOAD:
+        if which == 1:
+            return (PEN, _OK) if Q[_PEN] > 0.0 else (LOAD, _LIMIT)
+        if wb:
+            st[_AMAX] = x
+            return UNLOAD, _OK
+        nxt = _turn_b(x, acc0, Q, True)
+        st[_XS] = x
+        return nxt, _OK
+    if mode == UNLOAD and wb:
+        if which == 0:
+            return _loading(x, Q), _OK
+        if st[_AMAX] * (1.0 - Q[_K1] / Q[_K2]) <= 0.0:  # e = 1: no residual overlap
+            st[_AMAX] = 0.0
+            st[_MODE] = -1.0
+            return FREE, _OK
+        return FREE_H, _OK
+    if mode == UNLOAD:
+        if which == 0:
+            st[_MODE] = -1.0
+            return FREE, _OK
+        st[_XS] = x
+        nxt = _turn_b(x, acc0, Q, False)
+        return (_loading(x, Q) if nxt == LOAD else nxt), _OK
+    if mode == FREE_H:
+        if which == 0:
+            return UNLOAD, _OK
+        st[_AMAX] = 0.0
+        st[_MODE] = -1.0
+        return FREE, _OK
+    # STUCK: freed by the floor's acceleration
+    return (_loading(x, Q) if which == 0 else UNLOAD), _OK
+
+
+# ----------------------------------------------------------------------------- the driver
+@dataclass
+class ReducedExactState:
+    """State at a tap start ``t = k T``: ball height ``Y`` and velocity ``V`` (lab frame), the
+    contact's mode (``MODE_NAMES``), ``a_max`` and, if stuck, its overlap ``x_stuck``."""
+
+    k: int
+    t: float
+    Y: float
+    V: float
+    mode: int
+    a_max: float
+    x_stuck: float
+    params: dict
+    dissipated: float = 0.0
+    floor_work: float = 0.0
+    model: str = "reduced-exact"
+
+    def copy(self) -> "ReducedExactState":
+        return replace(self, params=dict(self.params))
+
+
+def _q_vector(p: ColumnParams) -> np.ndarray:
+    N = p.N
+    Q = np.zeros(12)
+    Q[_MB], Q[_GB], Q[_R], Q[_K1] = N * N * p.m, p.g / N, p.r, p.K1
+    Q[_K2], Q[_KS] = p.K2_floor, p.K1 * p.e_f**2
+    Q[_LAW] = _LAW_WB if p.contact_law == "walton-braun" else _LAW_B
+    Q[_A], Q[_OM] = p.a, p.omega
+    Q[_XLIM] = (config.PENALTY_ONSET if p.penalty else 1.0) * p.r
+    Q[_PEN] = 1.0 if p.penalty else 0.0
+    Q[_SP] = config.PENALTY_ONSET
+    return Q
+
+
+def _check_resonance(p: ColumnParams, Q: np.ndarray) -> None:
+    """The spring pieces' particular solution needs ``w != omega``."""
+    for k in {Q[_K1], Q[_K2] if Q[_LAW] == _LAW_WB else Q[_KS]}:
+        w2 = k / Q[_MB]
+        if abs(w2 - p.omega**2) <= 1e-9 * w2:
+            raise ValueError(f"integrator 'exact': the contact frequency sqrt(k/(N^2 m)) = "
+                             f"{math.sqrt(w2):.6g} rad/s equals omega = {p.omega:.6g} rad/s "
+                             f"(resonant closed form); change f or K1 slightly, or use 'verlet'")
+
+
+def _start_state(p: ColumnParams, state) -> ReducedExactState:
+    if state is None:
+        y_eq, _ = equilibrium(p)
+        Y = float(y_eq.mean()) / p.N
+        return ReducedExactState(0, 0.0, Y, 0.0, LOAD, max(0.0, p.r - Y), 0.0, p.values())
+    if not isinstance(state, ReducedExactState):
+        raise ValueError(f"state must be the final_state of an integrator='exact' reduced run, "
+                         f"got {type(state).__name__}")
+    state = state.copy()
+    state.params, state.t = p.values(), state.k * p.T
+    return state
+
+
+def _check_args(taps, record, record_dt, p):
+    if isinstance(taps, bool) or not isinstance(taps, (int, np.integer)) or taps < 0:
+        raise ValueError(f"taps = {taps!r} must be an integer >= 0")
+    record = tuple(record) if record is not None else ()
+    bad = [x for x in record if x not in ("ybar", "positions")]
+    if bad:
+        raise ValueError(f"record = {record!r}: {bad} not in ('ybar', 'positions')")
+    if record_dt is None:
+        record_dt = default_record_dt(p)
+    elif isinstance(record_dt, bool) or not isinstance(record_dt, (int, float, np.floating)) \
+            or not math.isfinite(record_dt) or record_dt <= 0:
+        raise ValueError(f"record_dt = {record_dt!r} must be a finite number > 0")
+    return int(taps), record, float(record_dt)
+
+
+def _segments(p: ColumnParams):
+    """``(pulse, u0, u1)`` of one tap: the pulse, then the rest (if ``tau_r > 0``)."""
+    segs = [(True, 0.0, p.pulse_duration)]
+    if p.tau_r > 0:
+        segs.append((False, p.pulse_duration, p.T))
+    return segs
+
+
+def _energy(Y, V, mode, a_max, x, Q):
+    E = 0.5 * Q[_MB] * V * V + Q[_MB] * Q[_GB] * Y
+    if x <= 0.0 or mode in (FREE, FREE_H):
+        return E
+    if Q[_LAW] == _LAW_WB:
+        xr = x - a_max * (1.0 - Q[_K1] / Q[_K2])
+        return E + (0.5 * Q[_K2] * xr * xr if xr > 0.0 else 0.0)
+    return E + 0.5 * Q[_KS] * x * x
+
+
+def simulate_reduced_exact(params: ColumnParams, taps: int, *, record=("ybar",), record_dt=None,
+                           state=None) -> Result:
+    """Eqs. 10-11, piecewise exact (no time step); a ``Result`` with ``model="reduced"``.
+
+    Conventions as ``tapcore.reduced.simulate_reduced``: ``ybar`` and ``tap_samples`` hold ``z``
+    and ``dz/dt``; ``floor_impacts.v`` is the ball's lab velocity ``dY/dt`` when a contact opens;
+    ``positions`` is ``Y`` (``n x 1``).  Records are on ``ceil(L/record_dt)`` equal intervals of
+    each segment (pulse, rest).  ``stats``: ``steps`` (pieces between events), ``wall_s``,
+    ``dt = None``, ``max_overlap`` (over ``d``), ``energy_residual`` (as the DEM's).
+    ``final_state`` is a ``ReducedExactState`` that ``state=`` continues exactly.
+    """
+    wall0 = time.perf_counter()
+    taps, record, record_dt = _check_args(taps, record, record_dt, params)
+    Q = _q_vector(params)
+    _check_resonance(params, Q)
+    fresh = state is None
+    state = _start_state(params, state)
+    N = params.N
+    segs = _segments(params)
+    st = np.array([state.Y, state.V, float(state.mode), state.a_max, state.x_stuck])
+    acc = np.array([state.floor_work, 0.0, state.dissipated, max(0.0, params.r - state.Y), 0.0])
+    acc0 = acc.copy()
+    x_start = params.r - state.Y
+    E0 = _energy(state.Y, state.V, state.mode, state.a_max, x_start, Q)
+    grids = [np.linspace(u0, u1, max(1, math.ceil((u1 - u0) / record_dt)) + 1)[1:]
+             for _, u0, u1 in segs]
+    taps_out = np.zeros(taps + fresh, dtype=TAP_DTYPE)
+    rec_t, rec_Y = [], []
+    if fresh:
+        taps_out[0] = (state.k, state.t, N * state.Y, N * state.V)
+        if record:
+            rec_t.append(np.array([state.t]))
+            rec_Y.append(np.array([state.Y]))
+    imp = np.empty((256, 3))
+    impacts = []
+    first = state.k == 0 and fresh
+    for n in range(taps):
+        k = state.k + n
+        t_base = k * params.T
+        for (pulse, u0, u1), grid in zip(segs, grids):
+            u, fresh_seg, jr, nimp = u0, True, 0, 0
+            ys = np.empty(grid.shape[0]) if record else np.empty(0)
+            g = grid if record else np.empty(0)
+            while True:
+                status, u, jr, nimp = _segment(st, Q, acc, pulse, u, u1, fresh_seg, t_base,
+                                               g, ys, jr, imp, nimp)
+                fresh_seg = False
+                if nimp and status in (_OK, _FULL):
+                    impacts.append(imp[:nimp].copy())
+                    nimp = 0
+                if status == _OK:
+                    break
+                if status != _FULL:
+                    raise SimulationError(_message(params, status, t_base + u, first))
+            if record:
+                rec_t.append(t_base + grid)
+                rec_Y.append(ys)
+            if not np.isfinite(st).all():
+                raise SimulationError(f"reduced (exact): NaN or inf by t = {t_base + u:.9g} s")
+        taps_out[n + fresh] = (k + 1, (k + 1) * params.T, N * st[_Y], N * st[_V])
+    state.k += taps
+    state.t = state.k * params.T
+    state.Y, state.V, state.mode = float(st[_Y]), float(st[_V]), int(st[_MODE])
+    state.a_max, state.x_stuck = float(st[_AMAX]), float(st[_XS])
+    state.dissipated, state.floor_work = float(acc[_DISS]), float(acc[_W])
+    return _result(params, state, Q, E0, acc, acc0, taps_out, impacts, record, rec_t, rec_Y,
+                   time.perf_counter() - wall0)
+
+
+def _message(p: ColumnParams, status: int, t: float, first: bool) -> str:
+    if status == _LIMIT and p.penalty:
+        return (f"reduced (exact): at t = {t:.9g} s the floor overlap reached the penalty onset "
+                f"{config.PENALTY_ONSET} r, which the exact integrator does not model; use "
+                f"integrator='verlet'")
+    if status == _LIMIT:
+        return (f"reduced (exact): at t = {t:.9g} s the ball passed through the floor (overlap "
+                f"reached r) with the penalty off")
+    return (f"reduced (exact): more than {MAX_PIECES_PER_SEGMENT} events in one segment by "
+            f"t = {t:.9g} s (stalled)")
+
+
+def _result(p, state, Q, E0, acc, acc0, taps_out, impacts, record, rec_t, rec_Y, wall):
+    N = p.N
+    fi = np.zeros(sum(len(a) for a in impacts), dtype=IMPACT_DTYPE)
+    if impacts:
+        allimp = np.concatenate(impacts)
+        fi["t"], fi["phase"], fi["v"] = allimp[:, 0], allimp[:, 1], allimp[:, 2]
+    E1 = _energy(state.Y, state.V, state.mode, state.a_max, p.r - state.Y, Q)
+    D, W = acc[_DISS] - acc0[_DISS], acc[_W] - acc0[_W]
+    res = E1 - E0 + D - W
+    w_abs = float(acc[_WABS])
+    scale = w_abs if w_abs > 0 else N * p.m * p.g * p.d
+    stats = {"steps": int(acc[_NPIECE]), "wall_s": wall, "dt": None,
+             "max_overlap": float(acc[_XMAX]) / p.d, "energy_residual": abs(res) / scale,
+             "energy_residual_abs": abs(res), "energy_scale": scale, "dissipated": float(D),
+             "floor_work": float(W), "floor_work_abs": w_abs, "integrator": "exact"}
+    t = np.concatenate(rec_t) if record else None
+    Y = np.concatenate(rec_Y) if record else None
+    return Result(model="reduced", params=p.values(), tap_samples=taps_out, floor_impacts=fi,
+                  final_state=state, stats=stats, t=t,
+                  ybar=N * Y if "ybar" in record else None,
+                  positions=Y[:, None] if "positions" in record else None,
+                  extra={"integrator": "exact"})
+
+
+__all__ = ["simulate_reduced_exact", "ReducedExactState"]
