@@ -202,3 +202,26 @@ def test_random_parameters_never_below_the_floor_and_balance_energy():
         gap = res.positions[:, 0] - p.r - floor_y0(p, res.t)
         assert gap.min() > -1e-9 * p.d  # round-off of the floor evaluated here
         assert res.stats["energy_residual"] < 1e-9
+
+
+@pytest.mark.parametrize("margin", [0.01, -0.01])
+def test_rest_window_chatter_sticks_only_if_it_ends_before_the_next_tap(margin):
+    """Dropped at t = 0 from rest, a ball lands at t_l = sqrt(2H/g) on the still floor; its
+    rebounds end at t_l (1 + e)/(1 - e).  Put that end a margin of T before (or after) the next
+    tap: before, the series is summed (one impact listed, at rest at T); after, it is iterated."""
+    p = ColumnParams(f=15.0, tau_r=0.4, a_over_d=0.1, e_f=0.5)
+    e = p.e_f
+    t_l = (1 - margin) * p.T * (1 - e) / (1 + e)
+    H = 0.5 * p.g * t_l**2
+    state = HardBallState(0, 0.0, p.r + H, 0.0, False, "g", p.values())
+    res = simulate_hard_ball(p, 1, gravity="g", record=(), state=state)
+    fi = res.floor_impacts
+    assert fi["t"][0] == pytest.approx(t_l, rel=1e-12)
+    end = res.tap_samples[-1]
+    if margin > 0:
+        assert len(fi) == 1 and end["ybar"] == p.r and end["w"] == 0.0
+    else:
+        # Iterated one by one: each flight lasts e times the one before.
+        assert len(fi) > 5
+        np.testing.assert_allclose(np.diff(fi["t"])[1:] / np.diff(fi["t"])[:-1], e, rtol=1e-9)
+        assert end["ybar"] > p.r
