@@ -30,8 +30,10 @@ Energy balance (``stats["energy_residual"]``): per unit mass, ``E = V^2/2 + g_b 
 minus at the start, minus the floor's work (impulses ``J U`` at impacts, the work carrying a
 sticking ball), plus the dissipation (``(1 - e^2)(V - U)^2/2`` per impact, the relative kinetic
 energy ``w^2/2`` of a summed chatter), over the total absolute floor work.  The ball is placed on
-the floor at every located landing, so the residual measures the landing error and the summed
-chatter's approximation.
+the floor at every located landing, so the residual measures the landing error and the
+bookkeeping of every event kind (it is what exposed a wrong floor state at the tap end).  It does
+not measure the pulse chatter's approximation: that is booked consistently (the floor's work to
+first order in the chatter's duration), with a relative error of order ``CHATTER_PHASE``.
 """
 
 from __future__ import annotations

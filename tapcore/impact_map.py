@@ -21,6 +21,12 @@ The printed map lacks three rules, which this module adds (decided by the lead, 
   pulse drives ``v'`` below ``V_RIDE``: for ``gamma < (1 - sqrt e)^2`` the iterates otherwise
   converge to the pulse's apex ``(pi/2, 0)`` and never leave.
 * Both relaunches forget the state: their Jacobian is zero, the orbit locks (superstable).
+  With these rules most orbits from the physical start lock onto a relaunch cycle; chaotic
+  orbits that never rest exist (e.g. seeded near the period-1 orbit just past its
+  period-doubling) but tend to end on a ride (kind 2) once ``v`` gets small.
+
+Cost: every impact is one iterate.  With ``e = 1`` the ball never rests, so a tiny ``gamma``
+takes about ``(omega T - pi)/v`` iterates per tap in the rest window (they are real impacts).
 
 Jacobian of an ordinary impact: ``[[1, 1], [gamma W'(theta'), e + gamma W'(theta')]]`` with
 ``W' = -sin`` inside the pulse and ``0`` in the rest window; its determinant is ``e``, so the two
