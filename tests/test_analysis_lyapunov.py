@@ -101,3 +101,17 @@ def test_hard_ball_at_rest_is_locked_minus_infinity():
 def test_benettin_separation_is_checked():
     with pytest.raises(ValueError, match="delta0"):
         lyapunov("reduced", ColumnParams(N=1), delta0=2.0)
+
+
+def test_dem_benettin_sign_agrees_with_classify_at_figs_1_and_2():
+    """The paper's claim at N = 20: Fig. 1 (a/d = 0.5) periodic, Fig. 2 (a/d = 1.5) irregular.
+    Measured: Fig. 1 settles before every tap (rest, period 1) and its estimate falls from ~5 on
+    the first tap (the random start excites the column's internal modes) to ~ -0.3 by tap 40;
+    Fig. 2 stays near +5.4 per tap."""
+    for a, kind, n, sign in [(0.5, "rest", 40, -1), (1.5, "chaotic", 20, +1)]:
+        p = ColumnParams(a_over_d=a)
+        res = _models.simulate("dem", p, 60)
+        tail = res.tap_samples[-40:]
+        c = classify(tail["ybar"] / p.d, rest=_models.rest_flags("dem", p, tail))
+        r = lyapunov("dem", p, n=n, transient=0, state=res.final_state)
+        assert c.kind == kind and np.sign(r.largest) == sign
