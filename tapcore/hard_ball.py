@@ -509,4 +509,19 @@ def _result(params, gravity, state, taps_out, imp, record, rec_t, rec_Y, scale, 
                   extra={"gravity": gravity})
 
 
-__all__ = ["simulate_hard_ball", "HardBallState", "GRAVITIES"]
+def iter_hard_ball(params: ColumnParams, taps=None, *, gravity="g/N", record=("ybar",),
+                   record_dt=None, state=None):
+    """Yield one ``Result`` per tap (``taps=None``: forever); each continues the one before, so
+    they concatenate to ``simulate_hard_ball(params, taps, ...)``."""
+    if taps is not None:
+        taps = _check(params, taps, gravity, record, record_dt, state)[0]
+    done = 0
+    while taps is None or done < taps:
+        res = simulate_hard_ball(params, 1, gravity=gravity, record=record,
+                                 record_dt=record_dt, state=state)
+        state = res.final_state
+        done += 1
+        yield res
+
+
+__all__ = ["simulate_hard_ball", "iter_hard_ball", "HardBallState", "GRAVITIES"]

@@ -8,7 +8,7 @@ import pytest
 
 from tapcore import ColumnParams
 from tapcore.errors import SimulationError  # noqa: F401  (documented failure type)
-from tapcore.hard_ball import HardBallState, simulate_hard_ball
+from tapcore.hard_ball import HardBallState, iter_hard_ball, simulate_hard_ball
 from tapcore.impact_map import impact_map_orbit
 
 
@@ -120,6 +120,11 @@ def test_continuation_equals_one_long_run(gravity, a_over_d):
     np.testing.assert_array_equal(np.concatenate([a.t, b.t]), long.t)
     np.testing.assert_array_equal(np.concatenate([a.ybar, b.ybar]), long.ybar)
     assert long.final_state == b.final_state
+    chunks = list(iter_hard_ball(p, 6, **kw))
+    assert len(chunks) == 6
+    np.testing.assert_array_equal(np.concatenate([c.tap_samples for c in chunks]),
+                                  long.tap_samples)
+    np.testing.assert_array_equal(np.concatenate([c.ybar for c in chunks]), long.ybar)
 
 
 def test_high_bounce_limit_approaches_the_impact_map():
