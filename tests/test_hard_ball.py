@@ -156,8 +156,9 @@ def test_high_bounce_limit_approaches_the_impact_map():
 
 
 def test_reduced_model_tends_to_the_hard_ball_as_K1_grows():
-    """Measured: the first take-off speed's error falls as K1^-1.0 and the tap samples' as
-    about K1^-0.9 (N = 20, dt = 0.01 of the reduced model's stability limit)."""
+    """Measured (N = 20, dt = 0.01 of the reduced model's stability limit, K1 x 1, 4, 16, 64):
+    the first take-off speed's error falls as K1^-1.0 (1.06e-2 -> 1.6e-4 m/s), the tap samples'
+    as K1^-(1.0..1.2) (26 d -> 0.31 d over 3 taps)."""
     from tapcore.reduced import reduced_model, simulate_reduced
     p0 = ColumnParams(f=15.0)
     hb = simulate_hard_ball(p0, 3, gravity="g/N", record=())
