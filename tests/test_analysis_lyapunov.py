@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tapcore import ColumnParams
-from tapcore.analysis import classify, lyapunov
+from tapcore.analysis import classify, lyapunov, period1_state
 from tapcore.analysis import _models
 from tapcore.analysis.lyapunov import map_lyapunov
 from tapcore.impact_map import impact_map_lyapunov
@@ -115,3 +115,16 @@ def test_dem_benettin_sign_agrees_with_classify_at_figs_1_and_2():
         c = classify(tail["ybar"] / p.d, rest=_models.rest_flags("dem", p, tail))
         r = lyapunov("dem", p, n=n, transient=0, state=res.final_state)
         assert c.kind == kind and np.sign(r.largest) == sign
+
+
+def test_hard_ball_on_its_period_1_orbit_is_periodic_with_a_negative_exponent():
+    """Seeded on the map's v = omega T orbit (N = 1, f = 10 Hz, gamma = 2.5 inside physics.md's
+    window 1.41-4.15), the exact ball settles on one bounce per tap; the exponent is negative
+    (measured ~ -0.045 per tap; the high-bounce map gives ln sqrt(e) = -0.026)."""
+    p = ColumnParams(N=1, f=10.0, a_over_d=0.16)
+    res = _models.simulate("hard_ball", p, 400, state=period1_state("hard_ball", p))
+    c = classify(res.tap_samples["ybar"][-100:] / p.d)
+    assert (c.kind, c.period) == ("periodic", 1)
+    assert len(res.floor_impacts) == 400  # one impact per tap, never at rest
+    r = lyapunov("hard_ball", p, n=200, transient=0, state=res.final_state)
+    assert not r.locked and -0.1 < r.largest < -0.01
