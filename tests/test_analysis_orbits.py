@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tapcore import ColumnParams
-from tapcore.analysis import iter_orbit_diagram, orbit_diagram
+from tapcore.analysis import iter_orbit_diagram, orbit_diagram, period1_seed
 from tapcore.impact_map import impact_map_orbit
 from tapcore.reduced import simulate_reduced
 
@@ -124,3 +124,14 @@ def test_bad_arguments_raise(kw, match):
 def test_bad_sweep_value_names_the_parameter():
     with pytest.raises(ValueError, match="a_over_d"):
         orbit_diagram("map", "a_over_d", [0.1, -0.5])
+
+
+def test_hard_ball_seeds_reveal_the_coexisting_period_1_orbit():
+    """From rest the exact ball locks (comes to rest) at a/d = 0.12 and 0.2; seeded on the map's
+    v = omega T orbit it keeps one bounce per tap: two attractors at one parameter."""
+    od = orbit_diagram("hard_ball", "a_over_d", [0.12, 0.2], base=ColumnParams(N=1, f=10.0),
+                       seeds=[None, period1_seed("hard_ball")], transient=300, keep=60)
+    assert od.seed_ids == ("rest", "seed1")
+    kinds = [[c.kind for c in row] for row in od.classify()]
+    assert kinds == [["rest", "periodic"], ["rest", "periodic"]]
+    assert list(od.periods()[:, 1]) == [1, 1]
