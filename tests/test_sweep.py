@@ -64,6 +64,22 @@ def test_map_sweep_on_two_workers_equals_direct_runs(client, tmp_path):
     assert set(np.unique(ds.regime.values)) <= set(REGIME_CODES) - {0, FAILED}
 
 
+def test_cli_runs_against_a_scheduler_address(tmp_path, capsys):
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  protocol="tcp", dashboard_address=":0") as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://")
+        code = sweep_cli.main([str(tmp_path / "c.zarr"), "--model", "map", "--axis",
+                               "gamma=1.5,2.5,3.5", "--taps", "8", "--scheduler", address,
+                               "--no-progress"])
+    out = capsys.readouterr().out
+    assert code == 0 and "dashboard: http" in out and "3 points in 1 batches" in out
+    ds = open_atlas(tmp_path / "c.zarr")
+    for g in (1.5, 2.5, 3.5):
+        np.testing.assert_array_equal(ds.v.sel(gamma=g).values,
+                                      impact_map_orbit(g, 0.95, ColumnParams().omega_T, 8)[1])
+
+
 def test_both_workers_share_the_batches(client, tmp_path):
     spec = GridSpec(**{**MAP_GRID, "batch_size": 1})
     with distributed.get_task_stream(client) as ts:
@@ -157,6 +173,35 @@ def test_killed_sweep_process_resumes(client, tmp_path):
         assert ds.gamma.values[i] == g
         np.testing.assert_array_equal(ds.v.values[i],
                                       impact_map_orbit(g, 0.95, omega_T, 500032)[1][-32:])
+
+
+def test_killed_worker_loses_only_its_batch(tmp_path):
+    """Kill a worker process while it holds a batch: Dask reruns that batch elsewhere, every
+    batch is stored exactly once, and the store equals the points run directly."""
+    spec = GridSpec("map", {"gamma": np.linspace(0.5, 6, 8).tolist()}, taps=16,
+                    transient=1_000_000, lyapunov=False, batch_size=1)
+    killed = []
+
+    def kill_a_busy_worker(b, report):
+        busy = [w for w, keys in cl.processing().items() if keys]
+        if not killed and busy:  # else try again after the next batch
+            killed.append(busy[0])
+            os.kill(pids[busy[0]], signal.SIGKILL)
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as cl:
+            pids = cl.run(os.getpid)
+            report = run_sweep(spec, tmp_path / "w.zarr", client=cl, progress=False,
+                               on_batch=kill_a_busy_worker)
+            assert killed and killed[0] not in cl.scheduler_info()["workers"]  # it died
+    assert sorted(report.computed) == list(range(8))  # each batch once: none lost, none twice
+    ds = xr.open_zarr(tmp_path / "w.zarr", chunks=None).load()
+    assert ds.completed.all()
+    omega_T = ColumnParams().omega_T
+    for i, g in enumerate(ds.gamma.values):
+        np.testing.assert_array_equal(ds.v.values[i],
+                                      impact_map_orbit(g, 0.95, omega_T, 1_000_016)[1][-16:])
 
 
 def _n_done(store):

@@ -26,11 +26,17 @@ STEPPED = ("reduced", "dem")  # the models that take a step dt
 #: by the accuracy report (issue 5) and read from ``config.PRESETS`` once it is there.
 PRESETS = ("default", "interactive", "paper")
 
-#: Model options a grid may set, with their allowed values.
+def _reduced_integrators():
+    from ..reduced import INTEGRATORS
+    return INTEGRATORS
+
+
+#: Model options a grid may set, with their allowed values (first = the model's default; a
+#: callable gives them from the model itself).
 MODEL_OPTIONS = {
     "map": {"gamma_kind": ("gamma", "gamma_N")},  # as tapcore.analysis: with g or with g/N
     "hard_ball": {"gravity": ("g/N", "g")},
-    "reduced": {"integrator": None},  # None: any string the model accepts
+    "reduced": {"integrator": _reduced_integrators},
     "dem": {},
 }
 
@@ -266,8 +272,14 @@ def _check_options(spec):
         if key not in allowed:
             raise ValueError(f"option {key!r} is not one of model {spec.model!r}'s options "
                              f"{sorted(allowed)}")
-        if allowed[key] is not None and value not in allowed[key]:
-            raise ValueError(f"option {key} = {value!r} is not one of {allowed[key]}")
+        choices = option_choices(spec.model, key)
+        if value not in choices:
+            raise ValueError(f"option {key} = {value!r} is not one of {choices}")
+
+
+def option_choices(model: str, key: str) -> tuple:
+    choices = MODEL_OPTIONS[model][key]
+    return tuple(choices() if callable(choices) else choices)
 
 
 def _check_axes(spec):

@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from ..errors import SimulationError
-from .grid import GridSpec, preset_dt
+from .grid import GridSpec, option_choices, preset_dt
 
 #: Regime codes stored in the ``regime`` variable: 1 + the index in ``tapcore.analysis.KINDS``,
 #: and two of our own.  NOT_COMPUTED (0, also what an unwritten chunk reads as) marks a point
@@ -141,7 +141,8 @@ def lyapunov_supported(spec: GridSpec) -> bool:
     """
     if spec.model == "map":
         return True
-    return spec.preset == "default" and spec.options in ({}, {"gravity": "g/N"})
+    defaults = all(v == option_choices(spec.model, k)[0] for k, v in spec.options.items())
+    return spec.preset == "default" and defaults
 
 
 def _rest_flags(model, params, samples):
