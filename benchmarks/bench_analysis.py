@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import time
 
@@ -27,13 +28,14 @@ from tapcore.analysis import iter_orbit_diagram, orbit_diagram
 
 
 def best_of(fn, repeat):
+    """Best wall time of ``repeat`` runs after a warm-up, and that run's CPU time (all threads)."""
     fn()  # compile / warm the cache
-    times = []
+    best = (math.inf, math.inf)
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
+    return best
 
 
 def bench_map(repeat):
@@ -41,40 +43,41 @@ def bench_map(repeat):
     gammas = np.linspace(1.0, 10.0, 2000)
     rows = []
     for cont in (False, True):
-        t = best_of(lambda: orbit_diagram("map", "gamma", gammas, base=base, transient=1000,
-                                          keep=1000, continuation=cont), repeat)
+        t, cpu = best_of(lambda: orbit_diagram("map", "gamma", gammas, base=base,
+                                               transient=1000, keep=1000, continuation=cont),
+                         repeat)
         rows.append({"case": f"map 2000 values x 2000 iterations{' (continuation)' if cont else ''}",
-                     "seconds": t, "target_s": 0.3 if not cont else None,
+                     "seconds": t, "cpu_s": cpu, "target_s": 0.3 if not cont else None,
                      "iterations_per_s": 2000 * 2000 / t})
-    t = best_of(lambda: orbit_diagram("map", "gamma", gammas, base=base, transient=1000,
-                                      keep=1000, seeds="period-1"), repeat)
+    t, cpu = best_of(lambda: orbit_diagram("map", "gamma", gammas, base=base, transient=1000,
+                                           keep=1000, seeds="period-1"), repeat)
     rows.append({"case": "map 2000 values x 2000 iterations x 4 seeds", "seconds": t,
-                 "target_s": None, "iterations_per_s": 4 * 2000 * 2000 / t})
+                 "cpu_s": cpu, "target_s": None, "iterations_per_s": 4 * 2000 * 2000 / t})
     return rows
 
 
 def bench_reduced(repeat):
     base = ColumnParams()
     values = np.linspace(0.1, 1.5, 200)
-    t = best_of(lambda: orbit_diagram("reduced", "a_over_d", values, base=base, transient=100,
-                                      keep=100), repeat)
-    return [{"case": "reduced N=20, 200 values x 200 taps", "seconds": t, "target_s": 5.0,
-             "taps_per_s": 200 * 200 / t}]
+    t, cpu = best_of(lambda: orbit_diagram("reduced", "a_over_d", values, base=base,
+                                           transient=100, keep=100), repeat)
+    return [{"case": "reduced N=20, 200 values x 200 taps", "seconds": t, "cpu_s": cpu,
+             "target_s": 5.0, "taps_per_s": 200 * 200 / t}]
 
 
 def bench_dem(n_values, taps):
     base = ColumnParams()
     values = np.linspace(0.25, 1.5, n_values)
     orbit_diagram("dem", "a_over_d", values[:1], base=base, transient=0, keep=1)  # compile
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     stamps = []
     for i, _v, _col in iter_orbit_diagram("dem", "a_over_d", values, base=base,
                                           transient=taps // 2, keep=taps - taps // 2):
         stamps.append((i, time.perf_counter() - t0))
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     per_tap = wall / (n_values * taps)
     return [{"case": f"DEM N=20 default dt, {n_values} values x {taps} taps", "seconds": wall,
-             "target_s": None, "taps_per_s": n_values * taps / wall,
+             "cpu_s": cpu, "target_s": None, "taps_per_s": n_values * taps / wall,
              "column_done_at_s": [round(s, 2) for _, s in stamps],
              "extrapolated_100x100_s": per_tap * 100 * 100}]
 
@@ -85,15 +88,17 @@ def main():
     ap.add_argument("--dem-values", type=int, default=4)
     ap.add_argument("--dem-taps", type=int, default=10)
     args = ap.parse_args()
+    load0 = os.getloadavg()[0]  # other work on the machine skews wall times; say how much
     rows = bench_map(args.repeat) + bench_reduced(max(1, args.repeat - 2)) + \
         bench_dem(args.dem_values, args.dem_taps)
-    print(f"cores: {os.cpu_count()}")
-    print(f"{'case':<52} {'seconds':>9} {'target':>7} {'rate':>14}")
+    print(f"cores: {os.cpu_count()}, load average at start: {load0:.1f}")
+    print(f"{'case':<52} {'wall s':>8} {'cpu s':>7} {'target':>7} {'rate':>18}")
     for r in rows:
         rate = r.get("iterations_per_s") or r.get("taps_per_s")
         unit = "it/s" if "iterations_per_s" in r else "taps/s"
         target = "" if r["target_s"] is None else f"<{r['target_s']:g}"
-        print(f"{r['case']:<52} {r['seconds']:9.3f} {target:>7} {rate:11.3g} {unit}")
+        print(f"{r['case']:<52} {r['seconds']:8.3f} {r['cpu_s']:7.2f} {target:>7} "
+              f"{rate:11.3g} {unit}")
         if "extrapolated_100x100_s" in r:
             print(f"  columns finished at {r['column_done_at_s']} s (progressive); "
                   f"100 x 100 extrapolated: {r['extrapolated_100x100_s']:.0f} s")
