@@ -53,17 +53,18 @@ def bench_map(repeat):
 
 
 def bench_hard_ball(repeat):
-    cases = [("Fig. 1 (f=15, a/d=0.5)", dict(f=15.0, a_over_d=0.5), "g/N"),
-             ("Fig. 1 (f=15, a/d=0.5)", dict(f=15.0, a_over_d=0.5), "g"),
-             ("Fig. 2 (f=15, a/d=1.5)", dict(f=15.0, a_over_d=1.5), "g"),
-             ("Fig. 4 (f=30, a/d=1)", dict(f=30.0, a_over_d=1.0), "g"),
-             ("sticking (f=15, a/d=0.1, e_f=0.3)", dict(f=15.0, a_over_d=0.1, e_f=0.3), "g")]
+    cases = [("Fig. 1 (f=15, a/d=0.5)", {"f": 15.0, "a_over_d": 0.5}, "g/N"),
+             ("Fig. 1 (f=15, a/d=0.5)", {"f": 15.0, "a_over_d": 0.5}, "g"),
+             ("Fig. 2 (f=15, a/d=1.5)", {"f": 15.0, "a_over_d": 1.5}, "g"),
+             ("Fig. 4 (f=30, a/d=1)", {"f": 30.0, "a_over_d": 1.0}, "g"),
+             ("sticking (f=15, a/d=0.1, e_f=0.3)", {"f": 15.0, "a_over_d": 0.1, "e_f": 0.3}, "g")]
     taps = 1000
     rows = []
     for name, kw, gravity in cases:
         p = ColumnParams(**kw)
         res = simulate_hard_ball(p, taps, gravity=gravity, record=())
-        s = best_time(lambda: simulate_hard_ball(p, taps, gravity=gravity, record=()), repeat)
+        s = best_time(lambda p=p, gravity=gravity: simulate_hard_ball(
+            p, taps, gravity=gravity, record=()), repeat)
         rows.append({"case": f"hard ball {name}, gravity {gravity}", "threads": 1, "seconds": s,
                      "rate": taps / s, "unit": "taps/s",
                      "events_per_tap": res.stats["steps"] / taps})

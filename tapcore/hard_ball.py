@@ -91,7 +91,7 @@ class HardBallState:
     floor_work_abs: float = 0.0
     dissipated: float = 0.0
 
-    def copy(self) -> "HardBallState":
+    def copy(self) -> HardBallState:
         return replace(self, params=dict(self.params))
 
 
@@ -132,12 +132,10 @@ def _chatter_rel(s, w, e, gc):
     if x <= 0.0:
         return 0.0, 0.0
     kk = math.floor(math.log(x) / math.log(e))
-    if kk < 0.0:
-        kk = 0.0
+    kk = max(kk, 0.0)
     wk = w * e**kk
     tau = s - 2.0 * w * (1.0 - e**kk) / (gc * (1.0 - e))
-    if tau < 0.0:
-        tau = 0.0
+    tau = max(tau, 0.0)
     return max(0.0, wk * tau - 0.5 * gc * tau * tau), wk - gc * tau
 
 
@@ -243,18 +241,99 @@ def _push(imp, nimp, t, phase, v):
 
 
 @njit(cache=True, nogil=True)
+def _stuck_until(t, k, P):
+    """How long a ball resting on the floor at ``t`` stays: ``(t_leave, rides_to_end)``.
+
+    It stays while the floor's deceleration ``a omega^2 sin`` is below ``g_b``: through the
+    rest window to the next tap, through the pulse to its end, or until the release phase
+    ``sin(omega u) = g_b/(a omega^2)``.
+    """
+    a, omega, T, g = P[_A], P[_OMEGA], P[_T], P[_G]
+    t_pend = _t_pend(k, P)
+    if t >= t_pend or a == 0.0:
+        return (k + 1) * T, False
+    if a * omega * omega > g:
+        s_rel = math.asin(g / (a * omega * omega))
+        if omega * (t - k * T) < math.pi - s_rel:
+            return max(t, k * T + s_rel / omega), False
+    return t_pend, True
+
+
+@njit(cache=True, nogil=True)
+def _convex_until(k, P):
+    """End of the phase window where the floor falls away faster than ``g_b``."""
+    a, omega, g = P[_A], P[_OMEGA], P[_G]
+    return k * P[_T] + (math.pi - math.asin(g / (a * omega * omega))) / omega
+
+
+@njit(cache=True, nogil=True)
+def _next_landing(t, Y, V, t_free, k, P):
+    """First landing of the flight ``(t, Y, V)`` in tap ``k`` after ``t_free``, or -1.
+
+    Returns ``(t_land, ok)``; ``ok`` is False when the pulse search exceeded ``MAX_ADVANCE``.
+    """
+    t_pend, g = _t_pend(k, P), P[_G]
+    if t < t_pend:
+        t_land, it = _landing_pulse(Y, V, t, max(t, t_free), t_pend, k, P)
+        if it < 0:
+            return -1.0, False
+        if t_land >= 0.0:
+            return t_land, True
+    t0 = max(t, t_pend)
+    s0 = t0 - t
+    return _landing_rest(Y + V * s0 - 0.5 * g * s0 * s0, V - g * s0, t0, (k + 1) * P[_T], P), True
+
+
+@njit(cache=True, nogil=True)
+def _after_takeoff(t, V, U, A, k, P, acc, rec_t, rec_Y, j, nrec, j_end):
+    """What follows a take-off at ``t`` (ball speed ``V``, floor ``U``, ``y0'' = A``).
+
+    Returns ``(t, Y, V, mode, t_free, j, nrec)``: a flight, or sticking at once (negligible
+    ``w``), or after a summed chatter (module docstring).
+    """
+    g, e, r = P[_G], P[_E], P[_R]
+    w = V - U
+    y0 = _floor(t, k, P)[0]
+    g_rel = g + A
+    if g_rel <= 0.0:
+        # The floor falls away faster than g_b: the gap is convex until the floor's
+        # deceleration drops below g_b again, so no landing before that.
+        return t, r + y0, V, FLIGHT, _convex_until(k, P), j, nrec
+    if w <= P[_WSTICK] + 1e-12 * abs(U):
+        return t, r + y0, U, STUCK, t, j, nrec
+    if e >= 1.0:
+        return t, r + y0, V, FLIGHT, t, j, nrec
+    t_stick = t + 2.0 * w / (g_rel * (1.0 - e))
+    rest = U == 0.0 and A == 0.0
+    if rest:
+        summed = t_stick < (k + 1) * P[_T]
+    else:
+        summed = t_stick < _t_pend(k, P) and P[_OMEGA] * (t_stick - t) < CHATTER_PHASE
+    if not summed:
+        return t, r + y0, V, FLIGHT, t, j, nrec
+    j, nrec = _record(2, t, t_stick, 0.0, 0.0, w, g_rel, k, P, rec_t, rec_Y, j, nrec, j_end)
+    acc[_DISS] += 0.5 * w * w
+    if not rest:
+        # The floor's impulses carry the ball: its work as if sticking, less the relative
+        # momentum w it absorbs at the floor's speed (first order in the chatter's duration).
+        _carry(t, t_stick, k, P, acc)
+        acc[_WORK] -= U * w
+        acc[_WABS] += abs(U * w)
+    y0, U, _ = _floor(t_stick, k, P)
+    return t_stick, r + y0, U, STUCK, t_stick, j, nrec
+
+
+@njit(cache=True, nogil=True)
 def _one_tap(k, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end):
     """Advance ``st = [Y, V, mode]`` from ``t = kT`` to ``(k + 1) T``.
 
     Returns ``(status, nimp, j, nrec, events)``.
     """
-    a, omega, T, g, e, r = P[_A], P[_OMEGA], P[_T], P[_G], P[_E], P[_R]
-    t = k * T
-    t_pend = _t_pend(k, P)
-    t_next = (k + 1) * T
+    a, omega, T, g, e = P[_A], P[_OMEGA], P[_T], P[_G], P[_E]
+    t, t_next = k * T, (k + 1) * T
     Y, V, mode = st[0], st[1], int(st[2])
     events = 0
-    t_free = t  # no landing is searched before this (after a release from sticking)
+    t_free = t  # no landing is searched before this
     if mode == STUCK and a > 0.0:
         V = _impact(t, V, a * omega, e, acc)  # the floor jumps to a omega under the ball
         nimp = _push(imp, nimp, t, 0.0, V)
@@ -263,101 +342,41 @@ def _one_tap(k, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end):
     while t < t_next:
         if events > MAX_EVENTS_PER_TAP:
             return _TOO_MANY, nimp, j, nrec, events
+        events += 1
         if mode == STUCK:
-            t_leave = t_next
-            rides_to_end = False
-            if t < t_pend and a > 0.0:
-                t_leave = t_pend
-                rides_to_end = True
-                if a * omega * omega > g:
-                    s_rel = math.asin(g / (a * omega * omega))
-                    s_now = omega * (t - k * T)
-                    if s_now < math.pi - s_rel:
-                        t_leave = max(t, k * T + s_rel / omega)
-                        rides_to_end = False
+            t_leave, rides_to_end = _stuck_until(t, k, P)
             j, nrec = _record(STUCK, t, t_leave, 0.0, 0.0, 0.0, 0.0, k, P, rec_t, rec_Y, j,
                               nrec, j_end)
             _carry(t, t_leave, k, P, acc)
-            events += 1
             if rides_to_end:
                 # Riding down at -a omega, the ball meets the stopped floor.
-                t = t_pend
-                Y = r
+                t = t_leave
                 V = _impact(t, -a * omega, 0.0, e, acc)
                 nimp = _push(imp, nimp, t, math.pi, V)
-                mode = FLIGHT
-                t_free = t
-                w = V
-                if w <= P[_WSTICK]:
-                    mode = STUCK
-                elif e < 1.0 and t + 2.0 * w / (g * (1.0 - e)) < t_next:
-                    t_stick = t + 2.0 * w / (g * (1.0 - e))
-                    j, nrec = _record(2, t, t_stick, 0.0, 0.0, w, g, k, P, rec_t, rec_Y, j,
-                                      nrec, j_end)
-                    acc[_DISS] += 0.5 * w * w
-                    t, Y, V, mode = t_stick, r, 0.0, STUCK
-                continue
-            if t_leave >= t_next:
-                t = t_next
-                Y, V = r, 0.0
-                break
-            # Released: the gap is convex until the floor's deceleration falls below g again.
-            y0, U, _ = _floor(t_leave, k, P)
-            t, Y, V, mode = t_leave, r + y0, U, FLIGHT
-            t_free = k * T + (math.pi - math.asin(g / (a * omega * omega))) / omega
+                t, Y, V, mode, t_free, j, nrec = _after_takeoff(t, V, 0.0, 0.0, k, P, acc, rec_t,
+                                                                rec_Y, j, nrec, j_end)
+            elif t_leave >= t_next:
+                t, Y, V = t_next, P[_R], 0.0
+            else:
+                y0, U, _ = _floor(t_leave, k, P)
+                t, Y, V, mode = t_leave, P[_R] + y0, U, FLIGHT
+                t_free = _convex_until(k, P)  # released: the gap is convex until then
             continue
-        # Flight from (t, Y, V): find the first landing.
-        t_land = -1.0
-        if t < t_pend:
-            t_land, it = _landing_pulse(Y, V, t, max(t, t_free), t_pend, k, P)
-            if it < 0:
-                st[0], st[1] = t, V
-                return _STALL, nimp, j, nrec, events
-        if t_land < 0.0:
-            t0 = max(t, t_pend)
-            s0 = t0 - t
-            Y0, V0 = Y + V * s0 - 0.5 * g * s0 * s0, V - g * s0
-            t_land = _landing_rest(Y0, V0, t0, t_next, P)
+        t_land, ok = _next_landing(t, Y, V, t_free, k, P)
+        if not ok:
+            st[0], st[1] = t, V
+            return _STALL, nimp, j, nrec, events
         t_stop = t_next if t_land < 0.0 else t_land
         j, nrec = _record(FLIGHT, t, t_stop, Y, V, 0.0, 0.0, k, P, rec_t, rec_Y, j, nrec, j_end)
         s = t_stop - t
-        Yl, Vl = Y + V * s - 0.5 * g * s * s, V - g * s
+        Y, V, t = Y + V * s - 0.5 * g * s * s, V - g * s, t_stop
         if t_land < 0.0:
-            t, Y, V = t_next, Yl, Vl
             break
-        events += 1
-        y0, U, A = _floor(t_land, k, P)
-        t, Y = t_land, r + y0
-        V = _impact(t, Vl, U, e, acc)
-        w = V - U
+        _, U, A = _floor(t, k, P)
+        V = _impact(t, V, U, e, acc)
         nimp = _push(imp, nimp, t, omega * (t - k * T), V)
-        t_free = t
-        g_rel = g + A
-        if g_rel <= 0.0:
-            # The floor falls away faster than g_b: the gap is convex until the floor's
-            # deceleration drops below g_b again, so no landing before that.
-            t_free = k * T + (math.pi - math.asin(g / (a * omega * omega))) / omega
-            continue
-        if w <= P[_WSTICK] + 1e-12 * abs(U):
-            mode = STUCK
-            continue
-        if e >= 1.0:
-            continue
-        t_stick = t + 2.0 * w / (g_rel * (1.0 - e))
-        rest = U == 0.0 and A == 0.0
-        if (rest and t_stick < t_next) or \
-                (not rest and t_stick < t_pend and omega * (t_stick - t) < CHATTER_PHASE):
-            j, nrec = _record(2, t, t_stick, 0.0, 0.0, w, g_rel, k, P, rec_t, rec_Y, j, nrec,
-                              j_end)
-            acc[_DISS] += 0.5 * w * w
-            if not rest:
-                # The floor's impulses carry the ball: its work as if sticking, less the
-                # relative momentum w it absorbs at the floor's speed (first order in time).
-                _carry(t, t_stick, k, P, acc)
-                acc[_WORK] -= U * w
-                acc[_WABS] += abs(U * w)
-            y0, U, _ = _floor(t_stick, k, P)
-            t, Y, V, mode = t_stick, r + y0, U, STUCK
+        t, Y, V, mode, t_free, j, nrec = _after_takeoff(t, V, U, A, k, P, acc, rec_t, rec_Y, j,
+                                                        nrec, j_end)
     st[0], st[1], st[2] = Y, V, mode
     return _OK, nimp, j, nrec, events
 
@@ -524,4 +543,4 @@ def iter_hard_ball(params: ColumnParams, taps=None, *, gravity="g/N", record=("y
         yield res
 
 
-__all__ = ["simulate_hard_ball", "iter_hard_ball", "HardBallState", "GRAVITIES"]
+__all__ = ["GRAVITIES", "HardBallState", "iter_hard_ball", "simulate_hard_ball"]

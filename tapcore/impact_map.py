@@ -60,8 +60,7 @@ def reduce_phase(s, omega_T):
     u = s - omega_T * math.floor(s / omega_T)
     if u >= omega_T:
         u -= omega_T
-    if u < 0.0:
-        u = 0.0
+    u = max(u, 0.0)
     return u
 
 

@@ -110,7 +110,7 @@ def test_no_tap_no_motion():
 @pytest.mark.parametrize("a_over_d", [0.5, 1.5])
 def test_continuation_equals_one_long_run(gravity, a_over_d):
     p = ColumnParams(a_over_d=a_over_d, f=15.0)
-    kw = dict(gravity=gravity, record=("ybar",), record_dt=1e-3)
+    kw = {"gravity": gravity, "record": ("ybar",), "record_dt": 1e-3}
     long = simulate_hard_ball(p, 6, **kw)
     a = simulate_hard_ball(p, 3, **kw)
     b = simulate_hard_ball(p, 3, state=a.final_state, **kw)
@@ -175,8 +175,8 @@ def test_reduced_model_tends_to_the_hard_ball_as_K1_grows():
 
 
 @pytest.mark.parametrize("kw,name", [
-    (dict(gravity="g/2"), "gravity"), (dict(record=("z",)), "record"),
-    (dict(record_dt=0.0), "record_dt"), (dict(state=object()), "state")])
+    ({"gravity": "g/2"}, "gravity"), ({"record": ("z",)}, "record"),
+    ({"record_dt": 0.0}, "record_dt"), ({"state": object()}, "state")])
 def test_bad_input_names_the_parameter(kw, name):
     with pytest.raises(ValueError, match=name):
         simulate_hard_ball(ColumnParams(), 2, **kw)

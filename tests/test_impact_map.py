@@ -7,8 +7,14 @@ import numpy as np
 import pytest
 
 from tapcore.impact_map import (
-    RELAUNCH_TAP_END, RELAUNCH_TAP_START, V_RIDE, impact_map_jacobian, impact_map_lyapunov,
-    impact_map_orbit, map_step)
+    RELAUNCH_TAP_END,
+    RELAUNCH_TAP_START,
+    V_RIDE,
+    impact_map_jacobian,
+    impact_map_lyapunov,
+    impact_map_orbit,
+    map_step,
+)
 
 # (e, omega T, m): physics.md's example first (f = 10 Hz, tau_r = 0.4 s), then others.
 CASES = [(0.95, 28.274, 1), (0.8, 28.274, 1), (0.95, 2 * math.pi * 15 * (1 / 30 + 0.4), 2),
@@ -191,11 +197,11 @@ def test_lyapunov_of_a_relaunching_orbit_is_minus_inf():
 
 
 @pytest.mark.parametrize("kw,name", [
-    (dict(gamma=-1.0), "gamma"), (dict(e=0.0), "e"), (dict(e=1.2), "e"),
-    (dict(omega_T=3.0), "omega_T"), (dict(gamma=np.nan), "gamma"), (dict(n=-1), "n"),
-    (dict(theta0=1.0), "theta0"), (dict(v0=-1.0), "v0")])
+    ({"gamma": -1.0}, "gamma"), ({"e": 0.0}, "e"), ({"e": 1.2}, "e"),
+    ({"omega_T": 3.0}, "omega_T"), ({"gamma": np.nan}, "gamma"), ({"n": -1}, "n"),
+    ({"theta0": 1.0}, "theta0"), ({"v0": -1.0}, "v0")])
 def test_bad_input_names_the_parameter(kw, name):
-    args = dict(gamma=2.0, e=0.9, omega_T=28.0, n=10)
+    args = {"gamma": 2.0, "e": 0.9, "omega_T": 28.0, "n": 10}
     args.update(kw)
     with pytest.raises(ValueError, match=name):
         impact_map_orbit(**args)
