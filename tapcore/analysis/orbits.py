@@ -108,17 +108,17 @@ def _diagram(spec, cols, finals):
                         spec.gamma_kind if spec.model == "map" else None, finals)
 
 
-def iter_orbit_diagram(model, param, values, **kw):
+def iter_orbit_diagram(model, param, values, *, base=None, transient=None, keep=None,
+                       continuation=False, seeds=None, sample="v", gamma_kind="gamma",
+                       workers=None):
     """Yield ``(index, value, samples)`` columns (``samples`` is ``(keep, n_seeds)``) as they finish.
 
     The map and any ``continuation=True`` diagram yield in the order of ``values``; the simulated
     models without continuation yield in finishing order.  Same arguments as ``orbit_diagram``.
+    Stopping the iteration early cancels the values not yet started.
     """
-    spec = _Spec(model, param, values, kw.pop("base", None), kw.pop("transient", None),
-                 kw.pop("keep", None), kw.pop("continuation", False), kw.pop("seeds", None),
-                 kw.pop("sample", "v"), kw.pop("gamma_kind", "gamma"), kw.pop("workers", None))
-    if kw:
-        raise TypeError(f"unexpected arguments {sorted(kw)}")
+    spec = _Spec(model, param, values, base, transient, keep, continuation, seeds, sample,
+                 gamma_kind, workers)
     for i, value, col in _columns(spec):
         yield i, value, col["samples"]
 
@@ -144,25 +144,28 @@ class _Spec:
         self.workers = max(1, os.cpu_count() or 1) if workers is None else _count("workers",
                                                                                   workers, 1)
         if model == "map":
-            self.table = _models.map_table(self.base, self.param, self.values, self.gamma_kind)
-            if sample not in ("v", "theta"):
-                raise ValueError(f"sample = {sample!r} is not one of ('v', 'theta') for the map")
-            self.quantity = sample
-            self.units = ("v = 2 omega V / g (eq. 13)" if sample == "v"
-                          else "theta = omega t mod omega T (rad)")
-            self.aux_names = ("theta", "v")
-            self.seeds = [None, 1, 2, 3] if seeds == "period-1" else (seeds or [None])
-            self.seed_ids = tuple(_map_seed_id(s) for s in self.seeds)
+            self._init_map(seeds, sample)
         else:
-            self.params = [_models.params_for(self.base, self.param, v) for v in self.values]
-            self.quantity, self.units = "ybar/d", "ybar(kT)/d (mass centre at the tap starts)"
-            self.aux_names = ("w",)
-            self.seeds = list(seeds) if seeds is not None else [None]
-            self.seed_ids = tuple("rest" if s is None else f"seed{j}"
-                                  for j, s in enumerate(self.seeds))
+            self._init_simulated(seeds)
 
-    def map_args(self, i):
-        return tuple(self.table[i])
+    def _init_map(self, seeds, sample):
+        self.table = _models.map_table(self.base, self.param, self.values, self.gamma_kind)
+        if sample not in ("v", "theta"):
+            raise ValueError(f"sample = {sample!r} is not one of ('v', 'theta') for the map")
+        self.quantity = sample
+        self.units = ("v = 2 omega V / g (eq. 13)" if sample == "v"
+                      else "theta = omega t mod omega T (rad)")
+        self.aux_names = ("theta", "v")
+        self.seeds = [None, 1, 2, 3] if seeds == "period-1" else list(seeds or [None])
+        self.seed_ids = tuple(_map_seed_id(s) for s in self.seeds)
+
+    def _init_simulated(self, seeds):
+        self.params = [_models.params_for(self.base, self.param, v) for v in self.values]
+        self.quantity, self.units = "ybar/d", "ybar(kT)/d (mass centre at the tap starts)"
+        self.aux_names = ("w",)
+        self.seeds = list(seeds) if seeds is not None else [None]
+        self.seed_ids = tuple("rest" if s is None else f"seed{j}"
+                              for j, s in enumerate(self.seeds))
 
 
 def _count(name, value, lo):
