@@ -80,3 +80,13 @@ def test_map_poincare_rebuilds_flights_and_rests():
     apex = sec.y[fly] + 0.5 * sec.w[fly] ** 2
     assert np.all(apex <= (p.gamma * p.g / (2 * p.omega)) ** 2 / (2 * p.g * p.d) * 1.0001
                   / (1 - p.e_f) ** 2)
+
+
+@pytest.mark.parametrize("model", ["map", "hard_ball", "reduced", "dem"])
+def test_every_model_without_taps_sits_at_the_common_origin(model):
+    """Common units: with a = 0 every model's section is the rest point (0, 0) within the soft
+    models' start offset (the reduced ball starts at the DEM's mean, not its own equilibrium)."""
+    p = ColumnParams(N=5, a_over_d=0.0)
+    sec = poincare(model, p, taps=4)
+    assert np.all(np.abs(sec.y) < 1e-3) and np.all(np.abs(sec.w) < 1e-2)
+    assert sec.rest.all()
