@@ -43,10 +43,12 @@ def bench_map(repeat):
     gammas = np.linspace(1.0, 10.0, 2000)
     rows = []
     for cont in (False, True):
-        t, cpu = best_of(lambda: orbit_diagram("map", "gamma", gammas, base=base,
-                                               transient=1000, keep=1000, continuation=cont),
+        t, cpu = best_of(lambda cont=cont: orbit_diagram("map", "gamma", gammas, base=base,
+                                                         transient=1000, keep=1000,
+                                                         continuation=cont),
                          repeat)
-        rows.append({"case": f"map 2000 values x 2000 iterations{' (continuation)' if cont else ''}",
+        label = " (continuation)" if cont else ""
+        rows.append({"case": f"map 2000 values x 2000 iterations{label}",
                      "seconds": t, "cpu_s": cpu, "target_s": 0.3 if not cont else None,
                      "iterations_per_s": 2000 * 2000 / t})
     t, cpu = best_of(lambda: orbit_diagram("map", "gamma", gammas, base=base, transient=1000,

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from tapcore import ColumnParams
-from tapcore.analysis import classify, lyapunov, period1_state
-from tapcore.analysis import _models
+from tapcore.analysis import _models, classify, lyapunov, period1_state
 from tapcore.analysis.lyapunov import map_lyapunov
 from tapcore.impact_map import impact_map_lyapunov
 

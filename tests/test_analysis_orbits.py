@@ -113,8 +113,8 @@ def test_reduced_continuation_chains_final_states():
 
 
 @pytest.mark.parametrize("kw,match", [
-    (dict(model="dem", param="gamma"), "gamma"), (dict(model="ball", param="f"), "model"),
-    (dict(model="map", param="K1"), "param"),
+    ({"model": "dem", "param": "gamma"}, "gamma"), ({"model": "ball", "param": "f"}, "model"),
+    ({"model": "map", "param": "K1"}, "param"),
 ])
 def test_bad_arguments_raise(kw, match):
     with pytest.raises(ValueError, match=match):

@@ -44,7 +44,7 @@ def test_logistic_map_is_chaotic_and_rotation_is_quasi_periodic():
     q = np.cos(2 * np.pi * n * (np.sqrt(5) - 1) / 2)  # irrational rotation
     c = classify(q)
     assert c.kind == "quasi-periodic" and abs(c.K) < 0.2
-    assert zero_one_test(q) < 0.2 < 0.9 < zero_one_test(x)
+    assert zero_one_test(q) < 0.2 and zero_one_test(x) > 0.9
 
 
 def test_rest_flag_makes_a_periodic_orbit_rest():

@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 
 from tapcore import ColumnParams
-from tapcore.analysis import KINDS, classify, iter_regime_map, orbit_diagram, regime_map
-from tapcore.analysis import regimes
+from tapcore.analysis import KINDS, classify, iter_regime_map, orbit_diagram, regime_map, regimes
 from tapcore.errors import SimulationError
 from tapcore.impact_map import impact_map_lyapunov
 

@@ -15,7 +15,24 @@ from .poincare import PoincareSection, poincare
 from .regimes import RegimeMap, iter_regime_map, regime_map
 from .seeds import period1_seed, period1_state
 
-__all__ = ["MODELS", "PARAMS", "KINDS", "Classification", "classify", "OrbitDiagram",
-           "orbit_diagram", "iter_orbit_diagram", "LyapunovResult", "lyapunov", "PhaseMap",
-           "phase_map", "PoincareSection", "poincare", "RegimeMap", "regime_map",
-           "iter_regime_map", "period1_state", "period1_seed"]
+__all__ = [
+           "KINDS",
+           "MODELS",
+           "PARAMS",
+           "Classification",
+           "LyapunovResult",
+           "OrbitDiagram",
+           "PhaseMap",
+           "PoincareSection",
+           "RegimeMap",
+           "classify",
+           "iter_orbit_diagram",
+           "iter_regime_map",
+           "lyapunov",
+           "orbit_diagram",
+           "period1_seed",
+           "period1_state",
+           "phase_map",
+           "poincare",
+           "regime_map",
+]

@@ -92,7 +92,7 @@ def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0
     from ._map_kernels import lyapunov_running
 
     n, transient = _count("n", n, 1), _count("transient", transient, 0)
-    if not (gamma >= 0 and 0 < e <= 1 and omega_T >= math.pi):
+    if not (gamma >= 0 and 0 < e <= 1 and omega_T >= math.pi * (1 - 1e-12)):  # tau_r = 0 rounds
         raise ValueError(f"(gamma, e, omega_T) = ({gamma}, {e}, {omega_T}) outside "
                          "gamma >= 0, e in (0, 1], omega_T >= pi")
     v0 = gamma if v0 is None else v0

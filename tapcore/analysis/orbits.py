@@ -39,7 +39,7 @@ MAP_BLOCK = 512
 
 @dataclass
 class OrbitDiagram:
-    """An orbit diagram: ``samples[i, k, s]`` is the ``k``-th kept sample at ``values[i]``, seed ``s``.
+    """An orbit diagram: ``samples[i, k, s]`` is kept sample ``k`` at ``values[i]``, seed ``s``.
 
     ``quantity``/``units`` say what the samples are; ``aux`` holds the other coordinate(s) with
     the same shape; ``rest[i, k, s]`` marks samples at rest (map: a relaunch from rest, kind 1 or
@@ -94,8 +94,8 @@ def orbit_diagram(model, param, values, *, base=None, transient=None, keep=None,
     finals = [None] * spec.values.size
     for i, _value, col in _columns(spec):
         samples[i], rest[i] = col["samples"], col["rest"]
-        for name in aux:
-            aux[name][i] = col[name]
+        for name, arr in aux.items():
+            arr[i] = col[name]
         finals[i] = col.get("final_states")
     return _diagram(spec, {"samples": samples, "rest": rest, **aux}, finals)
 
@@ -111,7 +111,7 @@ def _diagram(spec, cols, finals):
 def iter_orbit_diagram(model, param, values, *, base=None, transient=None, keep=None,
                        continuation=False, seeds=None, sample="v", gamma_kind="gamma",
                        workers=None):
-    """Yield ``(index, value, samples)`` columns (``samples`` is ``(keep, n_seeds)``) as they finish.
+    """Yield ``(index, value, samples)`` columns (``samples``: ``(keep, n_seeds)``) as they finish.
 
     The map and any ``continuation=True`` diagram yield in the order of ``values``; the simulated
     models without continuation yield in finishing order.  Same arguments as ``orbit_diagram``.

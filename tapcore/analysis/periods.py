@@ -17,9 +17,8 @@ rest at a tap start, for the simulated models a tap sample equal to the rest sta
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np

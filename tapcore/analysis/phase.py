@@ -107,7 +107,7 @@ def _from_times(model, tau, T, height, tol):
     phase = np.mod(tau, T)
     pairs = np.stack([phase[:-1], phase[1:]], axis=1) if phase.size > 1 else np.zeros((0, 2))
     fixed1 = _clusters(phase[:-1][_close(phase[1:], phase[:-1], T, tol)], T, tol)
-    f1_near = lambda x: fixed1.size and np.min(_circ(x - fixed1, T)) <= tol * T  # noqa: E731
+    f1_near = lambda x: fixed1.size and np.min(_circ(x - fixed1, T)) <= tol * T
     two = _close(phase[2:], phase[:-2], T, tol) if phase.size > 2 else np.zeros(0, bool)
     cand = [(a, b) for a, b, ok in zip(phase[:-2], phase[1:-1], two) if ok and not f1_near(a)
             and _circ(b - a, T) > tol * T]

@@ -90,7 +90,7 @@ def _map_events(gamma, e, omega_T, n):
     from ._map_kernels import orbit_tails
 
     th, vv, kk = np.empty((1, n)), np.empty((1, n)), np.empty((1, n), dtype=np.int64)
-    one = lambda x: np.array([float(x)])  # noqa: E731
+    one = lambda x: np.array([float(x)])
     orbit_tails(one(0.0), one(gamma), one(gamma), one(e), one(omega_T), 0, th, vv, kk)
     theta = np.concatenate(([0.0], th[0]))
     v = np.concatenate(([gamma], vv[0]))

@@ -27,7 +27,6 @@ from . import _models
 from .orbits import KEEP, TRANSIENT, orbit_diagram
 from .periods import classify
 
-
 #: ``RegimeMap.kinds`` code of a grid point whose run failed.
 FAILED = -1
 
