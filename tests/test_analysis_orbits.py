@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tapcore import ColumnParams
-from tapcore.analysis import iter_orbit_diagram, orbit_diagram, period1_seed
+from tapcore.analysis import iter_orbit_diagram, lyapunov, orbit_diagram, period1_seed
 from tapcore.impact_map import impact_map_orbit
 from tapcore.reduced import simulate_reduced
 
@@ -135,3 +135,18 @@ def test_hard_ball_seeds_reveal_the_coexisting_period_1_orbit():
     kinds = [[c.kind for c in row] for row in od.classify()]
     assert kinds == [["rest", "periodic"], ["rest", "periodic"]]
     assert list(od.periods()[:, 1]) == [1, 1]
+
+
+def test_map_orbit_classes_agree_with_their_exponents_at_e_1():
+    """e_f = 1: KAM circles (gamma = 2, 2.5: exponent 0) are quasi-periodic, the chaotic sea
+    (gamma = 3, 3.5: exponent > 0) chaotic."""
+    base = ColumnParams(f=10.0, e_f=1.0, e_p=1.0)
+    start = (0.3, base.omega_T)
+    od = orbit_diagram("map", "gamma", [2.0, 2.5, 3.0, 3.5], base=base, seeds=[start],
+                       transient=1000, keep=1000)
+    kinds = [row[0].kind for row in od.classify()]
+    assert kinds == ["quasi-periodic"] * 2 + ["chaotic"] * 2
+    for g, kind in zip(od.values, kinds):
+        lam = lyapunov("map", base, gamma=g, n=20000, transient=0, theta0=start[0],
+                       v0=start[1]).largest
+        assert (abs(lam) < 2e-3) if kind == "quasi-periodic" else (lam > 0.1)

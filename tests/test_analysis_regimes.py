@@ -19,7 +19,8 @@ def test_map_regime_points_equal_direct_computations():
         row = base.copy(f=f)
         od = orbit_diagram("map", "a_over_d", xs, base=row, transient=200, keep=100)
         for ix, a in enumerate(xs):
-            c = classify(od.samples[ix, :, 0], rest=od.rest[ix, :, 0])
+            x = np.stack([od.aux["theta"][ix, :, 0], od.samples[ix, :, 0]], axis=1)
+            c = classify(x, rest=od.rest[ix, :, 0])
             assert (rm.kinds[iy, ix], rm.periods[iy, ix]) == (c.code, c.period)
             p = row.copy(a_over_d=a)
             lam = impact_map_lyapunov(p.gamma, p.e_f, p.omega_T, 100, transient=200)[0]

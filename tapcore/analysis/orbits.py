@@ -64,8 +64,21 @@ class OrbitDiagram:
 
     def classify(self, **kw) -> list[list[Classification]]:
         """``classify`` of every (value, seed) column; ``kw`` go to ``classify``."""
-        return [[classify(self.samples[i, :, s], rest=self.rest[i, :, s], **kw)
-                 for s in range(self.samples.shape[2])] for i in range(self.values.size)]
+        return [[self.classify_one(i, s, **kw) for s in range(self.samples.shape[2])]
+                for i in range(self.values.size)]
+
+    def classify_one(self, i, s=0, **kw) -> Classification:
+        """``classify`` of value ``i``, seed ``s``.
+
+        The map's iterates are classified as pairs ``(theta, v)``, with the 0-1 test on the
+        phase ``theta``: in a chaotic sea ``v`` drifts slowly and the test reads it as regular
+        (measured at e = 1, gamma = 3.5: K = -0.12 on v, 0.997 on theta).  The simulated
+        models' samples ``ybar(kT)/d`` are classified as they are.
+        """
+        x = self.samples[i, :, s]
+        if self.model == "map":
+            x = np.stack([self.aux["theta"][i, :, s], self.aux["v"][i, :, s]], axis=1)
+        return classify(x, rest=self.rest[i, :, s], **kw)
 
     def periods(self, **kw) -> np.ndarray:
         """``(n_values, n_seeds)`` periods (0 = not periodic)."""

@@ -131,8 +131,7 @@ def _map_rows(grid, lyapunov):
             exps = impact_map_lyapunov(t[:, 0], t[:, 1], t[:, 2], max(grid.keep, 100),
                                        transient=grid.transient)[0]
         for ix in range(grid.xs.size):
-            cl = classify(od.samples[ix, :, 0], rest=od.rest[ix, :, 0])
-            yield ix, iy, cl, float(exps[ix])
+            yield ix, iy, od.classify_one(ix), float(exps[ix])
 
 
 def _sim_point(grid, ix, iy, lyapunov):
