@@ -146,7 +146,7 @@ def test_forced_energy_balance_converges(law, min_order):
 # ----------------------------------------------------------------------------- continuation
 @pytest.mark.parametrize("law", LAWS)
 def test_continuation_is_bitwise(law):
-    p = ColumnParams(N=4, a_over_d=1.0, f=20.0, tau_r=0.2, contact_law=law)
+    p = ColumnParams(N=20, contact_law=law)  # Fig. 1: at t = 3T the column rests, contacts closed
     rec = ("ybar", "positions")
     whole = simulate_dem(p, 6, record=rec)
     first = simulate_dem(p, 3, record=rec)
