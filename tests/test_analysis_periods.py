@@ -60,3 +60,25 @@ def test_bad_samples_raise():
         classify([1.0, np.nan, 1.0])
     with pytest.raises(ValueError, match="at least 2"):
         classify([1.0])
+
+
+def _naive_K(x, c):
+    """Gottwald & Melbourne (2009), written out: p, q, M, D and the correlation, one c at a time."""
+    n = x.size
+    n_cut = max(n // 10, 2)
+    j = np.arange(1, n + 1)
+    p, q = np.cumsum(x * np.cos(j * c)), np.cumsum(x * np.sin(j * c))
+    lags = np.arange(1, n_cut + 1)
+    M = np.array([np.mean((p[k:] - p[:-k]) ** 2 + (q[k:] - q[:-k]) ** 2) for k in lags])
+    D = M - np.mean(x) ** 2 * (1 - np.cos(lags * c)) / (1 - np.cos(c))
+    return np.corrcoef(lags, D)[0, 1]
+
+
+def test_zero_one_kernel_equals_the_naive_formula():
+    from tapcore.analysis.periods import _frequencies, _zero_one_K
+
+    x = np.random.default_rng(3).standard_normal(300).cumsum() * 0.1 + np.sin(np.arange(300))
+    c = _frequencies(64, 0)
+    np.testing.assert_allclose(_zero_one_K(x, c, 30), [_naive_K(x, ci) for ci in c],
+                               rtol=1e-9, atol=1e-12)
+    assert zero_one_test(x) == pytest.approx(np.median([_naive_K(x, ci) for ci in c]), abs=1e-12)
