@@ -2,8 +2,20 @@
 
 ``orbit_diagram``/``iter_orbit_diagram`` (orbits.py), ``classify`` (periods.py), ``lyapunov``
 (lyapunov.py), ``phase_map`` (phase.py), ``poincare`` (poincare.py), ``regime_map`` (regimes.py),
-``period1_state`` (seeds.py).  ``model`` is one of ``"map"``, ``"hard_ball"``, ``"reduced"``,
-``"dem"`` everywhere.
+``period1_state``/``period1_seed`` (seeds.py).  ``model`` is one of ``"map"``, ``"hard_ball"``,
+``"reduced"``, ``"dem"`` everywhere; ``param`` one of ``gamma`` (map only), ``a_over_d``, ``f``,
+``e`` (sets ``e_p`` and ``e_f``), ``tau_r``, ``N``.
+
+Conventions (details in each module):
+
+- The map's ``gamma`` is ``params.gamma`` (gravity ``g``) unless ``gamma_kind="gamma_N"``
+  (``g/N``, the reduced model's own parameter); its ``e`` is ``e_f``.  The hard ball runs under
+  ``g/N`` so that its ``ybar = N Y`` compares with the reduced model's ``z`` and the DEM's mean.
+- Samples of simulated models are ``ybar(kT)/d``; sections are ``(ybar - ybar_rest)/d`` and
+  ``w/sqrt(g d)``.
+- "Rest": for the map a relaunch (kinds 1 and 2 of ``map_step``); for the simulated models a tap
+  sample within ``1e-3 d`` and ``0.05 sqrt(g d)`` of the rest state (``_models.REST_TOL_*``).
+- Locked orbits have exponent ``-inf`` with a reason, never NaN.
 """
 
 from ._models import MODELS, PARAMS
