@@ -297,7 +297,7 @@ def test_regime_slice_and_point_setup(client, tmp_path):
                     taps=32, transient=100)
     run_sweep(spec, tmp_path / "r.zarr", client=client, progress=False)
     ds = open_atlas(tmp_path / "r.zarr")
-    sl = regime_slice(ds, "a_over_d", "f", tau_r=0.4)
+    sl = regime_slice(ds, "a_over_d", "f", tau_r=0.41)  # a slider value: nearest grid value
     assert sl["regime"].shape == (2, 2) and sl["fixed"] == {"tau_r": 0.4}
     assert sl["regime"][1, 0] == ds.regime.sel(a_over_d=0.5, f=15.0, tau_r=0.4).item()
     setup = point_setup(ds, a_over_d=1.0, f=15.0, tau_r=0.2)

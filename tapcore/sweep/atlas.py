@@ -36,7 +36,8 @@ def open_atlas(store) -> xr.Dataset:
 def regime_slice(ds: xr.Dataset, x: str, y: str, **fixed) -> dict:
     """Arrays for a regime map over axes ``x`` and ``y``, the other axes fixed at ``fixed``.
 
-    Each other axis is taken at the given value, or its first value if not given.  Returns
+    Each other axis is taken at its grid value nearest the given one (slider values need not
+    be exact), or at its first value if not given.  Returns
     ``x``, ``y`` (the axis values), and ``regime``, ``period``, ``lyapunov``, ``completed`` of
     shape ``(len(y), len(x))``, plus ``regime_codes`` (code -> meaning) and ``fixed`` (what was
     used for the other axes).
@@ -47,8 +48,9 @@ def regime_slice(ds: xr.Dataset, x: str, y: str, **fixed) -> dict:
             raise ValueError(f"{name!r} is not an axis of this atlas; axes: {axes}")
     if x == y:
         raise ValueError(f"x and y are both {x!r}; choose two different axes")
-    others = {a: fixed.get(a, ds[a].values[0]) for a in axes if a not in (x, y)}
-    sub = ds.sel(others).transpose(y, x, ...)
+    wanted = {a: fixed.get(a, ds[a].values[0]) for a in axes if a not in (x, y)}
+    sub = ds.sel(wanted, method="nearest").transpose(y, x, ...)
+    others = {a: sub[a].item() for a in wanted}  # the grid values actually used
     out = {"x": ds[x].values, "y": ds[y].values, "fixed": others, "regime_codes": REGIME_CODES}
     for name in ("regime", "period", "lyapunov", "completed"):
         out[name] = np.asarray(sub[name].values)
@@ -58,14 +60,14 @@ def regime_slice(ds: xr.Dataset, x: str, y: str, **fixed) -> dict:
 def point_setup(ds: xr.Dataset, **coords) -> dict:
     """What the explorer needs to rerun one cell: model, ``ColumnParams``, options, preset.
 
-    ``coords`` gives a value for every axis.  ``gamma`` (a map axis) is returned apart, since
-    it is not a ``ColumnParams`` value.
+    ``coords`` gives a value for every axis (the nearest grid value is used).  ``gamma`` (a map
+    axis) is returned apart, since it is not a ``ColumnParams`` value.
     """
     spec = GridSpec.from_json(ds.attrs["grid"])
     missing = set(spec.axes) - set(coords)
     if missing:
         raise ValueError(f"point_setup needs a value for every axis; missing {sorted(missing)}")
-    picked = {a: ds[a].sel({a: coords[a]}).item() for a in spec.axes}
+    picked = {a: ds[a].sel({a: coords[a]}, method="nearest").item() for a in spec.axes}
     return {"model": spec.model, "params": column_params(spec.base, picked),
             "gamma": picked.get("gamma"), "options": dict(spec.options),
             "preset": spec.preset, "taps": spec.taps, "transient": spec.transient}

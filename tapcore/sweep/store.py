@@ -44,21 +44,25 @@ _POINT_VARS = {  # name: (dtype, fill, units, description)
 
 def create_store(path, spec: GridSpec) -> None:
     """Write the store's layout (coords, attrs, empty variables); no data chunks are written."""
-    template(spec).to_zarr(path, mode="w-", compute=False, zarr_format=ZARR_FORMAT,
-                           consolidated=True)
+    ds = template(spec)
+    encoding = {k: {"chunks": (spec.batch_size,) + ds[k].shape[1:]} for k in ds.data_vars}
+    ds.to_zarr(path, mode="w-", compute=False, zarr_format=ZARR_FORMAT, consolidated=True,
+               encoding=encoding)
 
 
 def template(spec: GridSpec) -> xr.Dataset:
-    n, taps, b = spec.n_points, spec.taps, spec.batch_size
+    """The store's Dataset with lazy (never computed) variables.  One dask chunk each keeps the
+    graph small for big grids; the Zarr chunks come from the encoding."""
+    n, taps = spec.n_points, spec.taps
     data = {}
     for name, units in sample_vars(spec.model):
-        data[name] = (("point", "tap"), da.full((n, taps), np.nan, chunks=(b, taps)),
+        data[name] = (("point", "tap"), da.full((n, taps), np.nan, chunks=-1),
                       {"units": units})
     for name, (dtype, fill, units, doc) in _POINT_VARS.items():
-        data[name] = ("point", da.full(n, fill, dtype=dtype, chunks=b),
+        data[name] = ("point", da.full(n, fill, dtype=dtype, chunks=-1),
                       {"units": units, "long_name": doc})
     for key in STAT_KEYS[spec.model]:
-        data[f"stat_{key}"] = ("point", da.full(n, np.nan, chunks=b),
+        data[f"stat_{key}"] = ("point", da.full(n, np.nan, chunks=-1),
                                {"long_name": f"model stats[{key!r}]"})
     data["regime"][2].update(flag_values=list(REGIME_CODES),
                              flag_meanings=" ".join(m.replace(" ", "_")
