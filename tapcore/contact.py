@@ -65,7 +65,7 @@ def bilinear(a, a_old, da, dead_band, kappa, eps):
     """
     if a <= 0.0:
         return 0.0, 0.0
-    a0 = a_old if a_old > 0.0 else 0.0
+    a0 = max(0.0, a_old)
     if da > dead_band:
         return kappa * (1.0 + eps) * a, kappa * eps * (a * a - a0 * a0)
     if da < -dead_band:

@@ -33,8 +33,16 @@ import numpy as np
 from numba import njit
 
 from . import config
-from .contact import (LAW_BILINEAR, LAW_WB, PASSED_THROUGH, PENALTY_OMEGA_H, bilinear,
-                      elastic_energy, penalty, walton_braun)
+from .contact import (
+    LAW_BILINEAR,
+    LAW_WB,
+    PASSED_THROUGH,
+    PENALTY_OMEGA_H,
+    bilinear,
+    elastic_energy,
+    penalty,
+    walton_braun,
+)
 from .errors import SimulationError
 from .params import ColumnParams
 from .result import IMPACT_DTYPE, TAP_DTYPE, Result
@@ -256,7 +264,7 @@ class DEMState:
     dissipated: float = 0.0
     floor_work: float = 0.0
 
-    def copy(self) -> "DEMState":
+    def copy(self) -> DEMState:
         return replace(self, y=self.y.copy(), v=self.v.copy(), acc=self.acc.copy(),
                        a_max=self.a_max.copy(), params=dict(self.params))
 
@@ -523,7 +531,8 @@ def _result(model, state, taps_out, impacts, record, rec_t, rec_ybar, rec_pos, s
         "max_overlap": float(sc[_SC_MAXA]) / p.d,
         "energy_residual": float(abs(res_end) / scale),
         "energy_residual_max": float(sc[_SC_RESMAX]) / scale,
-        "energy_residual_abs": float(abs(res_end)), "energy_residual_max_abs": float(sc[_SC_RESMAX]),
+        "energy_residual_abs": float(abs(res_end)),
+        "energy_residual_max_abs": float(sc[_SC_RESMAX]),
         "energy_scale": scale, "dissipated": float(sc[_SC_DISS] - sc[_SC_D0]),
         "floor_work": float(sc[_SC_WORK] - sc[_SC_W0]), "floor_work_abs": w_abs,
         "sphere_steps": int(steps) * model.n,

@@ -32,7 +32,7 @@ def reduced_model(params: ColumnParams) -> _Model:
     N = params.N
     m_ball = N * N * params.m
     dt_stable = 2.0 * math.sqrt(m_ball / params.stiffest()[0])
-    y_eq, v_eq = equilibrium(params)
+    y_eq, _v_eq = equilibrium(params)
     start = ([y_eq.mean() / N], [0.0])
     return _Model("reduced", params, _param_vector(params, m_ball, params.g / N),
                   _law_code(params), 1, dt_stable, config.DT_FRACTION * dt_stable,
@@ -63,4 +63,4 @@ def iter_reduced(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), 
     return _iterate(reduced_model(params), taps, dt, record, record_dt, state)
 
 
-__all__ = ["simulate_reduced", "iter_reduced", "reduced_model", "INTEGRATORS"]
+__all__ = ["INTEGRATORS", "iter_reduced", "reduced_model", "simulate_reduced"]

@@ -4,14 +4,22 @@ agreement with the naive NumPy step, and errors that never pass silently."""
 import math
 import tracemalloc
 
+import naive
 import numpy as np
 import pytest
 
-import naive
 from tapcore import ColumnParams
 from tapcore.contact import walton_braun
-from tapcore.dem import (_SC_DISS, _SC_FFLOOR, _advance, _dem_model, dem_state, equilibrium,
-                         iter_dem, simulate_dem)
+from tapcore.dem import (
+    _SC_DISS,
+    _SC_FFLOOR,
+    _advance,
+    _dem_model,
+    dem_state,
+    equilibrium,
+    iter_dem,
+    simulate_dem,
+)
 from tapcore.errors import SimulationError
 
 LAWS = ("walton-braun", "bilinear")
@@ -199,8 +207,8 @@ def test_kernel_step_equals_naive_step(law):
     model = _dem_model(p)
     n = math.ceil(p.pulse_duration / p.dt_default)
     h = p.pulse_duration / n
-    consts = dict(m=p.m, g=p.g, r=p.r, d=p.d, K1=p.K1, e_f=p.e_f, e_p=p.e_p, law=law,
-                  penalty=True, s_p=0.2, v_band=1e-9 * math.sqrt(p.g * p.d))
+    consts = {"m": p.m, "g": p.g, "r": p.r, "d": p.d, "K1": p.K1, "e_f": p.e_f, "e_p": p.e_p,
+              "law": law, "penalty": True, "s_p": 0.2, "v_band": 1e-9 * math.sqrt(p.g * p.d)}
     penalised = 0
     for _ in range(40):
         j = int(rng.integers(0, n - 1))
@@ -252,7 +260,7 @@ def test_dt_above_the_stability_limit_is_a_value_error():
 
 def test_bad_arguments_are_value_errors():
     p = ColumnParams(N=2)
-    for kw in (dict(record=("velocity",)), dict(record_dt=0.0), dict(record_dt=float("inf"))):
+    for kw in ({"record": ("velocity",)}, {"record_dt": 0.0}, {"record_dt": float("inf")}):
         with pytest.raises(ValueError):
             simulate_dem(p, 1, **kw)
     for taps in (-1, 1.5):

@@ -2,10 +2,10 @@
 
 import math
 
+import naive
 import numpy as np
 import pytest
 
-import naive
 from tapcore import ColumnParams
 from tapcore.dem import dem_state, make_state, simulate_dem
 from tapcore.reduced import reduced_model, simulate_reduced
@@ -27,8 +27,9 @@ def _equilibrium_mass_centre(p):
 def _naive_ball(p, taps, dt):
     """Integrate eq. 10 as a ball (mass N^2 m, gravity g/N) with tests/naive.py's step."""
     N = p.N
-    c = dict(m=N * N * p.m, g=p.g / N, r=p.r, d=p.d, K1=p.K1, e_f=p.e_f, e_p=p.e_p,
-             law=p.contact_law, penalty=p.penalty, s_p=0.2, v_band=1e-9 * math.sqrt(p.g * p.d))
+    c = {"m": N * N * p.m, "g": p.g / N, "r": p.r, "d": p.d, "K1": p.K1, "e_f": p.e_f,
+         "e_p": p.e_p, "law": p.contact_law, "penalty": p.penalty, "s_p": 0.2,
+         "v_band": 1e-9 * math.sqrt(p.g * p.d)}
     y = np.array([_equilibrium_mass_centre(p) / N])
     v = np.zeros(1)
     a_max = np.array([p.r - y[0]])
