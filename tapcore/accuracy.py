@@ -100,6 +100,7 @@ class Settings:
     stats_steps: tuple
     stats_ref: int
     paper_in_horizon: bool = True
+    ref_steps: int | None = None  # reference t_c/ref_steps instead of the paper's (tests)
     extra: dict = field(default_factory=dict)
 
 
@@ -191,7 +192,7 @@ def dem_study(case: str, law: str, s: Settings, log) -> dict:
     """First-tap and tap-sample errors, energy residual and cost of the DEM against its step."""
     p = case_params(case, law, s.N)
     tc, hp = p.contact_time, paper_dt(p)
-    h_ref = hp / s.ref_divisor
+    h_ref = hp / s.ref_divisor if s.ref_steps is None else tc / s.ref_steps
     ref, w_ref = _timed(simulate_dem, p, s.taps, dt=h_ref, record_dt=_record_dt(p, h_ref))
     check, _ = _timed(simulate_dem, p, s.taps, dt=h_ref / 2, record_dt=_record_dt(p, h_ref))
     log(f"  {case} {law}: reference dt = {h_ref:.3g} s ({w_ref / s.taps:.1f} s/tap)")
@@ -200,8 +201,9 @@ def dem_study(case: str, law: str, s: Settings, log) -> dict:
             "pulse": pulse_error(check, ref, p), "interpolation": interpolation_error(ref, p),
             "growth": _growth(check.t, np.abs(check.ybar - np.interp(check.t, ref.t, ref.ybar))
                               / p.d)}
-    dts = [("t_c/%d" % n, tc / n) for n in s.steps] + [("paper", hp)] \
-        + [("paper*%g" % b, hp * b) for b in s.below]
+    dts = [("t_c/%d" % n, tc / n) for n in s.steps]
+    if s.ref_steps is None:
+        dts += [("paper", hp)] + [("paper*%g" % b, hp * b) for b in s.below]
     rows = []
     for label, dt in sorted(dts, key=lambda x: -x[1]):
         if dt > p.dt_stable:

@@ -1,0 +1,199 @@
+"""The piecewise-exact reduced integrator, the report's error measures and the presets (issue 5).
+
+The exact integrator is checked against analytic facts (restitution, contact duration, free
+flight), the energy balance it does not use, exact continuation, and velocity Verlet converging
+to it at Verlet's own order.
+"""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tapcore import ColumnParams
+from tapcore import accuracy as acc
+from tapcore.errors import SimulationError
+from tapcore.reduced import reduced_model, simulate_reduced
+from tapcore.reduced_exact import FREE, ReducedExactState, simulate_reduced_exact
+
+LAWS = ("walton-braun", "bilinear")
+
+
+def _drop(p, v_in=0.1, gap=1e-5):
+    """One ball (N = 1: mass m, gravity g) falling onto a still floor at ``v_in``."""
+    st = ReducedExactState(0, 0.0, p.r + gap, -v_in, FREE, 0.0, 0.0, p.values())
+    return simulate_reduced_exact(p, 1, record=("ybar",), record_dt=1e-6, state=st)
+
+
+# ----------------------------------------------------------------------------- exact integrator
+@pytest.mark.parametrize("law", LAWS)
+@pytest.mark.parametrize("e", (0.3, 0.7, 0.95, 1.0))
+def test_exact_restitution_of_one_impact(law, e):
+    # g = 1e-9: gravity changes the speed by g t_c / v ~ 1e-12 during the contact.
+    p = ColumnParams(N=1, e_f=e, contact_law=law, g=1e-9, a_over_d=0.0, f=1000.0, tau_r=1e-3)
+    res = _drop(p)
+    (imp,) = res.floor_impacts
+    assert imp["v"] / 0.1 == pytest.approx(e, abs=1e-10)
+
+
+@pytest.mark.parametrize("e", (0.3, 0.95))
+def test_exact_contact_lasts_force_time_plus_residual_crossing(e):
+    # physics.md: force acts (pi/2)(sqrt(m/K1) + sqrt(m/K2)); the overlap lasts longer by
+    # sqrt(m/K1)(1 - e^2)/e, the crossing of the residual overlap at speed e v_in.
+    p = ColumnParams(N=1, e_f=e, g=1e-9, a_over_d=0.0, f=1000.0, tau_r=1e-3)
+    gap, v_in = 1e-5, 0.1
+    res = _drop(p, v_in, gap)
+    t_touch = gap / v_in
+    s = math.sqrt(p.m / p.K1)
+    want = 0.5 * math.pi * (s + s * e) + s * (1 - e * e) / e
+    assert res.floor_impacts["t"][0] - t_touch == pytest.approx(want, rel=1e-9)
+
+
+def test_exact_free_flight_is_a_parabola_at_g():
+    p = ColumnParams(N=20)
+    res = simulate_reduced_exact(p, 1, record_dt=1e-3)
+    t, z = res.t, res.ybar
+    flying = (t > res.floor_impacts["t"][0] + 1e-3) & (t < p.T - 1e-3)
+    coef = np.polyfit(t[flying], z[flying], 2)
+    assert 2 * coef[0] == pytest.approx(-p.g, rel=1e-10)  # z = N Y falls at g
+
+
+@pytest.mark.parametrize("law", LAWS)
+@pytest.mark.parametrize("a_over_d", (0.5, 1.5))  # 1.5 enters the penalty region (RK4 part)
+def test_exact_energy_balance_closes(law, a_over_d):
+    # The floor work is integrated separately (Gauss-Legendre); a wrong closed form or event
+    # would leave a residual of the order of the energies involved.
+    p = ColumnParams(a_over_d=a_over_d, contact_law=law)
+    res = simulate_reduced_exact(p, 4, record=())
+    assert res.stats["floor_work_abs"] > 0.1 * p.N * p.m * p.g * p.d
+    assert res.stats["energy_residual"] < (1e-13 if a_over_d < 1 else 1e-9)
+    assert res.stats["dissipated"] > 0
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_exact_continuation_is_bitwise(law):
+    p = ColumnParams(a_over_d=1.5, contact_law=law)
+    whole = simulate_reduced_exact(p, 4, record_dt=1e-3)
+    first = simulate_reduced_exact(p, 2, record_dt=1e-3)
+    second = simulate_reduced_exact(p, 2, record_dt=1e-3, state=first.final_state)
+    np.testing.assert_array_equal(whole.tap_samples,
+                                  np.concatenate([first.tap_samples, second.tap_samples]))
+    np.testing.assert_array_equal(whole.ybar, np.concatenate([first.ybar, second.ybar]))
+
+
+def test_verlet_converges_to_exact_at_second_order():
+    # Law A: force continuous (kinks only), floor jumps on step boundaries, so Verlet is second
+    # order; its tap sample must approach the exact one as h^2.  Where a kink falls inside a
+    # step varies with h, so the order is fitted over a factor 16 in h, not taken pairwise.
+    p = ColumnParams()
+    exact = simulate_reduced_exact(p, 1, record=()).tap_samples["ybar"][-1]
+    stable = reduced_model(p).dt_stable
+    fr = np.array([0.004, 0.002, 0.001, 0.0005, 0.00025])
+    errs = [abs(simulate_reduced(p, 1, dt=f * stable, record=()).tap_samples["ybar"][-1] - exact)
+            for f in fr]
+    order = np.polyfit(np.log(fr), np.log(errs), 1)[0]
+    assert errs[-1] < 1e-4 * p.d
+    assert 1.7 < order < 2.5, (order, errs)
+
+
+def test_exact_without_penalty_refuses_a_ball_through_the_floor():
+    p = ColumnParams(N=20, a_over_d=5.0, f=200.0, K1=1e3, penalty=False, tau_r=0.01)
+    with pytest.raises(SimulationError, match="passed through the floor"):
+        simulate_reduced_exact(p, 1, record=())
+
+
+def test_exact_rejects_a_resonant_closed_form():
+    p = ColumnParams(N=1)
+    w = math.sqrt(p.K1 / p.m)
+    with pytest.raises(ValueError, match="omega"):
+        simulate_reduced_exact(p.copy(f=w / (2 * math.pi)), 1)
+
+
+# ----------------------------------------------------------------------------- presets
+def test_paper_preset_is_the_papers_step():
+    p = ColumnParams()
+    assert acc.preset_dt(p, "paper") == pytest.approx(1e-3 * math.sqrt(p.m / p.K1), rel=1e-15)
+    assert acc.preset_dt(p, "paper", "reduced") == pytest.approx(
+        1e-3 * math.sqrt(p.N**2 * p.m / p.K1), rel=1e-15)
+
+
+def test_interactive_preset_follows_the_stability_limit():
+    # A stiff unloading spring (e = 0.05, K2 = 400 K1) shrinks dt_stable; the preset follows it
+    # and stays stable where a step set from K1 alone would not.
+    soft, stiff = ColumnParams(), ColumnParams(e_p=0.05, e_f=0.05)
+    for p in (soft, stiff):
+        dt = acc.preset_dt(p, "interactive")
+        assert dt == pytest.approx(acc.PRESETS["interactive"] * p.dt_stable)
+        assert dt < p.dt_stable
+    assert acc.preset_dt(stiff, "interactive") < 0.1 * acc.preset_dt(soft, "interactive")
+    with pytest.raises(ValueError, match="preset"):
+        acc.preset_dt(soft, "fast")
+
+
+# ----------------------------------------------------------------------------- measures
+def test_wasserstein_of_shifted_and_point_samples():
+    rng = np.random.default_rng(0)
+    a = rng.normal(size=500)
+    assert acc.wasserstein(a, a + 0.3) == pytest.approx(0.3, rel=1e-12)
+    assert acc.wasserstein([1.0, 1.0], [4.0]) == pytest.approx(3.0)
+    assert acc.wasserstein(a, a) == 0.0
+
+
+class _Run:
+    def __init__(self, t, y):
+        self.t, self.ybar = np.asarray(t), np.asarray(y)
+
+
+def test_interpolation_error_estimate_is_exact_for_a_parabola():
+    # Linear interpolation of y = c t^2 between samples h apart errs by c h^2/4 at midpoints.
+    p = ColumnParams(d=1.0)
+    h, c = 1e-3, 7.0
+    t = np.arange(0.0, p.T, h)
+    est = acc.interpolation_error(_Run(t, c * t**2), p)
+    assert est == pytest.approx(c * h**2 / 4, rel=1e-6)
+
+
+def test_divergence_time_and_first_tap_error():
+    p = ColumnParams(d=1.0)
+    t = np.linspace(0, 2 * p.T, 2001)
+    ref = _Run(t, np.zeros_like(t))
+    run = _Run(t, 1e-3 * np.exp(10 * t))  # reaches 0.1 at t = ln(100)/10
+    assert acc.divergence_time(run, ref, p) == pytest.approx(math.log(100) / 10, abs=2 * t[1])
+    assert acc.first_tap_error(run, ref, p) == pytest.approx(1e-3 * math.exp(10 * p.T), rel=1e-2)
+
+
+def _fake_report():
+    rows = [{"dt_over_stable": x, "first_tap": 0.5 * x**2, "dt": x} for x in (0.01, 0.1, 1.0)]
+    return {"settings": {"N": 20},
+            "dem": [{"case": c, "law": law, "rows": [dict(r, first_tap=r["first_tap"] * k)
+                                                      for r in rows]}
+                    for c, k in (("fig1", 1.0), ("fig2", 3.0)) for law in LAWS]}
+
+
+def test_estimate_error_interpolates_the_report_log_log():
+    p = ColumnParams()
+    rep = _fake_report()
+    est = acc.estimate_error(p, 0.1 * p.dt_stable, report=rep)
+    assert est["error"] == pytest.approx(3 * 0.5 * 0.1**2)  # the worse case (fig2)
+    mid = acc.estimate_error(p, math.sqrt(0.1 * 0.01) * p.dt_stable, report=rep)
+    assert mid["error"] == pytest.approx(3 * 0.5 * 0.1 * 0.01, rel=1e-9)  # a power law is exact
+    assert not mid["extrapolated"]
+    assert acc.estimate_error(p, 1e-4 * p.dt_stable, report=rep)["extrapolated"]
+
+
+def test_tiny_report_reference_is_converged_and_law_a_errors_fall():
+    s = replace(acc.QUICK, N=3, steps=(10, 100), reduced_steps=(30,), restitution_steps=(10,),
+                horizon_taps=1, horizon_steps=(10,), stats_taps=4, stats_transient=1,
+                stats_steps=(10,), stats_ref=20, ref_steps=2000)
+    rep = acc.build_report(s, log=lambda m: None)
+    for study in rep["dem"]:
+        if study["law"] != "walton-braun":
+            continue
+        errs = [r["first_tap"] for r in sorted(study["rows"], key=lambda r: -r["dt"])]
+        assert errs[0] > 10 * errs[-1]
+        assert study["reference"]["first_tap"] < 0.1 * min(errs)
+    for rs in rep["restitution"]:
+        assert rs["exact"] < 1e-8 < rs["dem"][0]["error"]
+    assert "interactive preset" in rep["verdict"]
+    assert "t_c/10" in acc.table(rep)
