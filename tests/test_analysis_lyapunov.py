@@ -104,9 +104,9 @@ def test_benettin_separation_is_checked():
 
 def test_dem_benettin_sign_agrees_with_classify_at_figs_1_and_2():
     """The paper's claim at N = 20: Fig. 1 (a/d = 0.5) periodic, Fig. 2 (a/d = 1.5) irregular.
-    Measured: Fig. 1 settles before every tap (rest, period 1) and its estimate falls from ~5 on
-    the first tap (the random start excites the column's internal modes) to ~ -0.3 by tap 40;
-    Fig. 2 stays near +5.4 per tap."""
+    Measured: Fig. 1 settles before every tap (rest, period 1); after the alignment tap (~ +5:
+    the random start excites the column's internal modes) its taps average ~ -0.3; Fig. 2 stays
+    near +5.4 per tap."""
     for a, kind, n, sign in [(0.5, "rest", 40, -1), (1.5, "chaotic", 20, +1)]:
         p = ColumnParams(a_over_d=a)
         res = _models.simulate("dem", p, 60)

@@ -39,6 +39,10 @@ N_SIM, TRANSIENT_SIM = 100, 20
 #: ``classify``.
 DELTA0 = {"hard_ball": 1e-7, "reduced": 0.03, "dem": 0.03}
 
+#: Benettin renormalisations not averaged while the separation aligns (the DEM's first tap from
+#: a random direction excites the column's internal modes: ~ +5 at Fig. 1, then ~ -0.3 per tap).
+ALIGN = 1
+
 
 @dataclass(frozen=True)
 class LyapunovResult:
@@ -108,37 +112,52 @@ def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0
 
 
 def benettin(model, params, n=N_SIM, transient=TRANSIENT_SIM, state=None, delta0=None,
-             seed=0) -> LyapunovResult:
-    """Largest exponent of the tap-to-tap map of a simulated model, per tap (Benettin)."""
+             seed=0, align=ALIGN) -> LyapunovResult:
+    """Largest exponent of the tap-to-tap map of a simulated model, per tap (Benettin).
+
+    The first ``align`` renormalisations turn the random initial separation towards the most
+    unstable direction and are not averaged; ``running`` covers the ``n`` taps after them.
+    """
     if model not in DELTA0:
         raise ValueError(f"model = {model!r}: Benettin is for {tuple(DELTA0)}")
     delta0 = DELTA0[model] if delta0 is None else delta0
     n, transient = _count("n", n, 1), _count("transient", transient, 0)
+    align = _count("align", align, 0)
     if not (0 < delta0 <= 1.0):
         raise ValueError(f"delta0 = {delta0!r} is outside the allowed range (0, 1]")
     ref = _models.simulate(model, params, max(transient, 1), state=state).final_state
     x_ref = _models.state_coords(model, params, ref)
     u = np.random.default_rng(seed).standard_normal(x_ref.size)
     pert = _models.state_with_coords(model, params, ref, x_ref + delta0 * u / np.linalg.norm(u))
-    logs = np.empty(n)
-    for k in range(n):
-        ref = _models.simulate(model, params, 1, state=ref).final_state
-        pert = _models.simulate(model, params, 1, state=pert).final_state
-        x_ref = _models.state_coords(model, params, ref)
-        dx = _models.state_coords(model, params, pert) - x_ref
-        dist = float(np.linalg.norm(dx))
+    logs = np.empty(align + n)
+    for k in range(align + n):
+        ref, pert, dist = _tap_pair(model, params, ref, pert, delta0)
         if dist == 0.0:
-            logs[k:] = -np.inf
-            running = np.full(n, -np.inf)
-            running[:k] = np.cumsum(logs[:k]) / np.arange(1, k + 1)
-            reason = (f"locked: the perturbed and reference trajectories coincide after tap "
-                      f"{k + 1} (the orbit comes to rest and is relaunched), so the exponent "
-                      "is -inf")
-            return LyapunovResult(model, (-math.inf,), running, "tap", True, reason)
+            return _locked(model, logs[align:k], n, k)
         logs[k] = math.log(dist / delta0)
-        pert = _models.state_with_coords(model, params, pert, x_ref + dx * (delta0 / dist))
-    running = np.cumsum(logs) / np.arange(1, n + 1)
+    running = np.cumsum(logs[align:]) / np.arange(1, n + 1)
     return LyapunovResult(model, (float(running[-1]),), running, "tap", False, "")
+
+
+def _tap_pair(model, params, ref, pert, delta0):
+    """Advance both trajectories one tap; return them (the perturbed one pulled back to
+    ``delta0``) and their distance before the pull-back."""
+    ref = _models.simulate(model, params, 1, state=ref).final_state
+    pert = _models.simulate(model, params, 1, state=pert).final_state
+    x_ref = _models.state_coords(model, params, ref)
+    dx = _models.state_coords(model, params, pert) - x_ref
+    dist = float(np.linalg.norm(dx))
+    if dist > 0.0:
+        pert = _models.state_with_coords(model, params, pert, x_ref + dx * (delta0 / dist))
+    return ref, pert, dist
+
+
+def _locked(model, logs, n, k):
+    running = np.full(n, -np.inf)
+    running[:logs.size] = np.cumsum(logs) / np.arange(1, logs.size + 1)
+    reason = (f"locked: the perturbed and reference trajectories coincide after tap {k + 1} "
+              "(the orbit comes to rest and is relaunched), so the exponent is -inf")
+    return LyapunovResult(model, (-math.inf,), running, "tap", True, reason)
 
 
 def _count(name, value, lo):
