@@ -13,6 +13,7 @@ import sys
 #: name -> (module with ``main(argv, prog)``, one-line help)
 COMMANDS = {
     "sweep": ("tapcore.sweep.cli", "run a parameter sweep on Dask into a resumable Zarr store"),
+    "accuracy": ("tapcore.accuracy", "work-precision report: error against run time (issue 5)"),
 }
 
 
