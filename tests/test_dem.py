@@ -8,7 +8,7 @@ import naive
 import numpy as np
 import pytest
 
-from tapcore import ColumnParams
+from tapcore import ColumnParams, dem
 from tapcore.contact import walton_braun
 from tapcore.dem import (
     _SC_DISS,
@@ -173,6 +173,18 @@ def test_continuation_is_bitwise(law):
             assert np.array_equal(getattr(end, name), getattr(whole.final_state, name))
     # tap samples fall on t = kT exactly
     assert np.array_equal(whole.tap_samples["t"], np.arange(7) * p.T)
+
+
+def test_chunking_and_impact_buffer_flushes_change_nothing(monkeypatch):
+    p = ColumnParams(N=20)  # Fig. 1: hundreds of floor impacts per tap
+    ref = simulate_dem(p, 2)
+    monkeypatch.setattr(dem, "IMPACT_BUFFER", 3)
+    monkeypatch.setattr(dem, "CHUNK_SPHERE_STEPS", 20 * 997)
+    small = simulate_dem(p, 2)
+    assert len(ref.floor_impacts) > 10 * 3
+    assert np.array_equal(small.floor_impacts, ref.floor_impacts)
+    assert np.array_equal(small.ybar, ref.ybar)
+    assert np.array_equal(small.final_state.y, ref.final_state.y)
 
 
 def test_floor_impact_phase_and_tap_samples_are_consistent():
