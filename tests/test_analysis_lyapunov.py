@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tapcore import ColumnParams
-from tapcore.analysis import _models, classify, lyapunov, period1_state
+from tapcore.analysis import _models, classify_taps, lyapunov, period1_state
 from tapcore.analysis.lyapunov import map_lyapunov
 from tapcore.impact_map import impact_map_lyapunov
 
@@ -78,7 +78,7 @@ def _classified(model, a):
     p = ColumnParams(N=N, f=10.0, a_over_d=a)
     res = _models.simulate(model, p, 120)
     tail = res.tap_samples[-100:]
-    return p, classify(tail["ybar"] / p.d, rest=_models.rest_flags(model, p, tail))
+    return p, classify_taps(model, p, tail)
 
 
 @pytest.mark.parametrize("model", ["hard_ball", "reduced"])
@@ -111,7 +111,7 @@ def test_dem_benettin_sign_agrees_with_classify_at_figs_1_and_2():
         p = ColumnParams(a_over_d=a)
         res = _models.simulate("dem", p, 60)
         tail = res.tap_samples[-40:]
-        c = classify(tail["ybar"] / p.d, rest=_models.rest_flags("dem", p, tail))
+        c = classify_taps("dem", p, tail)
         r = lyapunov("dem", p, n=n, transient=0, state=res.final_state)
         assert c.kind == kind and np.sign(r.largest) == sign
 
@@ -122,8 +122,19 @@ def test_hard_ball_on_its_period_1_orbit_is_periodic_with_a_negative_exponent():
     (measured ~ -0.045 per tap; the high-bounce map gives ln sqrt(e) = -0.026)."""
     p = ColumnParams(N=1, f=10.0, a_over_d=0.16)
     res = _models.simulate("hard_ball", p, 400, state=period1_state("hard_ball", p))
-    c = classify(res.tap_samples["ybar"][-100:] / p.d)
+    c = classify_taps("hard_ball", p, res.tap_samples[-100:])
     assert (c.kind, c.period) == ("periodic", 1)
     assert len(res.floor_impacts) == 400  # one impact per tap, never at rest
     r = lyapunov("hard_ball", p, n=200, transient=0, state=res.final_state)
     assert not r.locked and -0.1 < r.largest < -0.01
+
+
+@pytest.mark.parametrize("model", ["hard_ball", "reduced"])
+def test_long_flights_classify_chaotic_with_a_positive_exponent(model):
+    """N = 20, f = 15 Hz, a/d = 1.5 (Fig. 2's tap on the g/N ball): flights last several taps,
+    so ybar(kT) is smooth and the 0-1 test must read w (see classify_taps)."""
+    p = ColumnParams(a_over_d=1.5)
+    res = _models.simulate(model, p, 300)
+    c = classify_taps(model, p, res.tap_samples[-200:])
+    r = lyapunov(model, p, n=100, transient=0, state=res.final_state)
+    assert c.kind == "chaotic" and r.largest > 0

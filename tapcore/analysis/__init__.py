@@ -21,30 +21,31 @@ Conventions (details in each module):
 from ._models import MODELS, PARAMS
 from .lyapunov import LyapunovResult, lyapunov
 from .orbits import OrbitDiagram, iter_orbit_diagram, orbit_diagram
-from .periods import KINDS, Classification, classify
+from .periods import KINDS, Classification, classify, classify_taps
 from .phase import PhaseMap, phase_map
 from .poincare import PoincareSection, poincare
 from .regimes import RegimeMap, iter_regime_map, regime_map
 from .seeds import period1_seed, period1_state
 
 __all__ = [
-           "KINDS",
-           "MODELS",
-           "PARAMS",
-           "Classification",
-           "LyapunovResult",
-           "OrbitDiagram",
-           "PhaseMap",
-           "PoincareSection",
-           "RegimeMap",
-           "classify",
-           "iter_orbit_diagram",
-           "iter_regime_map",
-           "lyapunov",
-           "orbit_diagram",
-           "period1_seed",
-           "period1_state",
-           "phase_map",
-           "poincare",
-           "regime_map",
+    "KINDS",
+    "MODELS",
+    "PARAMS",
+    "Classification",
+    "LyapunovResult",
+    "OrbitDiagram",
+    "PhaseMap",
+    "PoincareSection",
+    "RegimeMap",
+    "classify",
+    "classify_taps",
+    "iter_orbit_diagram",
+    "iter_regime_map",
+    "lyapunov",
+    "orbit_diagram",
+    "period1_seed",
+    "period1_state",
+    "phase_map",
+    "poincare",
+    "regime_map",
 ]

@@ -73,12 +73,13 @@ class OrbitDiagram:
         The map's iterates are classified as pairs ``(theta, v)``, with the 0-1 test on the
         phase ``theta``: in a chaotic sea ``v`` drifts slowly and the test reads it as regular
         (measured at e = 1, gamma = 3.5: K = -0.12 on v, 0.997 on theta).  The simulated
-        models' samples ``ybar(kT)/d`` are classified as they are.
+        models' samples ``ybar(kT)/d`` as in ``classify_taps`` (0-1 test on ``w``).
         """
         x = self.samples[i, :, s]
         if self.model == "map":
             x = np.stack([self.aux["theta"][i, :, s], self.aux["v"][i, :, s]], axis=1)
-        return classify(x, rest=self.rest[i, :, s], **kw)
+            return classify(x, rest=self.rest[i, :, s], **kw)
+        return classify(x, rest=self.rest[i, :, s], chaos_samples=self.aux["w"][i, :, s], **kw)
 
     def periods(self, **kw) -> np.ndarray:
         """``(n_values, n_seeds)`` periods (0 = not periodic)."""

@@ -47,13 +47,14 @@ class Classification:
 
 
 def classify(samples, *, rtol=RTOL, atol=0.0, scale=None, max_period=32, rest=None,
-             k_chaos=0.5, seed=0) -> Classification:
+             k_chaos=0.5, seed=0, chaos_samples=None) -> Classification:
     """Classify orbit samples (1-D, or ``(n, k)`` with ``k`` components compared together).
 
     ``tol = rtol * scale + atol`` with ``scale = max |samples|`` by default.  ``rest`` is an
     optional boolean per sample (True = at rest); a periodic orbit with a rest sample in its
     period is ``"rest"``.  Non-periodic sequences are split by the 0-1 test (``K > k_chaos``
-    means chaotic; ``seed`` fixes its random frequencies so the answer is reproducible).
+    means chaotic; ``seed`` fixes its random frequencies so the answer is reproducible) on
+    ``chaos_samples`` (default: the first component of ``samples``).
     """
     x = _as_2d(samples)
     n = x.shape[0]
@@ -69,8 +70,23 @@ def classify(samples, *, rtol=RTOL, atol=0.0, scale=None, max_period=32, rest=No
     if p:
         at_rest = rest is not None and bool(np.any(np.asarray(rest, dtype=bool)[-p:]))
         return Classification("rest" if at_rest else "periodic", p, tol, scale)
-    K = zero_one_test(x[:, 0], seed=seed)
+    K = zero_one_test(x[:, 0] if chaos_samples is None else chaos_samples, seed=seed)
     return Classification("chaotic" if K > k_chaos else "quasi-periodic", 0, tol, scale, K)
+
+
+def classify_taps(model, params, tap_samples, **kw) -> Classification:
+    """``classify`` of a simulated model's tap samples (the map S of eq. 15).
+
+    Periods are read on ``ybar/d`` with rest flags from ``_models.rest_flags``; the 0-1 test
+    runs on ``w/sqrt(g d)``, whose mean is ~0: on ``ybar/d`` the mean (~N/2) dominates the
+    test's ``D_c`` and a ball in long ballistic flights reads as regular (measured: hard ball and
+    reduced model at N = 20, a/d = 0.5 and 1.5: K ~ -0.1 on ybar, 0.96-0.99 on w, Benettin > 0).
+    """
+    from . import _models
+
+    return classify(tap_samples["ybar"] / params.d,
+                    rest=_models.rest_flags(model, params, tap_samples),
+                    chaos_samples=tap_samples["w"] / math.sqrt(params.g * params.d), **kw)
 
 
 def _as_2d(samples) -> np.ndarray:

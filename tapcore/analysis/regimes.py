@@ -25,7 +25,7 @@ from ..errors import SimulationError
 from ..params import ColumnParams
 from . import _models
 from .orbits import KEEP, TRANSIENT, orbit_diagram
-from .periods import classify
+from .periods import classify_taps
 
 #: ``RegimeMap.kinds`` code of a grid point whose run failed.
 FAILED = -1
@@ -141,7 +141,7 @@ def _sim_point(grid, ix, iy, lyapunov):
     try:
         res = _models.simulate(grid.model, params, grid.transient + grid.keep)
         tail = res.tap_samples[-grid.keep:]
-        cl = classify(tail["ybar"] / params.d, rest=_models.rest_flags(grid.model, params, tail))
+        cl = classify_taps(grid.model, params, tail)
         lam = math.nan
         if lyapunov:
             lam = benettin(grid.model, params, grid.keep, 0, state=res.final_state).largest
