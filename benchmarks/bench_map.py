@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import time
 
 import numba
@@ -25,13 +27,15 @@ N_VALUES, N_ITER = 2000, 2000
 
 
 def best_time(fn, repeat):
+    """Best wall time of ``repeat`` runs after a warm-up, with that run's CPU time (all threads):
+    on a shared machine ``cpu_s`` shows the work itself, ``seconds`` includes waiting."""
     fn()  # compile / load the cache
-    times = []
+    best = (math.inf, math.inf)
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
+    return best
 
 
 def bench_map(repeat):
@@ -45,9 +49,10 @@ def bench_map(repeat):
                     gamma, 0.95, 28.274, N_ITER, theta0=0.7, v0=28.274)),
                 ("lyapunov (a row stops at its first relaunch)", lambda: impact_map_lyapunov(
                     gamma, 0.95, 28.274, N_ITER, theta0=0.7, v0=28.274, transient=0))):
-            s = best_time(fn, repeat)
+            s, cpu = best_time(fn, repeat)
             rows.append({"case": f"map {name}", "threads": numba.get_num_threads(),
-                         "seconds": s, "rate": N_VALUES * N_ITER / s, "unit": "iterations/s"})
+                         "seconds": s, "cpu_s": cpu, "rate": N_VALUES * N_ITER / s,
+                         "rate_per_cpu_s": N_VALUES * N_ITER / cpu, "unit": "iterations/s"})
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     return rows
 
@@ -63,10 +68,11 @@ def bench_hard_ball(repeat):
     for name, kw, gravity in cases:
         p = ColumnParams(**kw)
         res = simulate_hard_ball(p, taps, gravity=gravity, record=())
-        s = best_time(lambda p=p, gravity=gravity: simulate_hard_ball(
+        s, cpu = best_time(lambda p=p, gravity=gravity: simulate_hard_ball(
             p, taps, gravity=gravity, record=()), repeat)
         rows.append({"case": f"hard ball {name}, gravity {gravity}", "threads": 1, "seconds": s,
-                     "rate": taps / s, "unit": "taps/s",
+                     "cpu_s": cpu, "rate": taps / s, "rate_per_cpu_s": taps / cpu,
+                     "unit": "taps/s",
                      "events_per_tap": res.stats["steps"] / taps})
     return rows
 
@@ -76,13 +82,16 @@ def main():
     ap.add_argument("--json", help="also write the rows to this file")
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
+    load = os.getloadavg()
     rows = bench_map(args.repeat) + bench_hard_ball(args.repeat)
-    print(f"{'case':<58} {'thr':>3} {'seconds':>9} {'rate':>12}  unit")
+    print(f"load average before: {load[0]:.2f} (1 min) on {os.cpu_count()} cores")
+    print(f"{'case':<56} {'thr':>3} {'wall s':>8} {'cpu s':>8} {'rate':>10} {'rate/cpu':>10}"
+          f"  unit")
     for r in rows:
         extra = f"  ({r['events_per_tap']:.1f} events/tap)" if "events_per_tap" in r else ""
-        print(f"{r['case']:<58} {r['threads']:>3} {r['seconds']:>9.4f} {r['rate']:>12.4g}  "
-              f"{r['unit']}{extra}")
-    out = json.dumps({"benchmark": "bench_map", "rows": rows}, indent=1)
+        print(f"{r['case']:<56} {r['threads']:>3} {r['seconds']:>8.4f} {r['cpu_s']:>8.4f} "
+              f"{r['rate']:>10.4g} {r['rate_per_cpu_s']:>10.4g}  {r['unit']}{extra}")
+    out = json.dumps({"benchmark": "bench_map", "load_average": load, "rows": rows}, indent=1)
     print(out)
     if args.json:
         with open(args.json, "w") as fh:
