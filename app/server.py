@@ -1,0 +1,252 @@
+"""The explorer under a classroom's load (issue 7): one compute pool, limits, a stats route, and
+the launcher that serves on localhost unless told otherwise.
+
+No Panel here (the stats route is a plain Tornado handler), so ``compute`` can import it.
+
+Compute.  Every session's run is a job in one process-wide thread pool, but a job only computes
+while it holds one of ``WORKERS`` compute slots (default ``os.cpu_count()``: the numba kernels
+release the GIL, so more would only slow every session down).  Slots are taken per tap chunk and
+handed on first-come first-served, so thirty sessions interleave tap by tap instead of queueing
+behind each other's whole runs; a job superseded while it waits passes its slot on unused.
+
+Limits (server-start settings; the ``--args`` of ``panel serve`` win over the environment):
+
+=====================  ==============================  ======  ======================================
+``panel serve --args``  environment                     default  meaning
+=====================  ==============================  ======  ======================================
+``--max-sphere-taps``   ``TAPCOLUMN_MAX_SPHERE_TAPS``   40000   the largest ``N x taps`` of one run
+``--max-taps``          ``TAPCOLUMN_MAX_TAPS``          500     the most taps of one run
+(launcher ``--workers``) ``TAPCOLUMN_WORKERS``          cpus    compute slots (read at start)
+=====================  ==============================  ======  ======================================
+
+Launcher: ``python -m app.server`` runs ``panel serve app/explorer.py`` bound to 127.0.0.1;
+``python -m app.server --lan 192.168.1.20`` opens it to a classroom network (see ``main``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import ipaddress
+import json
+import os
+import sys
+import threading
+import weakref
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _env_int(name: str, default: int, low: int = 1) -> int:
+    raw = os.environ.get(name, str(default))
+    try:
+        value = int(raw)
+    except ValueError:
+        raise ValueError(f"{name}={raw!r} is not an integer") from None
+    if value < low:
+        raise ValueError(f"{name}={value} is outside the allowed range [{low}, inf)")
+    return value
+
+
+#: Compute slots: kernels running at once, process-wide.
+WORKERS = _env_int("TAPCOLUMN_WORKERS", os.cpu_count() or 1)
+#: Job threads: they mostly wait for a slot; the pool never grows past this.
+JOB_THREADS = _env_int("TAPCOLUMN_JOB_THREADS", 64)
+POOL = ThreadPoolExecutor(max_workers=JOB_THREADS, thread_name_prefix="tapcolumn")
+
+
+class FairGate:
+    """``permits`` compute slots handed out in arrival order (no barging: a releasing thread
+    gives its slot straight to the longest waiter, so one session cannot starve the others)."""
+
+    def __init__(self, permits: int):
+        self.permits = permits
+        self._free = permits
+        self._queue: deque[threading.Event] = deque()
+        self._lock = threading.Lock()
+
+    @property
+    def busy(self) -> int:
+        return self.permits - self._free
+
+    @property
+    def waiting(self) -> int:
+        return len(self._queue)
+
+    @contextmanager
+    def slot(self):
+        with self._lock:
+            turn = None
+            if self._free and not self._queue:
+                self._free -= 1
+            else:
+                turn = threading.Event()
+                self._queue.append(turn)
+        if turn is not None:
+            turn.wait()
+        try:
+            yield
+        finally:
+            with self._lock:
+                if self._queue:
+                    self._queue.popleft().set()
+                else:
+                    self._free += 1
+
+
+GATE = FairGate(WORKERS)
+
+
+def gated(chunks, alive):
+    """Iterate ``chunks`` (a model's per-tap generator) one compute slot per chunk; stop as soon
+    as the job is superseded, without computing another chunk."""
+    it = iter(chunks)
+    while True:
+        with GATE.slot():
+            if not alive():
+                return
+            try:
+                chunk = next(it)
+            except StopIteration:
+                return
+        yield chunk
+
+
+def call_gated(alive, fn, *args, **kw):
+    """``fn(*args, **kw)`` in a compute slot, or ``None`` if the job was superseded meanwhile."""
+    with GATE.slot():
+        return fn(*args, **kw) if alive() else None
+
+
+# -- limits -------------------------------------------------------------------------------------
+def limits(argv=None) -> dict:
+    """The run limits from the environment, overridden by ``argv`` (``panel serve --args``)."""
+    ap = argparse.ArgumentParser(prog="app/explorer.py", add_help=False)
+    ap.add_argument("--max-sphere-taps", type=int,
+                    default=_env_int("TAPCOLUMN_MAX_SPHERE_TAPS", 40000))
+    ap.add_argument("--max-taps", type=int, default=_env_int("TAPCOLUMN_MAX_TAPS", 500))
+    args, unknown = ap.parse_known_args(argv)
+    if unknown:
+        raise ValueError(f"unknown explorer arguments {unknown}; known: --max-sphere-taps, "
+                         "--max-taps")
+    for name, value in vars(args).items():
+        if value < 1:
+            raise ValueError(f"--{name.replace('_', '-')} = {value} is outside the allowed "
+                             "range [1, inf)")
+    return vars(args)
+
+
+_SESSIONS: weakref.WeakSet = weakref.WeakSet()
+
+
+def open_session(state) -> None:
+    """A new session: apply the server's limits to the state module and count the session."""
+    from . import state as state_module  # state imports compute, which imports this module
+
+    lim = limits(sys.argv[1:])  # bokeh sets sys.argv to the --args while the script runs
+    state_module.MAX_SPHERE_TAPS = lim["max_sphere_taps"]
+    state_module.MAX_TAPS = lim["max_taps"]
+    _SESSIONS.add(state)
+
+
+# -- stats route (``panel serve --plugins app.server``) ------------------------------------------
+def stats(tornado_app=None) -> dict:
+    """What a leak check needs: sessions, their states still in memory, jobs, slots, threads."""
+    gc.collect()
+    states = list(_SESSIONS)
+    threads = threading.enumerate()
+    out = {
+        "states_alive": len(states),
+        "sessions_open": sum(not s.runner.closed for s in states),
+        "jobs_active": sum(s.runner.active for s in states),
+        "slots_busy": GATE.busy, "slots_waiting": GATE.waiting, "workers": WORKERS,
+        "threads": len(threads),
+        "job_threads": sum(t.name.startswith("tapcolumn") for t in threads),
+        "rss_kb": _rss_kb(),
+    }
+    if tornado_app is not None:
+        contexts = getattr(tornado_app, "_applications", {}).values()
+        sessions = [s for ctx in contexts for s in ctx.sessions]
+        out["bokeh_sessions"] = len(sessions)
+        out["session_callbacks"] = sum(len(s.document.session_callbacks) for s in sessions)
+    return out
+
+
+def _rss_kb() -> int:
+    with open("/proc/self/status") as fh:
+        return next(int(line.split()[1]) for line in fh if line.startswith("VmRSS:"))
+
+
+def _routes():
+    from tornado.web import RequestHandler
+
+    class StatsHandler(RequestHandler):
+        def get(self):
+            self.set_header("Content-Type", "application/json")
+            self.write(json.dumps(stats(self.application)))
+
+    return [("/tapcolumn-stats", StatsHandler)]
+
+
+ROUTES = _routes()
+
+
+# -- launcher -----------------------------------------------------------------------------------
+def serve_command(argv=None) -> list[str]:
+    """The ``panel serve`` command line for the launcher's arguments."""
+    ap = argparse.ArgumentParser(prog="python -m app.server", description=main.__doc__)
+    ap.add_argument("--port", type=int, default=5006)
+    ap.add_argument("--lan", metavar="HOST",
+                    help="serve a classroom network: listen on every interface and accept "
+                         "pages loaded from http://HOST:PORT (HOST: this machine's LAN address "
+                         "or name)")
+    ap.add_argument("--max-sphere-taps", type=int)
+    ap.add_argument("--max-taps", type=int)
+    ap.add_argument("--workers", type=int, help="compute slots (default: the machine's cores)")
+    ap.add_argument("--stats", action="store_true", help="serve /tapcolumn-stats (leak checks)")
+    args = ap.parse_args(argv)
+    origins = [f"127.0.0.1:{args.port}", f"localhost:{args.port}"]
+    address = "127.0.0.1"
+    if args.lan:
+        ip = _as_ip(args.lan)
+        if ip is not None and ip.is_loopback:
+            raise SystemExit("--lan wants this machine's network address, not 127.0.0.1")
+        address, origins = "0.0.0.0", [*origins, f"{args.lan}:{args.port}"]
+    cmd = [sys.executable, "-m", "panel", "serve", "app/explorer.py", "--address", address,
+           "--port", str(args.port), "--num-procs", "1"]
+    for origin in origins:
+        cmd += ["--allow-websocket-origin", origin]
+    if args.stats:
+        cmd += ["--plugins", "app.server"]
+    extra = [f"--{k.replace('_', '-')}={v}" for k in ("max_sphere_taps", "max_taps")
+             if (v := getattr(args, k)) is not None]
+    if extra:
+        limits(extra)  # refuse bad limits before the server starts
+        cmd += ["--args", *extra]
+    if args.workers is not None:
+        os.environ["TAPCOLUMN_WORKERS"] = str(args.workers)
+        _env_int("TAPCOLUMN_WORKERS", 1)
+    return cmd
+
+
+def _as_ip(host: str):
+    try:
+        return ipaddress.ip_address(host)
+    except ValueError:
+        return None  # a host name
+
+
+def main(argv=None) -> None:
+    """Serve the explorer: on 127.0.0.1 by default, on a classroom network with ``--lan``."""
+    cmd = serve_command(argv)
+    print(" ".join(cmd), flush=True)
+    os.chdir(ROOT)
+    os.execv(cmd[0], cmd)
+
+
+if __name__ == "__main__":
+    main()
