@@ -8,10 +8,10 @@ faked.
 from __future__ import annotations
 
 import importlib
-import os
 import threading
 from collections import Counter
-from concurrent.futures import ThreadPoolExecutor
+
+from . import server
 
 #: Where each model lives in tapcore (the shared API contract).
 MODEL_PATHS = {
@@ -23,10 +23,10 @@ MODEL_PATHS = {
     "classify": ("tapcore.analysis", "classify"),
 }
 
-#: Heavy work shares one pool sized to the machine: the kernels release the GIL, so more
-#: threads than cores would only make every session slower.
-POOL_SIZE = max(1, os.cpu_count() or 1)
-_POOL = ThreadPoolExecutor(max_workers=POOL_SIZE, thread_name_prefix="tapcolumn")
+#: Heavy work shares one process-wide pool whose compute slots are sized to the machine
+#: (``server.WORKERS``): the kernels release the GIL, so more would only slow every session.
+POOL_SIZE = server.WORKERS
+_POOL = server.POOL
 
 
 def model(kind: str):

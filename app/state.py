@@ -19,7 +19,7 @@ import param
 
 from tapcore import ColumnParams
 
-from . import compute
+from . import compute, server
 from .scenes import DEFAULT_SCENE, SCENES, needs
 
 log = logging.getLogger(__name__)
@@ -405,7 +405,7 @@ class ExplorerState(param.Parameterized):
         self.calls["dem_positions"] += positions
         chunks = iter_dem(p, self.taps, dt=self.dt(p), record=record, record_dt=record_dt)
         try:
-            for k, chunk in enumerate(chunks):
+            for k, chunk in enumerate(server.gated(chunks, alive)):  # one slot per tap
                 if not alive():
                     return
                 self.calls["dem_taps"] += 1
@@ -423,7 +423,8 @@ class ExplorerState(param.Parameterized):
                 continue
             self.calls[kind] += 1
             kw = {"gravity": "g/N"} if kind == "hard_ball" else {}
-            result = fn(p, self.taps, record=("ybar",), record_dt=record_dt, **kw)
+            result = server.call_gated(alive, fn, p, self.taps, record=("ybar",),
+                                       record_dt=record_dt, **kw)
             if alive():
                 self.run[kind] = result
                 self.emit(kind, result, gen)
@@ -439,7 +440,7 @@ class ExplorerState(param.Parameterized):
             runs[label] = iter_dem(q, self.taps, dt=self.dt(q), record=("ybar",),
                                    record_dt=q.T / SAMPLES_PER_TAP)
         try:
-            for pair in zip(*runs.values()):
+            for pair in server.gated(zip(*runs.values()), alive):
                 if not alive():
                     return
                 self.calls["dem_taps"] += 2
