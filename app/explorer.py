@@ -20,6 +20,7 @@ from bokeh.embed import file_html  # noqa: E402
 from bokeh.layouts import column as bokeh_column  # noqa: E402
 from bokeh.resources import CDN  # noqa: E402
 
+from app import server  # noqa: E402
 from app.bifurcation_view import BifurcationView  # noqa: E402
 from app.column_view import ColumnView  # noqa: E402
 from app.controls_view import ControlsView  # noqa: E402
@@ -98,6 +99,7 @@ def url_query() -> dict:
 
 def serve_session():
     state = ExplorerState()
+    server.open_session(state)  # the server's limits (--args / env); counted in the stats
     doc = pn.state.curdoc
     if doc is not None and doc.session_context is not None:
         state.dispatch = doc.add_next_tick_callback  # thread-safe: runs under the doc lock
