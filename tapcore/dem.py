@@ -21,6 +21,10 @@ Choices (physics.md and the lead's design):
 - Energy balance: ``E = sum(m v^2/2 + m g y) + recoverable elastic energy``, ``D`` the energy
   dissipated by the laws and the penalty (accumulated step by step), ``W`` the floor's work
   ``int F_floor v0 dt`` (trapezoid on step boundaries); ``residual = E(t) - E(0) + D - W``.
+  Measured (tests/test_dem.py): second order in ``dt`` for law A, forced or not; first order for
+  law B, whose force jumps at every turning point, so long law-B columns need a smaller ``dt``
+  than ``dt_default`` (N = 200, one tap: residual ~1e-1 of the floor work at ``dt_default``).
+- Law B's zero-velocity dead band is ``DEAD_BAND sqrt(g d)`` (see ``tapcore.contact``).
 """
 
 from __future__ import annotations
@@ -58,6 +62,15 @@ CHUNK_SPHERE_STEPS = 5_000_000
 IMPACT_BUFFER = 1024
 
 RECORDABLE = ("ybar", "positions")
+
+__all__ = [
+    "DEMState",
+    "default_record_dt",
+    "dem_state",
+    "equilibrium",
+    "iter_dem",
+    "simulate_dem",
+]
 
 # Layout of the parameter vector P handed to the kernel.
 _M, _G, _R, _D, _K1, _K2F, _K2P, _KAPF, _EPSF, _KAPP, _EPSP, _A, _OMEGA, _SP, _VDB = range(15)
