@@ -7,7 +7,8 @@ cluster's start and numba's first call: every worker runs one point before the c
 A sweep's wall time includes creating the store, scheduling, moving the results to the client
 and writing them.  ``compute`` is the sum of the points' own wall times, measured inside the
 workers; ``overhead`` = (wall x workers - compute) / compute; ``efficiency`` = the 2-worker rate
-over twice the 1-worker rate.
+over twice the 1-worker rate; ``worker RSS`` is the largest worker's resident memory after the
+sweep.  Run it on a quiet machine: other load shows up as overhead.
 """
 
 from __future__ import annotations
@@ -52,7 +53,13 @@ def measure(client, spec, workdir):
     wall = time.perf_counter() - t0
     compute = float(xr.open_zarr(store, chunks=None).wall_s.values.sum())
     shutil.rmtree(store)
-    return wall, compute
+    rss = max(client.run(_rss).values())
+    return wall, compute, rss
+
+
+def _rss():
+    import psutil
+    return psutil.Process().memory_info().rss
 
 
 def main(argv=None):
@@ -76,7 +83,7 @@ def main(argv=None):
             for n_workers in (1, 2):
                 with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, Client(cluster) as cl:
-                    wall, compute = measure(cl, spec, workdir)
+                    wall, compute, rss = measure(cl, spec, workdir)
                 rate[n_workers] = spec.n_points / wall
                 rows.append({"workers": n_workers, "batch_size": batch_size,
                              "points": spec.n_points, "taps": spec.taps, "preset": preset,
@@ -84,7 +91,8 @@ def main(argv=None):
                              "compute_per_point_s": compute / spec.n_points,
                              "points_per_s": rate[n_workers],
                              "overhead": (wall * n_workers - compute) / compute,
-                             "efficiency": rate[n_workers] / (n_workers * rate[1])})
+                             "efficiency": rate[n_workers] / (n_workers * rate[1]),
+                             "worker_rss_mb": rss / 2**20})
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
     print_table(rows)
@@ -95,7 +103,7 @@ def main(argv=None):
 
 def print_table(rows):
     head = ("workers", "batch", "points", "taps", "preset", "wall s", "compute s",
-            "s/point", "points/s", "overhead", "efficiency")
+            "s/point", "points/s", "overhead", "efficiency", "worker RSS MB")
     print(" | ".join(head))
     print(" | ".join("---" for _ in head))
     for r in rows:
@@ -103,7 +111,7 @@ def print_table(rows):
                           str(r["taps"]), r["preset"], f"{r['wall_s']:.2f}",
                           f"{r['compute_s']:.2f}", f"{r['compute_per_point_s']:.3f}",
                           f"{r['points_per_s']:.2f}", f"{100 * r['overhead']:.1f}%",
-                          f"{100 * r['efficiency']:.0f}%"]))
+                          f"{100 * r['efficiency']:.0f}%", f"{r['worker_rss_mb']:.0f}"]))
 
 
 if __name__ == "__main__":
