@@ -305,3 +305,19 @@ def test_regime_slice_and_point_setup(client, tmp_path):
     assert setup["params"].tau_r == 0.2 and setup["taps"] == 32
     with pytest.raises(ValueError, match="not an axis"):
         regime_slice(ds, "a_over_d", "N")
+
+
+def test_shipped_atlas_of_the_papers_studies():
+    """assets/atlas_paper_dem.zarr: complete, from its grid file, and it shows physics.md's
+    findings at d = 0.01 m: Fig. 1 (f = 15, a/d = 0.5) settles to the same state every tap,
+    Figs. 2 (a/d = 1.5) and 4 (f = 30, a/d = 1) are irregular."""
+    store = os.path.join(ROOT, "assets", "atlas_paper_dem.zarr")
+    ds = open_atlas(store)
+    assert ds.completed.all() and (ds.error == "").all()
+    assert GridSpec.from_json(ds.attrs["grid"]) == GridSpec.from_toml(
+        os.path.join(ROOT, "assets", "atlas_paper_dem.toml"))
+    fig1 = ds.sel(f=15.0, a_over_d=0.5)
+    assert REGIME_CODES[fig1.regime.item()] == "rest" and fig1.period.item() == 1
+    for f, a in ((15.0, 1.5), (30.0, 1.0)):
+        assert REGIME_CODES[ds.regime.sel(f=f, a_over_d=a).item()] in ("quasi-periodic",
+                                                                         "chaotic")
