@@ -231,3 +231,51 @@ def test_rest_window_chatter_sticks_only_if_it_ends_before_the_next_tap(margin):
         assert len(fi) > 5
         np.testing.assert_allclose(np.diff(fi["t"])[1:] / np.diff(fi["t"])[:-1], e, rtol=1e-9)
         assert end["ybar"] > p.r
+
+
+def naive_impacts(p, n_impacts):
+    """Plain Python reference under gravity g: scan the gap on a fine grid, bisect the first sign
+    change, apply the impact law; rest-window rebounds that end before the next tap are summed
+    (the ball then rests until the kick at that tap start).  No sticking in the pulse."""
+    g, e, h = p.g, p.e_f, p.T / 10000
+
+    def floor(t):
+        u = t % p.T
+        if u < p.pulse_duration:
+            return p.a * math.sin(p.omega * u), p.a * p.omega * math.cos(p.omega * u)
+        return 0.0, 0.0
+
+    t0, Y0, V0 = 0.0, p.r, (1 + e) * p.a * p.omega
+    out = [(t0, V0)]
+    t = t0
+    while len(out) < n_impacts:
+        if Y0 + V0 * (t + h - t0) - 0.5 * g * (t + h - t0) ** 2 - p.r - floor(t + h)[0] >= 0:
+            t += h
+            continue
+        a, b = t, t + h
+        for _ in range(200):
+            m = 0.5 * (a + b)
+            s = m - t0
+            if Y0 + V0 * s - 0.5 * g * s * s - p.r - floor(m)[0] > 0:
+                a = m
+            else:
+                b = m
+        U = floor(a)[1]
+        V = U - e * (V0 - g * (a - t0) - U)
+        out.append((a, V))
+        t0, Y0, V0, t = a, p.r + floor(a)[0], V, a
+        t_next = (math.floor(a / p.T) + 1) * p.T
+        if U == 0.0 and a + 2 * V / (g * (1 - e)) < t_next:
+            t0, Y0, V0, t = t_next, p.r, (1 + e) * p.a * p.omega, t_next
+            out.append((t0, V0))
+    return np.array(out[:n_impacts])
+
+
+@pytest.mark.parametrize("kw", [{"a_over_d": 1.5, "f": 15.0}, {"a_over_d": 1.0, "f": 30.0},
+                                {"a_over_d": 0.5, "f": 15.0, "e_f": 0.8}])
+def test_impacts_equal_a_plain_python_reference(kw):
+    p = ColumnParams(**kw)
+    ref = naive_impacts(p, 10)
+    fi = simulate_hard_ball(p, 20, gravity="g", record=()).floor_impacts[:10]
+    np.testing.assert_allclose(fi["t"], ref[:, 0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fi["v"], ref[:, 1], rtol=0, atol=1e-12)
