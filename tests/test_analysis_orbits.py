@@ -10,7 +10,7 @@ import pytest
 from tapcore import ColumnParams
 from tapcore.analysis import iter_orbit_diagram, lyapunov, orbit_diagram, period1_seed
 from tapcore.impact_map import impact_map_orbit
-from tapcore.reduced import simulate_reduced
+from tapcore.reduced import reduced_model, simulate_reduced
 
 
 def _threshold(e, omega_T, m=1):
@@ -150,3 +150,17 @@ def test_map_orbit_classes_agree_with_their_exponents_at_e_1():
         lam = lyapunov("map", base, gamma=g, n=20000, transient=0, theta0=start[0],
                        v0=start[1]).largest
         assert (abs(lam) < 2e-3) if kind == "quasi-periodic" else (lam > 0.1)
+
+
+def test_dt_reaches_the_soft_models_and_is_refused_where_there_is_none():
+    base = ColumnParams(N=20, f=10.0)
+    dt = 0.5 * reduced_model(base).dt_default
+    od = orbit_diagram("reduced", "a_over_d", [0.3], base=base, transient=1, keep=2, dt=dt)
+    ts = simulate_reduced(base.copy(a_over_d=0.3), 3, dt=dt, record=()).tap_samples
+    np.testing.assert_array_equal(od.samples[0, :, 0], ts["ybar"][-2:] / base.d)
+    assert not np.array_equal(od.samples, orbit_diagram("reduced", "a_over_d", [0.3], base=base,
+                                                        transient=1, keep=2).samples)
+    with pytest.raises(ValueError, match="no time step"):
+        orbit_diagram("map", "gamma", [1.0], dt=1e-6)
+    with pytest.raises(ValueError, match="event-driven"):
+        orbit_diagram("hard_ball", "f", [10.0], keep=1, transient=0, dt=1e-6)

@@ -106,15 +106,23 @@ def map_table(base: ColumnParams, param: str, values, gamma_kind="gamma") -> np.
 
 
 def simulate(model: str, params: ColumnParams, taps: int, *, state=None, record=(),
-             record_dt=None):
-    """Run a simulated model for ``taps`` taps (a ``tapcore.result.Result``)."""
+             record_dt=None, dt=None):
+    """Run a simulated model for ``taps`` taps (a ``tapcore.result.Result``).
+
+    ``dt`` (s) is the soft models' step (``None``: their default); the event-driven hard ball has
+    none and refuses one.
+    """
     if model == "dem":
         from ..dem import simulate_dem
-        return simulate_dem(params, taps, record=record, record_dt=record_dt, state=state)
+        return simulate_dem(params, taps, dt=dt, record=record, record_dt=record_dt,
+                            state=state)
     if model == "reduced":
         from ..reduced import simulate_reduced
-        return simulate_reduced(params, taps, record=record, record_dt=record_dt, state=state)
+        return simulate_reduced(params, taps, dt=dt, record=record, record_dt=record_dt,
+                                state=state)
     if model == "hard_ball":
+        if dt is not None:
+            raise ValueError(f"dt = {dt!r}: the hard ball is event-driven and takes no step")
         from ..hard_ball import simulate_hard_ball
         return simulate_hard_ball(params, taps, gravity="g/N", record=record,
                                   record_dt=record_dt, state=state)

@@ -73,13 +73,14 @@ class LyapunovResult:
 
 
 def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, gamma_kind="gamma",
-             theta0=0.0, v0=None, state=None, delta0=None, seed=0) -> LyapunovResult:
+             theta0=0.0, v0=None, state=None, delta0=None, seed=0, dt=None) -> LyapunovResult:
     """Lyapunov exponent(s) of ``model`` at ``params`` (see the module docstring).
 
     The map: ``n`` iterates after ``transient`` from ``(theta0, v0)`` (``v0=None``: the physical
     start ``(0, gamma)``); ``gamma`` overrides ``params.gamma``/``gamma_N`` (``gamma_kind``).
     Simulated models: ``n`` taps after ``transient`` taps from ``state`` (``None``: at rest),
-    separation ``delta0`` (default ``DELTA0[model]``) in a random direction (``seed``).
+    separation ``delta0`` (default ``DELTA0[model]``) in a random direction (``seed``), step
+    ``dt`` (soft models; ``None``: the default).
     """
     _models.check_model(model)
     params = ColumnParams() if params is None else params
@@ -88,7 +89,8 @@ def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, gamma_ki
         return map_lyapunov(g, e, omega_T, N_MAP if n is None else n,
                             TRANSIENT_MAP if transient is None else transient, theta0, v0)
     return benettin(model, params, N_SIM if n is None else n,
-                    TRANSIENT_SIM if transient is None else transient, state, delta0, seed)
+                    TRANSIENT_SIM if transient is None else transient, state, delta0, seed,
+                    dt=dt)
 
 
 def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0, v0=None):
@@ -112,7 +114,7 @@ def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0
 
 
 def benettin(model, params, n=N_SIM, transient=TRANSIENT_SIM, state=None, delta0=None,
-             seed=0, align=ALIGN) -> LyapunovResult:
+             seed=0, align=ALIGN, dt=None) -> LyapunovResult:
     """Largest exponent of the tap-to-tap map of a simulated model, per tap (Benettin).
 
     The first ``align`` renormalisations turn the random initial separation towards the most
@@ -125,13 +127,13 @@ def benettin(model, params, n=N_SIM, transient=TRANSIENT_SIM, state=None, delta0
     align = _count("align", align, 0)
     if not (0 < delta0 <= 1.0):
         raise ValueError(f"delta0 = {delta0!r} is outside the allowed range (0, 1]")
-    ref = _models.simulate(model, params, max(transient, 1), state=state).final_state
+    ref = _models.simulate(model, params, max(transient, 1), state=state, dt=dt).final_state
     x_ref = _models.state_coords(model, params, ref)
     u = np.random.default_rng(seed).standard_normal(x_ref.size)
     pert = _models.state_with_coords(model, params, ref, x_ref + delta0 * u / np.linalg.norm(u))
     logs = np.empty(align + n)
     for k in range(align + n):
-        ref, pert, dist = _tap_pair(model, params, ref, pert, delta0)
+        ref, pert, dist = _tap_pair(model, params, ref, pert, delta0, dt)
         if dist == 0.0:
             return _locked(model, logs[align:k], n, k)
         logs[k] = math.log(dist / delta0)
@@ -139,11 +141,11 @@ def benettin(model, params, n=N_SIM, transient=TRANSIENT_SIM, state=None, delta0
     return LyapunovResult(model, (float(running[-1]),), running, "tap", False, "")
 
 
-def _tap_pair(model, params, ref, pert, delta0):
+def _tap_pair(model, params, ref, pert, delta0, dt):
     """Advance both trajectories one tap; return them (the perturbed one pulled back to
     ``delta0``) and their distance before the pull-back."""
-    ref = _models.simulate(model, params, 1, state=ref).final_state
-    pert = _models.simulate(model, params, 1, state=pert).final_state
+    ref = _models.simulate(model, params, 1, state=ref, dt=dt).final_state
+    pert = _models.simulate(model, params, 1, state=pert, dt=dt).final_state
     x_ref = _models.state_coords(model, params, ref)
     dx = _models.state_coords(model, params, pert) - x_ref
     dist = float(np.linalg.norm(dx))

@@ -88,7 +88,7 @@ class OrbitDiagram:
 
 def orbit_diagram(model, param, values, *, base=None, transient=None, keep=None,
                   continuation=False, seeds=None, sample="v", gamma_kind="gamma",
-                  workers=None) -> OrbitDiagram:
+                  workers=None, dt=None) -> OrbitDiagram:
     """Orbit diagram of ``model`` over ``param`` in ``values`` (see the module docstring).
 
     ``seeds``: ``None`` is the physical start (at rest on the floor at a tap start).  For the map,
@@ -96,10 +96,10 @@ def orbit_diagram(model, param, values, *, base=None, transient=None, keep=None,
     period-1 point ``v = m omega T``, ``cos theta* = m omega T (1 - e)/gamma``), or
     ``"period-1"`` for ``[None, 1, 2, 3]``.  For the simulated models a list of ``None``, states
     (a ``final_state``) or callables ``params -> state``.  ``workers``: threads for the simulated
-    models (default: the CPU count).
+    models (default: the CPU count); ``dt``: the soft models' step (``None``: their default).
     """
     spec = _Spec(model, param, values, base, transient, keep, continuation, seeds, sample,
-                 gamma_kind, workers)
+                 gamma_kind, workers, dt)
     if spec.model == "map":
         return _diagram(spec, _map_all(spec), [None] * spec.values.size)
     shape = (spec.values.size, spec.keep, len(spec.seeds))
@@ -124,7 +124,7 @@ def _diagram(spec, cols, finals):
 
 def iter_orbit_diagram(model, param, values, *, base=None, transient=None, keep=None,
                        continuation=False, seeds=None, sample="v", gamma_kind="gamma",
-                       workers=None):
+                       workers=None, dt=None):
     """Yield ``(index, value, samples)`` columns (``samples``: ``(keep, n_seeds)``) as they finish.
 
     The map and any ``continuation=True`` diagram yield in the order of ``values``; the simulated
@@ -132,7 +132,7 @@ def iter_orbit_diagram(model, param, values, *, base=None, transient=None, keep=
     Stopping the iteration early cancels the values not yet started.
     """
     spec = _Spec(model, param, values, base, transient, keep, continuation, seeds, sample,
-                 gamma_kind, workers)
+                 gamma_kind, workers, dt)
     for i, value, col in _columns(spec):
         yield i, value, col["samples"]
 
@@ -141,7 +141,7 @@ class _Spec:
     """Validated arguments of an orbit diagram."""
 
     def __init__(self, model, param, values, base, transient, keep, continuation, seeds,
-                 sample, gamma_kind, workers):
+                 sample, gamma_kind, workers, dt=None):
         self.model = _models.check_model(model)
         self.param = _models.check_param(model, param)
         self.gamma_kind = _models.check_gamma_kind(gamma_kind)
@@ -153,6 +153,9 @@ class _Spec:
         self.transient = _count("transient", TRANSIENT[kind] if transient is None else transient, 0)
         self.keep = _count("keep", KEEP[kind] if keep is None else keep, 1)
         self.continuation = bool(continuation)
+        if dt is not None and model == "map":
+            raise ValueError(f"dt = {dt!r}: the impact map has no time step")
+        self.dt = dt
         if self.continuation and self.param == "N" and model != "map":
             raise ValueError("continuation=True cannot carry a state across values of N")
         self.workers = max(1, os.cpu_count() or 1) if workers is None else _count("workers",
@@ -302,7 +305,7 @@ def _sim_one(spec, i, states):
             "w": np.empty((spec.keep, len(spec.seeds))),
             "rest": np.zeros((spec.keep, len(spec.seeds)), dtype=bool), "final_states": []}
     for s, state in enumerate(states):
-        res = _models.simulate(spec.model, params, taps, state=state)
+        res = _models.simulate(spec.model, params, taps, state=state, dt=spec.dt)
         tail = res.tap_samples[-spec.keep:]
         if tail.size < spec.keep:
             raise RuntimeError(f"{spec.model} returned {tail.size} tap samples, expected "

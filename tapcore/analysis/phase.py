@@ -66,13 +66,14 @@ def downward_crossings(t, y, height) -> np.ndarray:
 
 
 def phase_map(source, params=None, *, taps=50, transient=0, height=None, record_dt=None,
-              tol=TOL, state=None) -> PhaseMap:
+              tol=TOL, state=None, dt=None) -> PhaseMap:
     """Lambda of eq. 16 from a ``Result`` with ``t``/``ybar`` recorded, or from a model run.
 
     ``source`` is a ``Result`` or a model name; with a name, ``params`` (default
     ``ColumnParams()``) is run for ``transient`` taps and then ``taps`` recorded taps
-    (``record_dt`` as the model's).  The map uses ``impact_map_orbit`` from the physical start
-    with ``params.gamma`` and ``taps`` iterates after ``transient``.
+    (``record_dt`` as the model's, ``dt`` the soft models' step).  The map uses
+    ``impact_map_orbit`` from the physical start with ``params.gamma`` and ``taps`` iterates
+    after ``transient``.
     """
     if isinstance(source, str):
         model = _models.check_model(source)
@@ -80,9 +81,9 @@ def phase_map(source, params=None, *, taps=50, transient=0, height=None, record_
         if model == "map":
             return _map_phase_map(params, taps, transient, tol)
         if transient:
-            state = _models.simulate(model, params, transient, state=state).final_state
+            state = _models.simulate(model, params, transient, state=state, dt=dt).final_state
         res = _models.simulate(model, params, taps, state=state, record=("ybar",),
-                               record_dt=record_dt)
+                               record_dt=record_dt, dt=dt)
     else:
         res = source
         model = res.model

@@ -41,16 +41,17 @@ class PoincareSection:
 
 
 def poincare(source, params=None, *, taps=100, transient=0, state=None,
-             gamma_kind="gamma") -> PoincareSection:
-    """S of eq. 15 from a ``Result`` or by running ``source`` (a model name) for ``taps`` taps."""
+             gamma_kind="gamma", dt=None) -> PoincareSection:
+    """S of eq. 15 from a ``Result`` or by running ``source`` (a model name) for ``taps`` taps
+    (``dt``: the soft models' step, ``None`` for their default)."""
     if isinstance(source, str):
         model = _models.check_model(source)
         params = ColumnParams() if params is None else params
         if model == "map":
             return _map_poincare(params, taps, transient, gamma_kind)
         if transient:
-            state = _models.simulate(model, params, transient, state=state).final_state
-        source = _models.simulate(model, params, taps, state=state)
+            state = _models.simulate(model, params, transient, state=state, dt=dt).final_state
+        source = _models.simulate(model, params, taps, state=state, dt=dt)
     params = ColumnParams(**source.params) if params is None else params
     ts = source.tap_samples
     y = (ts["ybar"] - _models.rest_height(source.model, params)) / params.d

@@ -49,12 +49,13 @@ class RegimeMap:
 
 
 def regime_map(model, x, y, *, base=None, transient=None, keep=None, lyapunov=True,
-               gamma_kind="gamma", workers=None, progress=None) -> RegimeMap:
+               gamma_kind="gamma", workers=None, progress=None, dt=None) -> RegimeMap:
     """Grid of period classes (and largest exponents) of ``model`` over ``x`` and ``y``.
 
-    ``x``, ``y`` are ``(param, values)`` pairs; see the module docstring.
+    ``x``, ``y`` are ``(param, values)`` pairs; see the module docstring.  ``dt``: the soft
+    models' step (``None``: their default).
     """
-    grid = _Grid(model, x, y, base, transient, keep, gamma_kind)
+    grid = _Grid(model, x, y, base, transient, keep, gamma_kind, dt)
     shape = (grid.ys.size, grid.xs.size)
     kinds, periods = np.zeros(shape, dtype=int), np.zeros(shape, dtype=int)
     exps = np.full(shape, np.nan)
@@ -62,7 +63,8 @@ def regime_map(model, x, y, *, base=None, transient=None, keep=None, lyapunov=Tr
     total = kinds.size
     for done, (ix, iy, cl, lam) in enumerate(
             iter_regime_map(model, x, y, base=base, transient=transient, keep=keep,
-                            lyapunov=lyapunov, gamma_kind=gamma_kind, workers=workers), 1):
+                            lyapunov=lyapunov, gamma_kind=gamma_kind, workers=workers,
+                            dt=dt), 1):
         if isinstance(cl, SimulationError):
             kinds[iy, ix], failures[(iy, ix)] = FAILED, str(cl)
         else:
@@ -74,13 +76,13 @@ def regime_map(model, x, y, *, base=None, transient=None, keep=None, lyapunov=Tr
 
 
 def iter_regime_map(model, x, y, *, base=None, transient=None, keep=None, lyapunov=True,
-                    gamma_kind="gamma", workers=None):
+                    gamma_kind="gamma", workers=None, dt=None):
     """Yield ``(ix, iy, Classification, largest_exponent)`` per grid point as it finishes.
 
     A point whose run raised ``SimulationError`` yields the error in place of the
     classification (and NaN), so one bad point does not lose the map.
     """
-    grid = _Grid(model, x, y, base, transient, keep, gamma_kind)
+    grid = _Grid(model, x, y, base, transient, keep, gamma_kind, dt)
     if grid.model == "map":
         yield from _map_rows(grid, lyapunov)
         return
@@ -97,7 +99,7 @@ def iter_regime_map(model, x, y, *, base=None, transient=None, keep=None, lyapun
 
 
 class _Grid:
-    def __init__(self, model, x, y, base, transient, keep, gamma_kind):
+    def __init__(self, model, x, y, base, transient, keep, gamma_kind, dt=None):
         self.model = _models.check_model(model)
         (self.px, xs), (self.py, ys) = x, y
         _models.check_param(model, self.px)
@@ -112,6 +114,9 @@ class _Grid:
         self.transient = TRANSIENT[kind] if transient is None else int(transient)
         self.keep = KEEP[kind] if keep is None else int(keep)
         self.gamma_kind = gamma_kind
+        if dt is not None and model == "map":
+            raise ValueError(f"dt = {dt!r}: the impact map has no time step")
+        self.dt = dt
 
     def params(self, ix, iy):
         row = _models.params_for(self.base, self.py, self.ys[iy])
@@ -139,12 +144,13 @@ def _sim_point(grid, ix, iy, lyapunov):
 
     params = grid.params(ix, iy)
     try:
-        res = _models.simulate(grid.model, params, grid.transient + grid.keep)
+        res = _models.simulate(grid.model, params, grid.transient + grid.keep, dt=grid.dt)
         tail = res.tap_samples[-grid.keep:]
         cl = classify_taps(grid.model, params, tail)
         lam = math.nan
         if lyapunov:
-            lam = benettin(grid.model, params, grid.keep, 0, state=res.final_state).largest
+            lam = benettin(grid.model, params, grid.keep, 0, state=res.final_state,
+                           dt=grid.dt).largest
     except SimulationError as err:
         return ix, iy, err, math.nan
     return ix, iy, cl, lam
