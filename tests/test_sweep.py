@@ -41,8 +41,10 @@ def client():
 
 
 def _data(ds):
-    """Every stored variable except the wall times (which differ run to run)."""
-    return ds.drop_vars(["wall_s"]).load()
+    """Every stored variable and attribute except the wall times and the creation time."""
+    ds = ds.drop_vars(["wall_s"]).load()
+    ds.attrs.pop("created")
+    return ds
 
 
 # -- a cluster run equals the points run directly ---------------------------------------------
