@@ -200,6 +200,8 @@ def _prepare(gamma, e, omega_T, theta0, v0):
     g, ee, wT, th, vv = (np.ascontiguousarray(x).ravel() for x in b)
     _check_array("gamma", g, 0.0, None)
     _check_array("e", ee, 0.0, 1.0, lo_open=True, hi_open=False)
+    # tau_r = 0 gives omega_T = pi up to rounding (2 pi f * pi/omega can land an ulp below pi).
+    wT = np.where(np.abs(wT - math.pi) <= 1e-12 * math.pi, np.maximum(wT, math.pi), wT)
     _check_array("omega_T", wT, math.pi, None)
     if physical:
         if np.any(th != 0.0):

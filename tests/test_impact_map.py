@@ -205,3 +205,15 @@ def test_bad_input_names_the_parameter(kw, name):
     args.update(kw)
     with pytest.raises(ValueError, match=name):
         impact_map_orbit(**args)
+
+
+def test_tau_r_zero_omega_T_accepted_despite_rounding():
+    from tapcore import ColumnParams
+
+    p = ColumnParams(tau_r=0.0)
+    theta, v = impact_map_orbit(p.gamma, p.e_f, p.omega_T, 50)
+    assert np.all((theta >= 0) & (theta < np.pi)) and np.all(np.isfinite(v))
+    l1, l2 = impact_map_lyapunov(p.gamma, p.e_f, p.omega_T, 200, transient=10)
+    assert not (np.isnan(l1) or np.isnan(l2))
+    with pytest.raises(ValueError, match="omega_T"):
+        impact_map_orbit(1.0, 0.9, 3.0, 5)
