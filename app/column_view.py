@@ -49,17 +49,17 @@ class ColumnView(pn.viewable.Viewer):
 
     def _reset(self, n_spheres, params, taps):
         taps_t = [k * params.T for k in range(taps)] if params is not None else []
-        if n_spheres != self.n_spheres:
-            cols = {"t": [], "floor": [], **{f"y{i}": [] for i in range(n_spheres)}}
+        cols = {"t": [], "floor": [], **{f"y{i}": [] for i in range(n_spheres)}}
+        if not self.sources:  # the same sources for the whole session (the page finds them)
             self.sources = {"lines": ColumnDataSource(cols, name="column-lines"),
                             "dots": ColumnDataSource({"t": [], "ybar": []}, name="column-dots"),
                             "taps": ColumnDataSource({"t": [], "y": []}, name="column-taps")}
+        self.sources["lines"].data = cols
+        self.sources["dots"].data = {"t": [], "ybar": []}
+        self.sources["taps"].data = {"t": taps_t, "y": [0.0] * len(taps_t)}
+        if n_spheres != self.n_spheres:  # one line per sphere: a new figure
             self.n_spheres = n_spheres
             self.pane.object = column_figure(self.sources, n_spheres)
-        else:
-            self.sources["lines"].data = {k: [] for k in self.sources["lines"].data}
-            self.sources["dots"].data = {"t": [], "ybar": []}
-        self.sources["taps"].data = {"t": taps_t, "y": [0.0] * len(taps_t)}
 
     def on_event(self, event, payload):
         if event == "run_start":

@@ -37,7 +37,7 @@ TITLES = {"column": "Column trajectories", "overlay": "Mass-centre overlay",
 VIEWS = {"column": ColumnView, "overlay": OverlayView, "map": MapView,
          "bifurcation": BifurcationView, "fig5": Fig5View}
 
-pn.extension(raw_css=[(ASSETS / "style.css").read_text()], notifications=False)
+pn.extension(raw_css=[(ASSETS / "style.css").read_text()])
 
 
 class Explorer:
@@ -57,6 +57,7 @@ class Explorer:
         state.param.watch(self._show_scene, "scene")
         state.param.watch(self._show_message, "message")
         self._show_scene()
+        self._show_message()
 
     def _show_scene(self, *_):
         scene = SCENES[self.state.scene]

@@ -9,15 +9,15 @@ release the GIL, so more would only slow every session down).  Slots are taken p
 handed on first-come first-served, so thirty sessions interleave tap by tap instead of queueing
 behind each other's whole runs; a job superseded while it waits passes its slot on unused.
 
-Limits (server-start settings; the ``--args`` of ``panel serve`` win over the environment):
+Limits (server-start settings; ``panel serve app/explorer.py --args ...`` wins over the
+environment, which wins over the default):
 
-=====================  ==============================  ======  ======================================
-``panel serve --args``  environment                     default  meaning
-=====================  ==============================  ======  ======================================
-``--max-sphere-taps``   ``TAPCOLUMN_MAX_SPHERE_TAPS``   40000   the largest ``N x taps`` of one run
-``--max-taps``          ``TAPCOLUMN_MAX_TAPS``          500     the most taps of one run
-(launcher ``--workers``) ``TAPCOLUMN_WORKERS``          cpus    compute slots (read at start)
-=====================  ==============================  ======  ======================================
+- ``--max-sphere-taps`` / ``TAPCOLUMN_MAX_SPHERE_TAPS`` (40000): the largest ``N x taps`` of a run.
+- ``--max-taps`` / ``TAPCOLUMN_MAX_TAPS`` (500): the most taps of a run.
+- ``--max-sphere-steps`` / ``TAPCOLUMN_MAX_SPHERE_STEPS`` (2e9): the largest ``N x taps x T/dt``
+  of a DEM run, about 20 s of one core (a tiny ``d`` or soft ``K1`` makes the step tiny).
+- ``TAPCOLUMN_WORKERS`` (``os.cpu_count()``; launcher ``--workers``): compute slots, read when
+  the server starts.  ``TAPCOLUMN_JOB_THREADS`` (64): job threads, mostly waiting for a slot.
 
 Launcher: ``python -m app.server`` runs ``panel serve app/explorer.py`` bound to 127.0.0.1;
 ``python -m app.server --lan 192.168.1.20`` opens it to a classroom network (see ``main``).
@@ -129,18 +129,43 @@ def limits(argv=None) -> dict:
     ap.add_argument("--max-sphere-taps", type=int,
                     default=_env_int("TAPCOLUMN_MAX_SPHERE_TAPS", 40000))
     ap.add_argument("--max-taps", type=int, default=_env_int("TAPCOLUMN_MAX_TAPS", 500))
+    ap.add_argument("--max-sphere-steps", type=float,
+                    default=float(os.environ.get("TAPCOLUMN_MAX_SPHERE_STEPS", "2e9")))
     args, unknown = ap.parse_known_args(argv)
     if unknown:
         raise ValueError(f"unknown explorer arguments {unknown}; known: --max-sphere-taps, "
-                         "--max-taps")
+                         "--max-taps, --max-sphere-steps")
     for name, value in vars(args).items():
-        if value < 1:
+        if not value >= 1:  # also refuses nan
             raise ValueError(f"--{name.replace('_', '-')} = {value} is outside the allowed "
                              "range [1, inf)")
     return vars(args)
 
 
+#: The limits in force (``open_session`` re-reads them from ``panel serve --args``).
+LIMITS = limits([])
 _SESSIONS: weakref.WeakSet = weakref.WeakSet()
+
+
+def run_cost(p, taps: int, dt: float) -> float:
+    """A DEM run's work in sphere-steps, ``N x taps x T/dt``: what its time is proportional to
+    (about 10 ns each on one core here); ``N x taps`` alone misses a small ``d`` or a soft ``K1``,
+    whose step is tiny."""
+    return p.N * taps * p.T / dt
+
+
+def check_cost(state, p) -> str | None:
+    """What is wrong with the DEM run ``state`` is about to start, or ``None``."""
+    if "dem" not in state.needs():
+        return None
+    runs = 2 if "fig5" in state.scene_obj.panels else 1  # Fig. 5 runs two columns
+    cost = runs * run_cost(p, state.taps, state.dt(p))
+    budget = LIMITS["max_sphere_steps"]
+    if cost > budget:
+        return (f"this run needs N x taps x steps per tap = {cost:.3g} sphere-steps, over this "
+                f"server's budget of {budget:.3g} (TAPCOLUMN_MAX_SPHERE_STEPS): lower N or "
+                "taps, or raise d, K1 or f")
+    return None
 
 
 def open_session(state) -> None:
@@ -148,6 +173,7 @@ def open_session(state) -> None:
     from . import state as state_module  # state imports compute, which imports this module
 
     lim = limits(sys.argv[1:])  # bokeh sets sys.argv to the --args while the script runs
+    LIMITS.update(lim)
     state_module.MAX_SPHERE_TAPS = lim["max_sphere_taps"]
     state_module.MAX_TAPS = lim["max_taps"]
     _SESSIONS.add(state)
@@ -167,6 +193,9 @@ def stats(tornado_app=None) -> dict:
         "threads": len(threads),
         "job_threads": sum(t.name.startswith("tapcolumn") for t in threads),
         "rss_kb": _rss_kb(),
+        # per session: only what identifies it in a test (N) and what it ran, no parameters
+        "sessions": [{"N": s.N, "closed": s.runner.closed, "calls": dict(s.calls)}
+                     for s in states],
     }
     if tornado_app is not None:
         contexts = getattr(tornado_app, "_applications", {}).values()
@@ -206,6 +235,7 @@ def serve_command(argv=None) -> list[str]:
                          "or name)")
     ap.add_argument("--max-sphere-taps", type=int)
     ap.add_argument("--max-taps", type=int)
+    ap.add_argument("--max-sphere-steps", type=float)
     ap.add_argument("--workers", type=int, help="compute slots (default: the machine's cores)")
     ap.add_argument("--stats", action="store_true", help="serve /tapcolumn-stats (leak checks)")
     args = ap.parse_args(argv)
@@ -222,7 +252,8 @@ def serve_command(argv=None) -> list[str]:
         cmd += ["--allow-websocket-origin", origin]
     if args.stats:
         cmd += ["--plugins", "app.server"]
-    extra = [f"--{k.replace('_', '-')}={v}" for k in ("max_sphere_taps", "max_taps")
+    ap_limits = ("max_sphere_taps", "max_taps", "max_sphere_steps")
+    extra = [f"--{k.replace('_', '-')}={v}" for k in ap_limits
              if (v := getattr(args, k)) is not None]
     if extra:
         limits(extra)  # refuse bad limits before the server starts

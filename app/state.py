@@ -260,7 +260,7 @@ class ExplorerState(param.Parameterized):
         except ValueError as exc:
             self.fail(str(exc))
             return
-        problem = self._check_budget(p.N, self.taps)
+        problem = self._check_budget(p.N, self.taps) or server.check_cost(self, p)
         if problem:
             self.fail(problem)
             return

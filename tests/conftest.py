@@ -41,7 +41,7 @@ def wait_for_http(url: str, proc, timeout=60.0) -> None:
         if proc.poll() is not None:
             raise RuntimeError(f"panel serve exited with {proc.returncode}")
         try:
-            with urllib.request.urlopen(url, timeout=2):
+            with urllib.request.urlopen(url, timeout=30):  # a session takes seconds under load
                 return
         except OSError:
             time.sleep(0.2)
@@ -49,10 +49,14 @@ def wait_for_http(url: str, proc, timeout=60.0) -> None:
 
 
 def start_server(port: int, extra=()):
-    """``panel serve app/explorer.py`` on localhost; closed sessions are reaped within ~1 s."""
+    """``panel serve app/explorer.py`` on localhost; closed sessions are reaped within ~6 s.
+
+    The unused-session lifetime must exceed the page's load time: a session reaped before its
+    websocket connects is rebuilt without the page's resource settings.
+    """
     cmd = [sys.executable, "-m", "panel", "serve", "app/explorer.py", "--port", str(port),
            "--address", "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}",
-           "--check-unused-sessions", "500", "--unused-session-lifetime", "500", *extra]
+           "--check-unused-sessions", "1000", "--unused-session-lifetime", "5000", *extra]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True)
     return proc

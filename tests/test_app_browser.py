@@ -1,0 +1,145 @@
+"""The explorer in a real browser: it loads, the five sliders change the plots' data, scenes
+switch the panels, the bifurcation marker follows a/d, bad URLs are explained, and a closed
+tab leaves no work running on the server.  Screenshots of every scene go to a temporary folder
+(or to $TAPCOLUMN_SCREENSHOTS)."""
+
+from __future__ import annotations
+
+import os
+import time
+import urllib.parse
+from pathlib import Path
+
+import pytest
+
+from app.scenes import SCENES
+from tapcore import ColumnParams
+
+pytestmark = pytest.mark.browser
+
+MODEL = "Bokeh.documents[0].get_model_by_name"
+READY = "window.Bokeh && Bokeh.documents.length > 0"
+#: The column plot's data in a few numbers: sphere count, samples, a checksum, tap times.
+FINGERPRINT = f"""() => {{
+  const s = {MODEL}('column-lines'), taps = {MODEL}('column-taps');
+  const y = s.data.y0 || [];
+  let sum = 0; for (const v of y) sum += v;
+  return JSON.stringify([Object.keys(s.data).length, s.data.t.length, sum,
+                         Array.from(taps.data.t)]) }}"""
+
+
+def open_page(page, url, query="", wait=f"{MODEL}('column-lines').data.t.length > 0"):
+    page.set_viewport_size({"width": 1400, "height": 1000})
+    page.goto(url + query)
+    page.wait_for_function(f"() => {READY} && {wait}", timeout=60000)
+    return page
+
+
+def press(page, key: str, times=1):
+    handle = page.locator(f".slider-{key} .noUi-handle").first
+    handle.focus()
+    for _ in range(times):
+        handle.press("ArrowRight")
+
+
+def test_page_loads_with_controls_plots_and_no_traceback(app_server, page):
+    url, _ = app_server
+    open_page(page, url)
+    assert "tapcolumn" in page.title()
+    for key in ("a_over_d", "f", "e", "N", "tau_r", "taps"):
+        assert page.locator(f".slider-{key} .noUi-handle").count() == 1
+    for panel in ("column", "overlay", "map", "bifurcation"):
+        assert page.locator(f".panel-{panel}").is_visible()
+    assert "Traceback" not in page.content()
+
+
+@pytest.mark.parametrize("key", ["a_over_d", "f", "e", "N", "tau_r"])
+def test_each_slider_moves_and_the_plot_data_change(app_server, page, key):
+    url, _ = app_server
+    open_page(page, url, "?taps=2&N=8")
+    page.wait_for_function(f"() => {MODEL}('column-lines').data.t.length > 600")
+    before = page.evaluate(FINGERPRINT)
+    press(page, key, times=2 if key == "e" else 1)  # e starts at 0.95: two steps stay <= 1
+    page.wait_for_function(
+        f"() => {{ const f = ({FINGERPRINT})(); return f !== {before!r} && "
+        f"{MODEL}('column-lines').data.t.length > 600 }}", timeout=30000)
+    query = urllib.parse.parse_qs(urllib.parse.urlparse(page.url).query)
+    assert key in query  # the URL follows the slider
+
+
+def test_scene_switch_changes_the_panels_shown(app_server, page):
+    url, _ = app_server
+    open_page(page, url)
+    page.locator(".scene-select select").select_option("Period-doubling route")
+    page.wait_for_function("() => true")
+    page.locator(".panel-column").wait_for(state="hidden", timeout=30000)
+    assert page.locator(".panel-bifurcation").is_visible()
+    assert page.locator(".panel-map").is_visible()
+    assert not page.locator(".panel-overlay").is_visible()
+    assert "scene=Period-doubling" in page.url
+    page.locator(".scene-select select").select_option("Fig. 2")
+    page.locator(".panel-column").wait_for(state="visible", timeout=30000)
+    assert not page.locator(".panel-bifurcation").is_visible()
+
+
+def test_bifurcation_marker_follows_the_slider(app_server, page):
+    url, _ = app_server
+    open_page(page, url, "?scene=Period-doubling+route&a_over_d=0.2",
+              wait=f"{MODEL}('bif-marker') && {MODEL}('bif-marker').location > 0")
+    marker = f"() => {MODEL}('bif-marker').location"
+    scene = SCENES["Period-doubling route"].values
+    p = ColumnParams(f=scene["f"], tau_r=scene["tau_r"], a_over_d=0.2)
+    assert page.evaluate(marker) == pytest.approx(p.gamma, rel=1e-9)
+    press(page, "a_over_d", times=3)
+    expected = p.copy(a_over_d=0.23).gamma
+    page.wait_for_function(f"() => Math.abs(({marker})() - {expected}) < 1e-6 * {expected}",
+                           timeout=30000)
+
+
+def test_bad_url_values_show_a_message_and_the_server_keeps_serving(app_server, page):
+    url, _ = app_server
+    open_page(page, url, "?N=-5&e=2&a_over_d=nan&taps=99999",
+              wait=f"{MODEL}('map-orbit') !== null")
+    alert = page.locator(".app-message")
+    alert.wait_for(state="visible", timeout=30000)
+    for words in ("N = -5", "e_p = 2.0", "a_over_d = nan", "taps = 99999"):
+        assert alert.get_by_text(words).count() == 1, words  # (pierces the shadow DOM)
+    assert "Traceback" not in page.content()
+    open_page(page, url)  # the same server still serves a working page
+    assert not page.locator(".app-message").is_visible()
+
+
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def test_no_work_continues_after_the_tab_closes(app_server, browser):
+    url, proc = app_server
+    context = browser.new_context()
+    page = context.new_page()
+    open_page(page, url, "?scene=Fig.+1&taps=400&N=100")  # a run of about a minute
+    c0 = cpu_seconds(proc.pid)
+    time.sleep(1.0)
+    assert cpu_seconds(proc.pid) - c0 > 0.3  # the run is busy while the tab is open
+    context.close()
+    time.sleep(9.0)  # the server reaps the session after its unused lifetime (5 s, conftest)
+    c1 = cpu_seconds(proc.pid)
+    time.sleep(2.0)
+    assert cpu_seconds(proc.pid) - c1 < 0.2
+
+
+def test_screenshots_of_every_scene(app_server, page, tmp_path_factory):
+    url, _ = app_server
+    out = Path(os.environ.get("TAPCOLUMN_SCREENSHOTS") or tmp_path_factory.mktemp("scenes"))
+    out.mkdir(parents=True, exist_ok=True)
+    for name, scene in SCENES.items():
+        first = scene.panels[0]
+        wait = {"column": f"{MODEL}('column-lines').data.t.length > 3000",
+                "fig5": f"{MODEL}('fig5-f2').data.t.length > 10000",
+                "map": f"{MODEL}('map-orbit').data.v.length > 0"}[first]
+        open_page(page, url, "?scene=" + urllib.parse.quote_plus(name), wait=wait)
+        time.sleep(1.0)  # let the canvas paint
+        path = out / (name.replace(" ", "_").replace(".", "") + ".png")
+        page.screenshot(path=str(path), full_page=True)
+        assert path.stat().st_size > 20_000
