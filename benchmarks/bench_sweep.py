@@ -1,6 +1,6 @@
 """Sweep throughput on Dask: DEM points per second with 1 and 2 workers, scheduling overhead.
 
-    python benchmarks/bench_sweep.py [--points 32] [--taps 4] [--batch-sizes 1,4] [--json out]
+    python benchmarks/bench_sweep.py [--points 32] [--taps 10] [--batch-sizes 1,8] [--json out]
 
 Each worker is a single-threaded process (the default local cluster).  Timings exclude the
 cluster's start and numba's first call: every worker runs one point before the clock starts.
@@ -65,8 +65,8 @@ def _rss():
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=32)
-    ap.add_argument("--taps", type=int, default=4)
-    ap.add_argument("--batch-sizes", default="1,4")
+    ap.add_argument("--taps", type=int, default=10)
+    ap.add_argument("--batch-sizes", default="1,8")
     ap.add_argument("--json", help="also write the rows as JSON here")
     args = ap.parse_args(argv)
 

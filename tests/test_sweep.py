@@ -20,24 +20,24 @@ import xarray as xr
 
 distributed = pytest.importorskip("distributed")
 
-from tapcore import ColumnParams  # noqa: E402
-from tapcore.impact_map import impact_map_lyapunov, impact_map_orbit  # noqa: E402
-from tapcore.sweep import GridSpec, open_atlas, point_setup, regime_slice, run_sweep  # noqa: E402
-from tapcore.sweep import cli as sweep_cli  # noqa: E402
-from tapcore.sweep.points import FAILED, REGIME_CODES  # noqa: E402
+from tapcore import ColumnParams
+from tapcore.impact_map import impact_map_lyapunov, impact_map_orbit
+from tapcore.sweep import GridSpec, open_atlas, point_setup, regime_slice, run_sweep
+from tapcore.sweep import cli as sweep_cli
+from tapcore.sweep.points import FAILED, REGIME_CODES
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-MAP_GRID = dict(model="map", axes={"a_over_d": [0.1, 0.5, 1.0], "f": [5.0, 10.0, 15.0]},
-                taps=64, transient=200, batch_size=2)
+MAP_GRID = {"model": "map", "axes": {"a_over_d": [0.1, 0.5, 1.0], "f": [5.0, 10.0, 15.0]},
+            "taps": 64, "transient": 200, "batch_size": 2}
 
 
 @pytest.fixture(scope="module")
 def client():
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster:
-        with distributed.Client(cluster) as cl:
-            yield cl
+    with (distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                   dashboard_address=None) as cluster,
+          distributed.Client(cluster) as cl):
+        yield cl
 
 
 def _data(ds):
@@ -143,7 +143,8 @@ def test_interrupted_sweep_resumes_computing_only_the_rest(client, tmp_path):
     again = xr.open_zarr(store, chunks=None).load()
     # The points stored before the interrupt were not recomputed: their wall times are intact.
     np.testing.assert_array_equal(again.wall_s.values[done], first.wall_s.values[done])
-    xr.testing.assert_identical(_data(again), _data(xr.open_zarr(tmp_path / "ref.zarr", chunks=None)))
+    reference = xr.open_zarr(tmp_path / "ref.zarr", chunks=None)
+    xr.testing.assert_identical(_data(again), _data(reference))
     assert run_sweep(spec, store, client=client, progress=False).computed == []
 
 
@@ -190,13 +191,13 @@ def test_killed_worker_loses_only_its_batch(tmp_path):
             killed.append(busy[0])
             os.kill(pids[busy[0]], signal.SIGKILL)
 
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
-        with distributed.Client(cluster) as cl:
-            pids = cl.run(os.getpid)
-            report = run_sweep(spec, tmp_path / "w.zarr", client=cl, progress=False,
-                               on_batch=kill_a_busy_worker)
-            assert killed and killed[0] not in cl.scheduler_info()["workers"]  # it died
+    with (distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                   dashboard_address=None) as cluster,
+          distributed.Client(cluster) as cl):
+        pids = cl.run(os.getpid)
+        report = run_sweep(spec, tmp_path / "w.zarr", client=cl, progress=False,
+                           on_batch=kill_a_busy_worker)
+        assert killed and killed[0] not in cl.scheduler_info()["workers"]  # it died
     assert sorted(report.computed) == list(range(8))  # each batch once: none lost, none twice
     ds = xr.open_zarr(tmp_path / "w.zarr", chunks=None).load()
     assert ds.completed.all()
@@ -209,7 +210,7 @@ def test_killed_worker_loses_only_its_batch(tmp_path):
 def _n_done(store):
     try:
         return int(xr.open_zarr(store, chunks=None, consolidated=True).completed.values.sum())
-    except Exception:  # store not fully created yet
+    except (OSError, KeyError, ValueError):  # store not fully created yet
         return 0
 
 

@@ -15,6 +15,18 @@ from .grid import MODELS, PRESETS, GridSpec, parse_axis, parse_setting
 from .points import REGIME_CODES, run_batch, run_point
 from .run import SweepReport, run_sweep
 
-__all__ = ["GridSpec", "MODELS", "PRESETS", "REGIME_CODES", "SweepReport", "open_atlas",
-           "parse_axis", "parse_setting", "point_setup", "regime_slice", "run_batch",
-           "run_point", "run_sweep"]
+__all__ = [
+           "MODELS",
+           "PRESETS",
+           "REGIME_CODES",
+           "GridSpec",
+           "SweepReport",
+           "open_atlas",
+           "parse_axis",
+           "parse_setting",
+           "point_setup",
+           "regime_slice",
+           "run_batch",
+           "run_point",
+           "run_sweep",
+]

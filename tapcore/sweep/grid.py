@@ -116,11 +116,11 @@ class GridSpec:
         return json.dumps(self.to_dict(), sort_keys=True)
 
     @classmethod
-    def from_json(cls, text: str) -> "GridSpec":
+    def from_json(cls, text: str) -> GridSpec:
         return cls(**json.loads(text))
 
     @classmethod
-    def from_toml(cls, path, **overrides) -> "GridSpec":
+    def from_toml(cls, path, **overrides) -> GridSpec:
         """Read a grid file (see ``parse_toml``); ``overrides`` replace its top-level keys."""
         with open(path, "rb") as fh:
             return cls(**{**parse_toml(tomllib.load(fh)), **overrides})

@@ -13,7 +13,6 @@ workers, so it only needs ``tapcore`` there.  What it records per point:
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np

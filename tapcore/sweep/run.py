@@ -124,7 +124,7 @@ class _client:
 def _has_dashboard(cl) -> bool:
     try:
         return bool(cl.dashboard_link) and "dashboard" in cl.scheduler_info().get("services", {})
-    except Exception:  # an old or remote scheduler that does not say
+    except (AttributeError, KeyError, TypeError):  # a scheduler that does not say
         return False
 
 

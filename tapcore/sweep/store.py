@@ -34,8 +34,8 @@ _POINT_VARS = {  # name: (dtype, fill, units, description)
     "regime": (np.int8, 0, "1", "period class (flag_meanings)"),
     "period": (np.int16, 0, "1", "period p in taps (0 unless periodic or at rest)"),
     "K01": (np.float64, np.nan, "1", "0-1 test statistic (NaN when periodic)"),
-    "lyapunov": (np.float64, np.nan, "1/tap", "largest Lyapunov exponent per tap "
-                 "(NaN: not computed; -inf: locked orbit)"),
+    "lyapunov": (np.float64, np.nan, "1/tap",
+                 "largest Lyapunov exponent per tap (NaN: not computed; -inf: locked orbit)"),
     "wall_s": (np.float64, np.nan, "s", "wall time of the point"),
     "error": (f"<U{ERROR_LEN}", "", "", "SimulationError message of a failed point"),
     "completed": (bool, False, "", "the point's results are stored"),
@@ -81,7 +81,7 @@ def provenance(spec: GridSpec) -> dict:
         "grid": spec.to_json(),
         "params": json.dumps(column_params(spec.base, {}).values(), sort_keys=True),
         "axes": json.dumps(list(spec.axes)),
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "lyapunov_method": _lyapunov_method(spec),
     }
 
