@@ -356,18 +356,16 @@ def build_report(s: Settings, log=print) -> dict:
 
 
 def choose_presets(report: dict) -> dict:
-    """Per law, the largest ``dt/dt_stable`` whose first-tap error, and that of every finer step,
-    stayed below 1e-3 d in both cases (0 if none); the preset follows law A, the default.
-    Also what the presets gave (error, cost) in each case."""
+    """Per law, the largest ``dt/dt_stable`` such that it and every finer step kept the error
+    below ``INTERACTIVE_TOL``: the launch (pulse) error in every case, and the whole first tap's
+    error in every case whose reference resolves it (``resolves_first_tap``).  The preset is the
+    smaller of the two laws' values, rounded down.  Also what the presets gave in each case."""
     measured = {}
     for law in LAWS:
         worst = math.inf
         for study in (d for d in report["dem"] if d["law"] == law):
-            bad = [r["dt_over_stable"] for r in study["rows"] if r["first_tap"] >= INTERACTIVE_TOL]
-            limit = min(bad) if bad else math.inf
-            ok = [r["dt_over_stable"] for r in study["rows"]
-                  if r["first_tap"] < INTERACTIVE_TOL and r["dt_over_stable"] < limit]
-            worst = min(worst, max(ok, default=0.0))
+            keys = ["pulse"] + (["first_tap"] if resolves_first_tap(study) else [])
+            worst = min(worst, _largest_passing(study["rows"], keys))
         measured[law] = worst
     out = {"interactive_fraction_measured": measured,
            "interactive_fraction": PRESETS["interactive"], "cases": []}
@@ -375,9 +373,22 @@ def choose_presets(report: dict) -> dict:
         rows = study["rows"]
         out["cases"].append({
             "case": study["case"], "law": study["law"],
+            "first_tap_resolved": resolves_first_tap(study),
             "interactive": _at(rows, PRESETS["interactive"] * study["dt_stable"]),
             "paper": _at(rows, study["paper_dt"])})
     return out
+
+
+def resolves_first_tap(study: dict) -> bool:
+    """Whether halving the reference's step changed its first-tap ``ybar`` by less than a tenth
+    of the tolerance (otherwise the first-tap error is not a function of the step there)."""
+    return study["reference"]["first_tap"] < 0.1 * INTERACTIVE_TOL
+
+
+def _largest_passing(rows, keys) -> float:
+    bad = [r["dt_over_stable"] for r in rows if any(r[k] >= INTERACTIVE_TOL for k in keys)]
+    limit = min(bad) if bad else math.inf
+    return max((r["dt_over_stable"] for r in rows if r["dt_over_stable"] < limit), default=0.0)
 
 
 def _at(rows, dt) -> dict:
@@ -427,39 +438,43 @@ def verdict(report: dict) -> str:
     lines = []
     f_int = pr["interactive_fraction"]
     meas = ", ".join(f"{law} {x:.3g}" for law, x in pr["interactive_fraction_measured"].items())
-    lines.append(f"interactive preset: dt = {f_int:g} dt_stable (largest measured step with every "
-                 f"finer one keeping the first-tap error < {INTERACTIVE_TOL:g} d, in dt_stable: "
-                 f"{meas})")
+    lines.append(f"interactive preset: dt = {f_int:g} dt_stable.  Largest measured dt/dt_stable "
+                 f"with it and every finer step below {INTERACTIVE_TOL:g} d (launch error in "
+                 f"every case, first-tap error where the reference resolves it): {meas}")
     for c in pr["cases"]:
         i, p_ = c["interactive"], c["paper"]
-        lines.append(f"  {c['case']} {c['law']}: interactive error {i['first_tap']:.2g} d "
-                     f"(pulse {i['pulse']:.2g} d) at "
-                     f"{i['wall_per_tap']:.3g} s/tap; paper error {p_['first_tap']:.2g} d at "
-                     f"{p_['wall_per_tap']:.3g} s/tap ({p_['wall_per_tap'] / i['wall_per_tap']:.0f}x "
-                     f"the cost)")
+        note = "" if c["first_tap_resolved"] else " [first tap not resolved by the reference]"
+        lines.append(f"  {c['case']} {c['law']}: interactive {i['first_tap']:.2g} d over the "
+                     f"first tap, {i['pulse']:.2g} d over the pulse, {i['wall_per_tap']:.3g} "
+                     f"s/tap; paper {p_['first_tap']:.2g} d / {p_['pulse']:.2g} d, "
+                     f"{p_['wall_per_tap']:.3g} s/tap ({p_['wall_per_tap'] / i['wall_per_tap']:.0f}x"
+                     f" the cost){note}")
+    lines.append("reference (paper step / 8) against its own half step:")
     for d in report["dem"]:
         conv = d["reference"]
         smallest = min(r["first_tap"] for r in d["rows"])
         gr = conv["growth"]
-        lines.append(f"  reference {d['case']} {d['law']}: dt/2 changes it by "
-                     f"{conv['first_tap']:.2g} d over the tap, {conv['pulse']:.2g} d over the "
-                     f"pulse (interpolation {conv['interpolation']:.1g} d); smallest error "
-                     f"reported {smallest:.2g} d"
-                     + ("" if gr is None else f"; difference grows as exp({gr:.3g} t)"))
+        lines.append(f"  {d['case']} {d['law']}: changes by {conv['first_tap']:.2g} d over the "
+                     f"tap, {conv['pulse']:.2g} d over the pulse (interpolation "
+                     f"{conv['interpolation']:.1g} d); smallest first-tap error reported "
+                     f"{smallest:.2g} d" + ("" if gr is None else
+                                          f"; the difference grows as exp({gr:.3g}/s t)"))
+    lines.append("reduced model, exact integrator against velocity Verlet:")
     for sp in report["exact_speedup"]:
         at = sp["speedup_at_1e-4"]
-        lines.append(f"  reduced {sp['case']} {sp['law']}: exact {sp['exact_wall_per_tap'] * 1e3:.2f}"
-                     f" ms/tap, {sp['speedup_vs_finest']:.0f}x faster than Verlet at its finest step"
-                     f" (error {sp['verlet_finest_error']:.1g} d)"
+        lines.append(f"  {sp['case']} {sp['law']}: exact {sp['exact_wall_per_tap'] * 1e3:.2f} "
+                     f"ms/tap, {sp['speedup_vs_finest']:.0f}x faster than Verlet at its finest "
+                     f"step (error {sp['verlet_finest_error']:.1g} d)"
                      + ("" if at is None else f", {at:.0f}x at equal error 1e-4 d"))
     for h in report["horizon"]:
         hs = ", ".join(f"{r['label']}: {r['horizon']:.2f} s" for r in h["rows"])
-        lines.append(f"  fig2 {h['law']} horizon (error 0.1 d): {hs}; reference pair "
-                     f"{h['ref_horizon']:.2f} s")
+        lines.append(f"fig2 {h['law']} predictability horizon (error 0.1 d): {hs}; "
+                     f"reference pair (paper step, half of it) {h['ref_horizon']:.2f} s")
     for st in report["statistics"]:
         ds = ", ".join(f"{r['label']}: {r['wasserstein']:.2g}" for r in st["rows"])
-        lines.append(f"  fig2 {st['law']} tap-sample distance (d): {ds}; noise floor "
-                     f"{st['noise_floor']:.2g}")
+        lines.append(f"fig2 {st['law']} tap-sample distribution, Wasserstein distance to the "
+                     f"reference (d): {ds}; noise floor (reference vs reference started 1e-9 d "
+                     f"away) {st['noise_floor']:.2g}")
     return "\n".join(lines)
 
 
@@ -498,8 +513,12 @@ def plot(report: dict, path: Path) -> None:
         ls = "-" if study["case"] == "fig1" else "--"
         ax[0, 0].loglog([r["wall_per_tap"] for r in rows], [r["first_tap"] for r in rows],
                         ls, marker=marks[study["law"]], label=lab)
-        ax[0, 1].loglog([r["dt_over_stable"] for r in rows], [r["first_tap"] for r in rows],
-                        ls, marker=marks[study["law"]], label=lab)
+        line, = ax[0, 1].loglog([r["dt_over_stable"] for r in rows],
+                                [r["first_tap"] for r in rows], ls, marker=marks[study["law"]],
+                                label=lab)
+        ax[0, 1].loglog([r["dt_over_stable"] for r in rows], [r["pulse"] for r in rows], ":",
+                        marker=marks[study["law"]], color=line.get_color(), ms=3,
+                        label=f"{lab} (pulse)")
     for study in report["reduced"]:
         rows = sorted(study["rows"][1:], key=lambda r: r["dt"])
         lab = f"reduced verlet {study['case']} {study['law']}"
@@ -514,7 +533,8 @@ def plot(report: dict, path: Path) -> None:
     ax[0, 1].axvline(PRESETS["interactive"], color="g", lw=0.8, label="interactive preset")
     st = report["dem"][0]
     ax[0, 1].axvline(st["paper_dt"] / st["dt_stable"], color="b", lw=0.8, label="paper step")
-    ax[0, 1].set(xlabel="dt / dt_stable", ylabel="first-tap error / d", title="error against step")
+    ax[0, 1].set(xlabel="dt / dt_stable", ylabel="error / d",
+                 title="error against step: first tap (solid/dashed), pulse (dotted)")
     for rs in report["restitution"]:
         rows = rs["dem"]
         ax[1, 0].loglog([r["dt_over_tc"] for r in rows], [max(r["error"], 1e-17) for r in rows],
@@ -582,21 +602,23 @@ def estimate_error(params: ColumnParams, dt, report=None, model: str = "dem") ->
         return {"error": 0.0, "extrapolated": False, "basis": "exact integrator", "cases": {}}
     stable = params.dt_stable if model == "dem" else reduced_model(params).dt_stable
     x = dt / stable
-    cases, extrap = {}, False
+    cases, pulse, extrap = {}, {}, False
     for study in report[model]:
         if study["law"] != params.contact_law:
             continue
         rows = sorted((r for r in study["rows"] if r.get("dt_over_stable")),
                       key=lambda r: r["dt_over_stable"])
         xs = np.log([r["dt_over_stable"] for r in rows])
-        ys = np.log(np.maximum([r["first_tap"] for r in rows], 1e-300))
         extrap |= not (xs[0] <= math.log(x) <= xs[-1])
-        cases[study["case"]] = float(np.exp(np.interp(math.log(x), xs, ys)))
+        for key, into in (("first_tap", cases), ("pulse", pulse)):
+            ys = np.log(np.maximum([r.get(key, 0.0) for r in rows], 1e-300))
+            into[study["case"]] = float(np.exp(np.interp(math.log(x), xs, ys)))
     if not cases:
         raise ValueError(f"the report has no {model} rows for contact_law = "
                          f"{params.contact_law!r}")
-    return {"error": max(cases.values()), "dt_over_stable": x, "extrapolated": extrap,
-            "cases": cases, "basis": f"report N = {report['settings']['N']}, Figs. 1-2"}
+    return {"error": max(cases.values()), "pulse_error": max(pulse.values()),
+            "dt_over_stable": x, "extrapolated": extrap, "cases": cases,
+            "basis": f"report N = {report['settings']['N']}, Figs. 1-2"}
 
 
 # ----------------------------------------------------------------------------- CLI
@@ -609,6 +631,8 @@ def parser(prog="tapcore accuracy") -> argparse.ArgumentParser:
                    help="output directory (default: assets/accuracy for the full report, "
                         "./accuracy-quick for --quick)")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG")
+    p.add_argument("--replot", type=Path, metavar="JSON",
+                   help="no simulation: rebuild presets, verdict, table and plot from a report")
     return p
 
 
@@ -616,7 +640,13 @@ def main(argv=None, prog="tapcore accuracy") -> int:
     args = parser(prog).parse_args(argv)
     s = QUICK if args.quick else FULL
     out = args.out or (Path("accuracy-quick") if args.quick else REPORT_DIR)
-    report = build_report(s, log=lambda m: print(m, file=sys.stderr, flush=True))
+    if args.replot:
+        report = json.loads(args.replot.read_text())
+        report["presets"] = choose_presets(report)
+        report["exact_speedup"] = exact_speedup(report)
+        report["verdict"] = verdict(report)
+    else:
+        report = build_report(s, log=lambda m: print(m, file=sys.stderr, flush=True))
     print(table(report))
     print()
     print(report["verdict"])

@@ -50,6 +50,22 @@ def test_exact_contact_lasts_force_time_plus_residual_crossing(e):
     assert res.floor_impacts["t"][0] - t_touch == pytest.approx(want, rel=1e-9)
 
 
+@pytest.mark.parametrize("eps, touches", ((1e-9, True), (-1e-9, False)))
+def test_exact_finds_a_graze_between_samples(eps, touches):
+    # A ball at its apex just inside (eps > 0) or outside the floor's apex (a omega^2 > g, so
+    # the floor is the sharper parabola): the overlap lasts ~12 us, far shorter than the search
+    # interval 0.25/omega (2.7 ms); only the bound on x'' can find it.
+    p = ColumnParams(N=1, a_over_d=0.5, f=15.0, tau_r=0.1)
+    u_p = 0.5 * p.pulse_duration
+    Y0 = p.r + p.a - eps - 0.5 * p.g * u_p**2
+    st = ReducedExactState(0, 0.0, Y0, p.g * u_p, FREE, 0.0, 0.0, p.values())
+    res = simulate_reduced_exact(p, 1, record=(), state=st)
+    hit = res.floor_impacts["t"] < p.pulse_duration
+    assert hit.sum() == (1 if touches else 0)
+    if touches:
+        assert res.floor_impacts["t"][hit][0] == pytest.approx(u_p, abs=1e-4)
+
+
 def test_exact_free_flight_is_a_parabola_at_g():
     p = ColumnParams(N=20)
     res = simulate_reduced_exact(p, 1, record_dt=1e-3)
