@@ -7,8 +7,10 @@ cluster's start and numba's first call: every worker runs one point before the c
 A sweep's wall time includes creating the store, scheduling, moving the results to the client
 and writing them.  ``compute`` is the sum of the points' own wall times, measured inside the
 workers; ``overhead`` = (wall x workers - compute) / compute; ``efficiency`` = the 2-worker rate
-over twice the 1-worker rate; ``worker RSS`` is the largest worker's resident memory after the
-sweep.  Run it on a quiet machine: other load shows up as overhead.
+over twice the 1-worker rate; ``cpu s/point`` is the points' thread CPU time (``s/point``
+above it means the workers waited for a core: other load); ``worker RSS`` is the largest
+worker's resident memory after the sweep.  Run it on a quiet machine: other load shows up as
+lost efficiency.
 """
 
 from __future__ import annotations
@@ -51,10 +53,11 @@ def measure(client, spec, workdir):
     t0 = time.perf_counter()
     run_sweep(spec, store, client=client, progress=False)
     wall = time.perf_counter() - t0
-    compute = float(xr.open_zarr(store, chunks=None).wall_s.values.sum())
+    ds = xr.open_zarr(store, chunks=None)
+    compute, cpu = float(ds.wall_s.values.sum()), float(ds.cpu_s.values.sum())
     shutil.rmtree(store)
     rss = max(client.run(_rss).values())
-    return wall, compute, rss
+    return wall, compute, cpu, rss
 
 
 def _rss():
@@ -83,12 +86,13 @@ def main(argv=None):
             for n_workers in (1, 2):
                 with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, Client(cluster) as cl:
-                    wall, compute, rss = measure(cl, spec, workdir)
+                    wall, compute, cpu, rss = measure(cl, spec, workdir)
                 rate[n_workers] = spec.n_points / wall
                 rows.append({"workers": n_workers, "batch_size": batch_size,
                              "points": spec.n_points, "taps": spec.taps, "preset": preset,
                              "wall_s": wall, "compute_s": compute,
                              "compute_per_point_s": compute / spec.n_points,
+                             "cpu_per_point_s": cpu / spec.n_points,
                              "points_per_s": rate[n_workers],
                              "overhead": (wall * n_workers - compute) / compute,
                              "efficiency": rate[n_workers] / (n_workers * rate[1]),
@@ -103,13 +107,14 @@ def main(argv=None):
 
 def print_table(rows):
     head = ("workers", "batch", "points", "taps", "preset", "wall s", "compute s",
-            "s/point", "points/s", "overhead", "efficiency", "worker RSS MB")
+            "s/point", "cpu s/point", "points/s", "overhead", "efficiency", "worker RSS MB")
     print(" | ".join(head))
     print(" | ".join("---" for _ in head))
     for r in rows:
         print(" | ".join([str(r["workers"]), str(r["batch_size"]), str(r["points"]),
                           str(r["taps"]), r["preset"], f"{r['wall_s']:.2f}",
                           f"{r['compute_s']:.2f}", f"{r['compute_per_point_s']:.3f}",
+                          f"{r['cpu_per_point_s']:.3f}",
                           f"{r['points_per_s']:.2f}", f"{100 * r['overhead']:.1f}%",
                           f"{100 * r['efficiency']:.0f}%", f"{r['worker_rss_mb']:.0f}"]))
 

@@ -41,8 +41,8 @@ def client():
 
 
 def _data(ds):
-    """Every stored variable and attribute except the wall times and the creation time."""
-    ds = ds.drop_vars(["wall_s"]).load()
+    """Every stored variable and attribute except the timings and the creation time."""
+    ds = ds.drop_vars(["wall_s", "cpu_s"]).load()
     ds.attrs.pop("created")
     return ds
 

@@ -6,7 +6,7 @@ workers, so it only needs ``tapcore`` there.  What it records per point:
 * the last ``taps`` samples after ``transient``: ``ybar(kT)/d`` and ``w(kT)`` (m/s) for the
   simulated models (the Poincare map S of eq. 15), ``theta`` and ``v`` for the impact map;
 * the period class of ``tapcore.analysis.classify`` and the largest Lyapunov exponent per tap;
-* the model's stats and the point's wall time;
+* the model's stats and the point's wall and CPU time;
 * a ``SimulationError``'s message, with NaN samples: a failed point is stored as failed, never
   as a result.
 """
@@ -56,7 +56,7 @@ def run_batch(spec: GridSpec, start: int, stop: int) -> dict:
 
 
 def run_point(spec: GridSpec, i: int) -> dict:
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     (s1, _), (s2, _) = sample_vars(spec.model)
     out = {s1: np.full(spec.taps, np.nan), s2: np.full(spec.taps, np.nan),
            "regime": np.int8(NOT_COMPUTED), "period": np.int16(0), "K01": np.nan,
@@ -72,6 +72,7 @@ def run_point(spec: GridSpec, i: int) -> dict:
         out["error"] = np.str_(f"SimulationError: {err}"[:ERROR_LEN])
     out["error"] = np.asarray(out["error"], dtype=f"<U{ERROR_LEN}")
     out["wall_s"] = time.perf_counter() - t0
+    out["cpu_s"] = time.thread_time() - c0  # below wall_s when the machine is oversubscribed
     return out
 
 

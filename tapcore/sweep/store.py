@@ -4,7 +4,7 @@ Layout (``zarr_format=2``, consolidated metadata)::
 
     coords   <axis>(point) for each parameter axis, with units;  tap(tap): tap numbers k
     data     two sample variables (point, tap): ybar [d], w [m/s]  (theta [rad], v for the map)
-             regime, period, K01, lyapunov, wall_s, stat_<key> (point);  error (point, text)
+             regime, period, K01, lyapunov, wall_s, cpu_s, stat_<key> (point);  error (point, text)
              completed (point): the batch's data is stored
     attrs    tapcore_version, model, preset, grid (the GridSpec as JSON), params (the base
              ColumnParams values), axes (their order), created, regime flag meanings
@@ -37,6 +37,7 @@ _POINT_VARS = {  # name: (dtype, fill, units, description)
     "lyapunov": (np.float64, np.nan, "1/tap",
                  "largest Lyapunov exponent per tap (NaN: not computed; -inf: locked orbit)"),
     "wall_s": (np.float64, np.nan, "s", "wall time of the point"),
+    "cpu_s": (np.float64, np.nan, "s", "CPU time of the point's thread"),
     "error": (f"<U{ERROR_LEN}", "", "", "SimulationError message of a failed point"),
     "completed": (bool, False, "", "the point's results are stored"),
 }
