@@ -52,6 +52,10 @@ PRESETS = {
     "paper": None,
 }
 
+#: The reduced model's Verlet presets, fractions of its own ``dt_stable`` (``z = N Y`` magnifies
+#: the ball's error N times, so it needs a finer fraction; its ``"exact"`` integrator is better).
+REDUCED_PRESETS = {"interactive": 5e-4, "paper": None}
+
 CASES = {"fig1": dict(f=15.0, a_over_d=0.5), "fig2": dict(f=15.0, a_over_d=1.5)}
 LAWS = ("walton-braun", "bilinear")
 HORIZON_D = 0.1
@@ -64,8 +68,9 @@ REPORT_JSON = "accuracy.json"
 def preset_dt(params: ColumnParams, name: str, model: str = "dem") -> float:
     """The step of preset ``name`` for ``params`` (``model`` ``"dem"`` or ``"reduced"``).
 
-    ``"interactive"`` is ``PRESETS["interactive"]`` times the model's ``dt_stable``; ``"paper"``
-    is ``1e-3 sqrt(m*/K1)`` with ``m* = m`` (DEM) or the reduced ball's ``N^2 m``.
+    ``"interactive"`` is ``PRESETS["interactive"]`` (DEM) or ``REDUCED_PRESETS["interactive"]``
+    (reduced model, Verlet) times the model's ``dt_stable``; ``"paper"`` is ``1e-3 sqrt(m*/K1)``
+    with ``m* = m`` (DEM) or the reduced ball's ``N^2 m``.
     """
     if name not in PRESETS:
         raise ValueError(f"preset = {name!r} is not one of {tuple(PRESETS)}")
@@ -74,8 +79,9 @@ def preset_dt(params: ColumnParams, name: str, model: str = "dem") -> float:
     mass = params.m if model == "dem" else params.N**2 * params.m
     if name == "paper":
         return PAPER_STEP * math.sqrt(mass / params.K1)
-    stable = params.dt_stable if model == "dem" else reduced_model(params).dt_stable
-    return PRESETS[name] * stable
+    if model == "dem":
+        return PRESETS[name] * params.dt_stable
+    return REDUCED_PRESETS[name] * reduced_model(params).dt_stable
 
 
 # ----------------------------------------------------------------------------- settings
@@ -367,8 +373,12 @@ def choose_presets(report: dict) -> dict:
             keys = ["pulse"] + (["first_tap"] if resolves_first_tap(study) else [])
             worst = min(worst, _largest_passing(study["rows"], keys))
         measured[law] = worst
+    reduced = min((_largest_passing(st["rows"][1:], ["first_tap"]) for st in report["reduced"]),
+                  default=0.0)
     out = {"interactive_fraction_measured": measured,
-           "interactive_fraction": PRESETS["interactive"], "cases": []}
+           "interactive_fraction": PRESETS["interactive"],
+           "reduced_interactive_fraction_measured": reduced,
+           "reduced_interactive_fraction": REDUCED_PRESETS["interactive"], "cases": []}
     for study in report["dem"]:
         rows = study["rows"]
         out["cases"].append({
@@ -441,6 +451,9 @@ def verdict(report: dict) -> str:
     lines.append(f"interactive preset: dt = {f_int:g} dt_stable.  Largest measured dt/dt_stable "
                  f"with it and every finer step below {INTERACTIVE_TOL:g} d (launch error in "
                  f"every case, first-tap error where the reference resolves it): {meas}")
+    lines.append(f"reduced model (Verlet): interactive dt = {pr['reduced_interactive_fraction']:g} "
+                 f"of its dt_stable (measured {pr['reduced_interactive_fraction_measured']:.3g}); "
+                 f"its exact integrator beats it everywhere (below)")
     for c in pr["cases"]:
         i, p_ = c["interactive"], c["paper"]
         note = "" if c["first_tap_resolved"] else " [first tap not resolved by the reference]"

@@ -145,6 +145,8 @@ def test_interactive_preset_follows_the_stability_limit():
     assert acc.preset_dt(stiff, "interactive") < 0.1 * acc.preset_dt(soft, "interactive")
     with pytest.raises(ValueError, match="preset"):
         acc.preset_dt(soft, "fast")
+    assert acc.preset_dt(soft, "interactive", "reduced") == pytest.approx(
+        acc.REDUCED_PRESETS["interactive"] * reduced_model(soft).dt_stable)
 
 
 # ----------------------------------------------------------------------------- measures
