@@ -84,8 +84,9 @@ def main(argv=None):
             spec = grid(args.points, args.taps, batch_size, preset)
             rate = {}
             for n_workers in (1, 2):
-                with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, Client(cluster) as cl:
+                with (LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"})
+                      as cluster, Client(cluster) as cl):
                     wall, compute, cpu, rss = measure(cl, spec, workdir)
                 rate[n_workers] = spec.n_points / wall
                 rows.append({"workers": n_workers, "batch_size": batch_size,

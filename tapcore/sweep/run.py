@@ -109,8 +109,10 @@ class _client:
         if self.scheduler:
             cl = Client(self.scheduler)
         else:
+            # One core per worker: numba's own threads (the map's prange) would oversubscribe.
             cluster = LocalCluster(n_workers=self.n_workers or os.cpu_count(),
-                                   threads_per_worker=1, processes=True)
+                                   threads_per_worker=1, processes=True,
+                                   env={"NUMBA_NUM_THREADS": "1"})
             self.owned.append(cluster)
             cl = Client(cluster)
         self.owned.insert(0, cl)
