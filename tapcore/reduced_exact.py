@@ -731,6 +731,20 @@ def simulate_reduced_exact(params: ColumnParams, taps: int, *, record=("ybar",),
                    time.perf_counter() - wall0)
 
 
+def iter_reduced_exact(params: ColumnParams, taps=None, *, record=("ybar",), record_dt=None,
+                       state=None):
+    """Yield one ``Result`` per tap (forever if ``taps`` is None), each continuing the last;
+    the chunks concatenate to the one long run (see ``simulate_reduced_exact``)."""
+    if taps is not None:
+        _check_args(taps, record, record_dt, params)
+    done = 0
+    while taps is None or done < taps:
+        res = simulate_reduced_exact(params, 1, record=record, record_dt=record_dt, state=state)
+        state = res.final_state
+        done += 1
+        yield res
+
+
 def _message(p: ColumnParams, status: int, t: float, first: bool) -> str:
     if status == _LIMIT and p.penalty:
         return (f"reduced (exact): at t = {t:.9g} s the floor overlap reached the penalty onset "
@@ -767,4 +781,4 @@ def _result(p, state, Q, E0, acc, acc0, taps_out, impacts, record, rec_t, rec_Y,
                   extra={"integrator": "exact"})
 
 
-__all__ = ["simulate_reduced_exact", "ReducedExactState"]
+__all__ = ["simulate_reduced_exact", "iter_reduced_exact", "ReducedExactState"]

@@ -15,7 +15,8 @@ from tapcore import ColumnParams
 from tapcore import accuracy as acc
 from tapcore.errors import SimulationError
 from tapcore.reduced import reduced_model, simulate_reduced
-from tapcore.reduced_exact import FREE, ReducedExactState, simulate_reduced_exact
+from tapcore.reduced_exact import (FREE, ReducedExactState, iter_reduced_exact,
+                                   simulate_reduced_exact)
 
 LAWS = ("walton-braun", "bilinear")
 
@@ -96,6 +97,8 @@ def test_exact_continuation_is_bitwise(law):
     np.testing.assert_array_equal(whole.tap_samples,
                                   np.concatenate([first.tap_samples, second.tap_samples]))
     np.testing.assert_array_equal(whole.ybar, np.concatenate([first.ybar, second.ybar]))
+    chunks = list(iter_reduced_exact(p, 4, record_dt=1e-3))
+    np.testing.assert_array_equal(whole.ybar, np.concatenate([c.ybar for c in chunks]))
 
 
 def test_verlet_converges_to_exact_at_second_order():
