@@ -113,8 +113,8 @@ class Settings:
 FULL = Settings(name="full", N=20, taps=2, steps=(10, 20, 50, 100, 200, 500, 1000),
                 below=(0.5,), ref_divisor=8, reduced_steps=(10, 30, 100, 300, 1000, 3000),
                 restitution_steps=(10, 20, 50, 100, 200, 500, 1000), horizon_taps=8,
-                horizon_steps=(10, 30, 100, 300, 1000), stats_taps=120, stats_transient=10,
-                stats_steps=(10, 30, 100), stats_ref=300)
+                horizon_steps=(10, 30, 100, 300, 1000), stats_taps=300, stats_transient=10,
+                stats_steps=(10, 30), stats_ref=100)
 QUICK = Settings(name="quick", N=5, taps=1, steps=(10, 30, 100), below=(), ref_divisor=2,
                  reduced_steps=(10, 100), restitution_steps=(10, 100), horizon_taps=3,
                  horizon_steps=(10, 30), stats_taps=24, stats_transient=2, stats_steps=(10,),
@@ -220,7 +220,8 @@ def dem_study(case: str, law: str, s: Settings, log) -> dict:
                      "first_tap": first_tap_error(run, ref, p), "tap": tap_error(run, ref, p),
                      "pulse": pulse_error(run, ref, p),
                      "energy_residual": run.stats["energy_residual"],
-                     "max_overlap": run.stats["max_overlap"], "wall_per_tap": wall / s.taps})
+                     "max_overlap": run.stats["max_overlap"], "wall_per_tap": wall / s.taps,
+                     "sphere_steps_per_tap": run.stats["steps"] * p.N / s.taps})
     return {"case": case, "law": law, "model": "dem", "N": s.N, "taps": s.taps,
             "contact_time": tc, "dt_stable": p.dt_stable, "paper_dt": hp, "reference": conv,
             "rows": rows}
@@ -462,6 +463,10 @@ def verdict(report: dict) -> str:
                      f"s/tap; paper {p_['first_tap']:.2g} d / {p_['pulse']:.2g} d, "
                      f"{p_['wall_per_tap']:.3g} s/tap ({p_['wall_per_tap'] / i['wall_per_tap']:.0f}x"
                      f" the cost){note}")
+    lines.append("measured order of the DEM's launch (pulse) error in dt, above 10x the "
+                 "reference's own change:")
+    for d in report["dem"]:
+        lines.append(f"  {d['case']} {d['law']}: {_order(d, 'pulse'):.2f}")
     lines.append("reference (paper step / 8) against its own half step:")
     for d in report["dem"]:
         conv = d["reference"]
@@ -489,6 +494,16 @@ def verdict(report: dict) -> str:
                      f"reference (d): {ds}; noise floor (reference vs reference started 1e-9 d "
                      f"away) {st['noise_floor']:.2g}")
     return "\n".join(lines)
+
+
+def _order(study: dict, key: str) -> float:
+    """Least-squares slope of ``log error`` against ``log dt`` over the resolved rows."""
+    floor = 10 * study["reference"][key]
+    pts = [(r["dt"], r[key]) for r in study["rows"] if r[key] > floor]
+    if len(pts) < 3:
+        return float("nan")
+    x, y = np.log(np.array(pts)).T
+    return float(np.polyfit(x, y, 1)[0])
 
 
 def table(report: dict) -> str:
