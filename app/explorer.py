@@ -89,8 +89,9 @@ class Explorer:
     def main(self):
         map_card = self.cards["map"]
         map_card.insert(0, self.gamma_toggle)
-        intro = pn.Column(self.scene_text, self.alert, sizing_mode="stretch_width")
-        return [intro, *self.cards.values()]
+        # One column: hidden panels then take no room (the template frames each main item).
+        return [pn.Column(self.scene_text, self.alert, *self.cards.values(),
+                          sizing_mode="stretch_width")]
 
 
 def url_query() -> dict:

@@ -9,6 +9,7 @@ dropped.
 
 from __future__ import annotations
 
+import collections
 import logging
 import math
 import os
@@ -76,6 +77,8 @@ class ExplorerState(param.Parameterized):
         self.calls = compute.ModelCalls()
         self.runner = compute.Runner()
         self.listeners = [self._own_events]
+        self._events = collections.deque()
+        self._drain_lock = threading.RLock()
         self.dispatch = lambda fn: fn()
         self._idle = threading.Event()
         self._idle.set()
@@ -223,17 +226,32 @@ class ExplorerState(param.Parameterized):
 
     # -- events ----------------------------------------------------------------------------------
     def emit(self, event: str, payload=None, gen: int | None = None) -> None:
-        """Send ``event`` to the views; a run's events (``gen`` given) only while it is current."""
-        def deliver():
+        """Send ``event`` to the views; a run's events (``gen`` given) only while it is current.
+
+        Events queue up in order and each dispatched callback drains the queue: the document's
+        next-tick callbacks may run out of order, the queue keeps the chunks in time order.
+        """
+        self._events.append((event, payload, gen))
+        self.dispatch(self._drain)
+
+    def _drain(self) -> None:
+        with self._drain_lock:  # headless, the worker and the caller may both drain
+            self._drain_events()
+
+    def _drain_events(self) -> None:
+        while True:
+            try:
+                event, payload, gen = self._events.popleft()
+            except IndexError:
+                return
             if gen is not None and gen != self.runner.generation:
-                return  # a newer run superseded this one
+                continue  # a newer run superseded this one
             for fn in list(self.listeners):
                 try:
                     fn(event, payload)
                 except Exception as exc:  # one broken view must not silence the others
                     log.exception("view failed on %s", event)
                     self.message = f"display error on {event}: {type(exc).__name__}: {exc}"
-        self.dispatch(deliver)
 
     def _own_events(self, event, payload) -> None:
         if event == "message":

@@ -135,8 +135,8 @@ def test_screenshots_of_every_scene(app_server, page, tmp_path_factory):
     out.mkdir(parents=True, exist_ok=True)
     for name, scene in SCENES.items():
         first = scene.panels[0]
-        wait = {"column": f"{MODEL}('column-lines').data.t.length > 3000",
-                "fig5": f"{MODEL}('fig5-f2').data.t.length > 10000",
+        wait = {"column": f"{MODEL}('column-lines').data.t.length >= 4000",  # all 10 taps
+                "fig5": f"{MODEL}('fig5-f2').data.t.length >= 20000",  # all 50 taps
                 "map": f"{MODEL}('map-orbit').data.v.length > 0"}[first]
         open_page(page, url, "?scene=" + urllib.parse.quote_plus(name), wait=wait)
         time.sleep(1.0)  # let the canvas paint
