@@ -324,3 +324,15 @@ def test_shipped_atlas_of_the_papers_studies():
     for f, a in ((15.0, 1.5), (30.0, 1.0)):
         assert REGIME_CODES[ds.regime.sel(f=f, a_over_d=a).item()] in ("quasi-periodic",
                                                                          "chaotic")
+
+
+def test_shipped_reduced_atlas_over_N_and_tau_r():
+    """assets/atlas_reduced_N_tau.zarr (4 axes, for the Atlas scene's sliders): complete, from
+    its grid file; a point that failed says why and has no samples."""
+    ds = open_atlas(os.path.join(ROOT, "assets", "atlas_reduced_N_tau.zarr"))
+    assert ds.completed.all() and ds.regime.dims == ("a_over_d", "f", "N", "tau_r")
+    assert GridSpec.from_json(ds.attrs["grid"]) == GridSpec.from_toml(
+        os.path.join(ROOT, "assets", "atlas_reduced_N_tau.toml"))
+    failed = (ds.regime == FAILED).values
+    assert (ds.error.values[failed] != "").all() and (ds.error.values[~failed] == "").all()
+    assert np.isnan(ds.ybar.values[failed]).all() and np.isfinite(ds.ybar.values[~failed]).all()

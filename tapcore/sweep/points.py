@@ -42,7 +42,7 @@ SAMPLE_VARS = {
     "simulated": (("ybar", "d"), ("w", "m/s")),
 }
 
-ERROR_LEN = 160
+ERROR_LEN = 300
 
 
 def sample_vars(model: str):
