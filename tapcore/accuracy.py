@@ -616,6 +616,27 @@ def load_report(path=None) -> dict:
     return json.loads(path.read_text())
 
 
+def work_precision_curves(report=None) -> list[dict]:
+    """One curve per (model, case, law) for a plot: ``label`` and arrays ``dt``,
+    ``dt_over_stable``, ``wall_per_tap``, ``first_tap``, ``pulse`` (sorted by ``dt``; the exact
+    integrator is a single point with ``dt = nan``)."""
+    report = load_report() if report is None else report
+    curves = []
+    for study in report["dem"] + report["reduced"]:
+        groups = {}
+        for r in study["rows"]:
+            groups.setdefault(r.get("integrator", "verlet"), []).append(r)
+        for integ, rows in groups.items():
+            rows = sorted(rows, key=lambda r: r["dt"] or 0.0)
+            name = study["model"] if study["model"] == "dem" else f"reduced {integ}"
+            curves.append({
+                "label": f"{name} {study['case']} {study['law']}", "model": study["model"],
+                "integrator": integ, "case": study["case"], "law": study["law"],
+                **{k: np.array([np.nan if r.get(k) is None else r[k] for r in rows], float)
+                   for k in ("dt", "dt_over_stable", "wall_per_tap", "first_tap", "pulse")}})
+    return curves
+
+
 def estimate_error(params: ColumnParams, dt, report=None, model: str = "dem") -> dict:
     """The first-tap error ``max |ybar - ybar_ref|/d`` expected at step ``dt``.
 

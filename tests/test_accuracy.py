@@ -203,11 +203,16 @@ def test_estimate_error_interpolates_the_report_log_log():
     assert acc.estimate_error(p, 1e-4 * p.dt_stable, report=rep)["extrapolated"]
 
 
-def test_tiny_report_reference_is_converged_and_law_a_errors_fall():
+@pytest.fixture(scope="module")
+def tiny_report():
     s = replace(acc.QUICK, N=3, steps=(10, 100), reduced_steps=(30,), restitution_steps=(10,),
                 horizon_taps=1, horizon_steps=(10,), stats_taps=4, stats_transient=1,
                 stats_steps=(10,), stats_ref=20, ref_steps=2000)
-    rep = acc.build_report(s, log=lambda m: None)
+    return acc.build_report(s, log=lambda m: None)
+
+
+def test_tiny_report_reference_is_converged_and_law_a_errors_fall(tiny_report):
+    rep = tiny_report
     for study in rep["dem"]:
         if study["law"] != "walton-braun":
             continue
@@ -218,3 +223,20 @@ def test_tiny_report_reference_is_converged_and_law_a_errors_fall():
         assert rs["exact"] < 1e-8 < rs["dem"][0]["error"]
     assert "interactive preset" in rep["verdict"]
     assert "t_c/10" in acc.table(rep)
+
+
+def test_report_files_load_back_for_the_app(tiny_report, tmp_path):
+    paths = acc.write_report(tiny_report, tmp_path)
+    assert {p.name for p in paths} == {"accuracy.json", "accuracy.txt", "accuracy.png"}
+    assert (tmp_path / "accuracy.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rep = acc.load_report(tmp_path / "accuracy.json")
+    p = ColumnParams(N=3)
+    study = next(d for d in rep["dem"] if d["case"] == "fig1" and d["law"] == p.contact_law)
+    row = study["rows"][0]
+    est = acc.estimate_error(p, row["dt_over_stable"] * p.dt_stable, report=rep)
+    assert est["cases"]["fig1"] == pytest.approx(row["first_tap"], rel=1e-9)
+    curves = acc.work_precision_curves(rep)
+    assert {c["integrator"] for c in curves} == {"verlet", "exact"}
+    assert all(len(c["dt"]) == len(c["first_tap"]) for c in curves)
+    with pytest.raises(FileNotFoundError, match="tapcore accuracy"):
+        acc.load_report(tmp_path / "missing.json")

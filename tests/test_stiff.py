@@ -63,6 +63,11 @@ def test_K1_from_1e2_to_1e9(K1):
     # the static column's overlaps scale as 1/K1: N m g / K1 at the floor at t = 0
     assert p.r - res.positions[0, 0] == pytest.approx(p.N * p.m * p.g / K1, rel=1e-9)
     assert res.stats["dt"] <= p.dt_stable
+    # the reduced model's exact integrator: same bounds, and a balance at round-off (1e-8 where
+    # K1 = 1e2 rests in the penalty region, integrated by RK4)
+    red = simulate_reduced_exact(p, 1, record=())
+    assert 0 < red.stats["max_overlap"] < 0.5
+    assert red.stats["energy_residual"] < 1e-8
 
 
 def test_step_above_the_limit_is_refused_with_the_limit_quoted():
