@@ -334,5 +334,8 @@ def test_shipped_reduced_atlas_over_N_and_tau_r():
     assert GridSpec.from_json(ds.attrs["grid"]) == GridSpec.from_toml(
         os.path.join(ROOT, "assets", "atlas_reduced_N_tau.toml"))
     failed = (ds.regime == FAILED).values
-    assert (ds.error.values[failed] != "").all() and (ds.error.values[~failed] == "").all()
+    exponent_failed = np.char.startswith(ds.error.values.astype(str), "lyapunov:")
+    assert (ds.error.values[failed] != "").all() and not exponent_failed[failed].any()
+    assert (ds.error.values[~failed & ~exponent_failed] == "").all()
     assert np.isnan(ds.ybar.values[failed]).all() and np.isfinite(ds.ybar.values[~failed]).all()
+    assert np.isnan(ds.lyapunov.values[exponent_failed]).all()

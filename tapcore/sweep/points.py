@@ -7,8 +7,9 @@ workers, so it only needs ``tapcore`` there.  What it records per point:
   simulated models (the Poincare map S of eq. 15), ``theta`` and ``v`` for the impact map;
 * the period class of ``tapcore.analysis.classify`` and the largest Lyapunov exponent per tap;
 * the model's stats and the point's wall and CPU time;
-* a ``SimulationError``'s message, with NaN samples: a failed point is stored as failed, never
-  as a result.
+* a ``SimulationError``'s message: a point whose run failed is stored as failed, with NaN
+  samples, never as a result; if only the exponent's runs failed, the samples and class stay,
+  the exponent is NaN and the message starts with ``lyapunov:``.
 """
 
 from __future__ import annotations
@@ -96,8 +97,8 @@ def _map_point(spec, i, out):
     rest = (out["theta"] == 0.0) & (out["v"] == gamma)
     _classify(out, out["v"], rest)
     if spec.lyapunov:
-        out["lyapunov"] = impact_map_lyapunov(gamma, e, omega_T, spec.taps,
-                                              transient=spec.transient)[0]
+        _exponent(out, lambda: impact_map_lyapunov(gamma, e, omega_T, spec.taps,
+                                                   transient=spec.transient)[0])
 
 
 # -- the simulated models ---------------------------------------------------------------------
@@ -115,7 +116,15 @@ def _simulated_point(spec, i, out):
         out[f"stat_{k}"] = float(result.stats.get(k, np.nan))
     _classify(out, out["ybar"], _rest_flags(spec.model, p, samples))
     if spec.lyapunov and lyapunov_supported(spec):
-        out["lyapunov"] = _largest_exponent(spec, p, result.final_state)
+        _exponent(out, lambda: _largest_exponent(spec, p, result.final_state))
+
+
+def _exponent(out, compute):
+    """Store the exponent; if its own runs fail, keep the samples and class, say why."""
+    try:
+        out["lyapunov"] = compute()
+    except SimulationError as err:
+        out["error"] = np.str_(f"lyapunov: SimulationError: {err}"[:ERROR_LEN])
 
 
 def simulate(spec: GridSpec, params, taps: int, state=None):
