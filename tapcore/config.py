@@ -28,3 +28,6 @@ PENALTY_ONSET = 0.2
 
 #: Default step as a fraction of the stability limit ``2/omega_max`` (see ``ColumnParams``).
 DT_FRACTION = 0.05
+
+#: Law B's reference ``eps`` for its default step: the paper's ``e = 0.95``.
+EPS_REF = (1.0 - 0.95**2) / (1.0 + 0.95**2)

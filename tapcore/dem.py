@@ -457,8 +457,10 @@ def _error_message(model: _Model, err: np.ndarray, h: float) -> str:
                 f"reached the centre distance); use the penalty (penalty=True), a gentler tap or "
                 f"a smaller dt (now {h:.3g} s)")
     return (f"{model.name}: at t = {t:.9g} s the penalty at {where} made the step unstable "
-            f"(omega_loc h = {wh:.3g} > {PENALTY_OMEGA_H}); a step of "
-            f"{h * PENALTY_OMEGA_H / wh:.3g} s or less would be needed (now {h:.3g} s)")
+            f"(omega_loc h = {wh:.3g} > {PENALTY_OMEGA_H}) with dt = {h:.3g} s. The step must be "
+            f"below {h * PENALTY_OMEGA_H / wh:.3g} s for this overlap, and smaller still if the "
+            f"overlap grows: this tap is too violent for these springs (raise K1, or tap "
+            f"gently)")
 
 
 def _run(model: _Model, taps: int, dt: float, record: tuple, record_dt: float,

@@ -168,9 +168,23 @@ class ColumnParams(param.Parameterized):
         return 2.0 / self.omega_max
 
     @property
+    def eps_max(self) -> float:
+        """Law B's largest ``eps = (1 - e^2)/(1 + e^2)`` over the floor and the pairs."""
+        e = min(self.e_f, self.e_p) if self.N > 1 else self.e_f
+        return (1.0 - e * e) / (1.0 + e * e)
+
+    @property
     def dt_default(self) -> float:
-        """Default step: ``config.DT_FRACTION`` of ``dt_stable``."""
-        return config.DT_FRACTION * self.dt_stable
+        """Default step: ``config.DT_FRACTION`` of ``dt_stable``.
+
+        Law B's stiffness switch lags a turning point by up to one step, losing ``~eps omega h``
+        of the contact's energy each time; its default is shortened by ``EPS_REF/eps`` (no
+        change at the paper's ``e = 0.95``) so that loss stays that of ``e = 0.95``.
+        """
+        dt = config.DT_FRACTION * self.dt_stable
+        if self.contact_law == "bilinear" and self.eps_max > config.EPS_REF:
+            dt *= config.EPS_REF / self.eps_max
+        return dt
 
     # -- map parameters -----------------------------------------------------------------------
     @property
