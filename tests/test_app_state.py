@@ -163,10 +163,10 @@ class SlowDEM:
             self.runs += 1
         return self._chunks(run_id)
 
-    def _chunks(self, run_id):
+    def _chunks(self, run_id, limit=400):
         k = 0
         try:
-            while True:
+            while k < limit:  # bounded, so a broken cancel fails the test instead of hanging
                 time.sleep(self.pause)
                 self.yielded.append((run_id, k))
                 t = np.array([float(k)])
@@ -196,8 +196,16 @@ def wait_for(cond, timeout=5.0):
     return False
 
 
-def test_moving_a_slider_cancels_the_run_within_one_chunk(slow_dem):
-    s = ExplorerState(scene="Fig. 1")
+@pytest.fixture
+def session():
+    states = []
+    yield lambda **kw: states.append(ExplorerState(**kw)) or states[-1]
+    for s in states:
+        s.close()
+
+
+def test_moving_a_slider_cancels_the_run_within_one_chunk(slow_dem, session):
+    s = session(scene="Fig. 1")
     s.start()
     assert wait_for(lambda: len(slow_dem.yielded) >= 3)
     s.a_over_d = 0.6  # supersedes run 0
@@ -206,11 +214,10 @@ def test_moving_a_slider_cancels_the_run_within_one_chunk(slow_dem):
     assert wait_for(lambda: any(r == 1 for r, _ in slow_dem.yielded))
     time.sleep(0.2)
     assert [k for r, k in slow_dem.yielded if r == 0] == old  # nothing after the cancel
-    s.close()
 
 
-def test_no_work_continues_after_the_session_closes(slow_dem):
-    s = ExplorerState(scene="Fig. 1")
+def test_no_work_continues_after_the_session_closes(slow_dem, session):
+    s = session(scene="Fig. 1")
     s.start()
     assert wait_for(lambda: len(slow_dem.yielded) >= 2)
     s.close()

@@ -102,3 +102,18 @@ def test_standalone_html_has_the_shown_figures(explorer_page):
     for name in ("column-figure", "overlay-figure", "map-figure", "bifurcation-figure"):
         assert name in html
     assert "fig5-figure" not in html
+
+
+def test_chunks_stay_in_time_order_when_callbacks_run_out_of_order():
+    """The server's next-tick callbacks may run in any order; the plotted run must not."""
+    state = ExplorerState(scene="Fig. 1", taps=4, N=4)
+    ex = Explorer(state)
+    pending = []
+    state.dispatch = pending.append
+    state.start()
+    assert state.wait_idle(120)
+    for fn in reversed(pending):  # the worst order
+        fn()
+    t = np.array(ex.views["column"].sources["lines"].data["t"])
+    assert len(t) > 4 * 300 and np.all(np.diff(t) > 0)
+    state.close()
