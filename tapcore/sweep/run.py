@@ -49,21 +49,25 @@ def run_sweep(spec: GridSpec | None, store, *, client=None, scheduler=None, n_wo
     todo = pending_batches(store, spec)
     report.skipped = spec.n_batches - len(todo)
     say = echo or (lambda *_: None)
+    if not todo:
+        say(f"{spec.n_points} points in {spec.n_batches} batches: all stored already")
+        return report
     with _client(client, scheduler, n_workers) as cl:
         report.dashboard = cl.dashboard_link if _has_dashboard(cl) else None
         say(f"dashboard: {report.dashboard or 'not running'}")
         say(f"{spec.n_points} points in {spec.n_batches} batches; "
             f"{report.skipped} already stored, {len(todo)} to run")
         _check_versions(cl)
-        window = max_in_flight or 2 * max(1, _n_threads(cl))
-        _drive(cl, spec, store, todo, window, report, progress, on_batch)
+        _drive(cl, spec, store, todo, max_in_flight, report, progress, on_batch)
     report.wall_s = time.perf_counter() - t0
     say(f"done: {len(report.computed)} batches computed in {report.wall_s:.1f} s -> {store}")
     return report
 
 
-def _drive(cl, spec, store, todo, window, report, progress, on_batch):
-    """Keep ``window`` batches in flight; store each as it finishes."""
+def _drive(cl, spec, store, todo, max_in_flight, report, progress, on_batch):
+    """Keep ``max_in_flight`` batches in flight (default: twice the cluster's threads, counted
+    again after every batch so that a growing cluster gets work); store each as it finishes.
+    Few in flight means an interrupt wastes little and results do not pile up on workers."""
     from distributed import as_completed
 
     bar = _bar(spec, store, progress)
@@ -78,8 +82,14 @@ def _drive(cl, spec, store, todo, window, report, progress, on_batch):
         running[fut] = b
         return fut
 
-    pending = as_completed([submit() for _ in range(min(window, len(queue)))])
+    def top_up():
+        window = max_in_flight or 2 * max(1, _n_threads(cl))
+        while queue and len(running) < window:
+            pending.add(submit())
+
+    pending = as_completed()
     try:
+        top_up()
         for fut in pending:
             b = running.pop(fut)
             write_batch(store, spec, b, fut.result())
@@ -87,8 +97,7 @@ def _drive(cl, spec, store, todo, window, report, progress, on_batch):
             bar.update(spec.batch_slice(b).stop - spec.batch_slice(b).start)
             if on_batch is not None:
                 on_batch(b, report)
-            if queue:
-                pending.add(submit())
+            top_up()
     finally:
         bar.close()
         for fut in running:
