@@ -172,6 +172,21 @@ def _scale(pc, kind, target, om, ts):
 
 
 @njit(cache=True, nogil=True)
+def _out_of_range(pc, kind, target, s, tol, om):
+    """Whether ``s h`` provably never reaches 0: a spring or stuck piece is bounded (a sinusoid
+    at ``w`` plus one at ``omega``), which spares scanning a whole rest window for an event
+    that cannot happen (e.g. reloading past ``a_max`` while oscillating below it)."""
+    if kind == 0 and pc[1] == 0.0 and pc[2] == 0.0:
+        half = abs(pc[3]) + math.hypot(pc[4], pc[5])
+        return (s > 0.0 and target > pc[0] + half + tol) or \
+            (s < 0.0 and target < pc[0] - half - tol)
+    if kind == 2:
+        half = pc[8] * om * om
+        return (s > 0.0 and target + half < -tol) or (s < 0.0 and target - half > tol)
+    return False
+
+
+@njit(cache=True, nogil=True)
 def _refine(pc, kind, target, s, a, b, om):
     """Root of ``s h`` in ``[a, b]`` where it rises monotonically from < 0 to >= 0; returns a
     point just past it (``s h >= 0``)."""
@@ -203,6 +218,8 @@ def _first_crossing(pc, kind, target, s, tau_max, ts, om):
     """
     M = _bound2(pc, kind, om)
     tol = 1e-13 * _scale(pc, kind, target, om, ts)
+    if _out_of_range(pc, kind, target, s, tol, om):
+        return -1.0
     h0 = s * _h(pc, kind, target, 0.0, om)[0]
     start = 0.0
     if h0 >= -tol:
@@ -232,7 +249,9 @@ def _first_crossing(pc, kind, target, s, tau_max, ts, om):
             L = b - a
             if hb >= 0.0 and da - M * L > 0.0:
                 return _refine(pc, kind, target, s, a, b, om)
-            if hb < 0.0 and -max(ha, hb) > 0.125 * M * L * L:
+            # no crossing deeper than tol: a graze within round-off is not an event (and
+            # bounding it away would split a double root down to min_w)
+            if hb < 0.0 and max(ha, hb) + 0.125 * M * L * L < tol:
                 continue
             if L <= min_w or n >= 78:
                 if hb >= 0.0:
@@ -486,11 +505,18 @@ def _segment(st, Q, acc, pulse, u_from, u_end, fresh, t_base, rec_u, rec_Y, jr, 
         ts = 0.25 / fast if fast > 0.0 else u_end - u
         tau_max = u_end - u
         ne = _events(mode, st, Q, ev_kind, ev_target, ev_s)
-        tau, which = tau_max, -1
-        for i in range(ne):
-            ti = _first_crossing(pc, ev_kind[i], ev_target[i], ev_s[i], tau, ts, om)
-            if ti >= 0.0 and (which < 0 or ti < tau):
-                tau, which = ti, i
+        # search every event over a growing horizon, so that one that never fires is not
+        # scanned across the whole segment before one that fires soon
+        horizon = min(tau_max, 64.0 * ts)
+        while True:
+            tau, which = horizon, -1
+            for i in range(ne):
+                ti = _first_crossing(pc, ev_kind[i], ev_target[i], ev_s[i], tau, ts, om)
+                if ti >= 0.0 and (which < 0 or ti < tau):
+                    tau, which = ti, i
+            if which >= 0 or horizon >= tau_max:
+                break
+            horizon = min(tau_max, 8.0 * horizon)
         x1, xd1, _ = _x(pc, tau, om)
         u1 = u + tau if which >= 0 else u_end
         while jr < rec_u.shape[0] and rec_u[jr] <= u1:
