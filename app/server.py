@@ -14,8 +14,8 @@ environment, which wins over the default):
 
 - ``--max-sphere-taps`` / ``TAPCOLUMN_MAX_SPHERE_TAPS`` (40000): the largest ``N x taps`` of a run.
 - ``--max-taps`` / ``TAPCOLUMN_MAX_TAPS`` (500): the most taps of a run.
-- ``--max-sphere-steps`` / ``TAPCOLUMN_MAX_SPHERE_STEPS`` (2e9): the largest ``N x taps x T/dt``
-  of a DEM run, about 20 s of one core (a tiny ``d`` or soft ``K1`` makes the step tiny).
+- ``--max-sphere-steps`` / ``TAPCOLUMN_MAX_SPHERE_STEPS`` (1e10): the largest ``N x taps x T/dt``
+  of a DEM run, about 100 s of one core (a tiny ``d`` or soft ``K1`` makes the step tiny).
 - ``TAPCOLUMN_WORKERS`` (``os.cpu_count()``; launcher ``--workers``): compute slots, read when
   the server starts.  ``TAPCOLUMN_JOB_THREADS`` (64): job threads, mostly waiting for a slot.
 
@@ -32,6 +32,7 @@ import json
 import os
 import sys
 import threading
+import time
 import weakref
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
@@ -101,9 +102,28 @@ class FairGate:
 GATE = FairGate(WORKERS)
 
 
-def gated(chunks, alive):
+#: A job started within this many seconds of its session's previous one waits this long before
+#: its first chunk: a slider stepped quickly (keyboard, autorepeat) computes only the last value.
+SETTLE_S = 0.1
+_LAST_START: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def settle(session, alive) -> bool:
+    """Wait out a burst of ``session``'s submissions; ``False`` if this job was superseded."""
+    now = time.monotonic()
+    previous = _LAST_START.get(session)
+    _LAST_START[session] = now
+    if previous is not None and now - previous < SETTLE_S:
+        time.sleep(SETTLE_S)
+    return alive()
+
+
+def gated(chunks, alive, session=None):
     """Iterate ``chunks`` (a model's per-tap generator) one compute slot per chunk; stop as soon
-    as the job is superseded, without computing another chunk."""
+    as the job is superseded, without computing another chunk.  With ``session`` (any object
+    with a weak reference, e.g. the session's runner) a burst of submissions is settled first."""
+    if session is not None and not settle(session, alive):
+        return
     it = iter(chunks)
     while True:
         with GATE.slot():
@@ -130,7 +150,7 @@ def limits(argv=None) -> dict:
                     default=_env_int("TAPCOLUMN_MAX_SPHERE_TAPS", 40000))
     ap.add_argument("--max-taps", type=int, default=_env_int("TAPCOLUMN_MAX_TAPS", 500))
     ap.add_argument("--max-sphere-steps", type=float,
-                    default=float(os.environ.get("TAPCOLUMN_MAX_SPHERE_STEPS", "2e9")))
+                    default=float(os.environ.get("TAPCOLUMN_MAX_SPHERE_STEPS", "1e10")))
     args, unknown = ap.parse_known_args(argv)
     if unknown:
         raise ValueError(f"unknown explorer arguments {unknown}; known: --max-sphere-taps, "
