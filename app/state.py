@@ -423,7 +423,7 @@ class ExplorerState(param.Parameterized):
         self.calls["dem_positions"] += positions
         chunks = iter_dem(p, self.taps, dt=self.dt(p), record=record, record_dt=record_dt)
         try:
-            for k, chunk in enumerate(server.gated(chunks, alive)):  # one slot per tap
+            for k, chunk in enumerate(server.gated(chunks, alive, self.runner)):  # slot/tap
                 if not alive():
                     return
                 self.calls["dem_taps"] += 1
@@ -458,7 +458,7 @@ class ExplorerState(param.Parameterized):
             runs[label] = iter_dem(q, self.taps, dt=self.dt(q), record=("ybar",),
                                    record_dt=q.T / SAMPLES_PER_TAP)
         try:
-            for pair in server.gated(zip(*runs.values()), alive):
+            for pair in server.gated(zip(*runs.values()), alive, self.runner):
                 if not alive():
                     return
                 self.calls["dem_taps"] += 2
