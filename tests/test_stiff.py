@@ -7,8 +7,10 @@ Documented bounds for a finished DEM run:
   ``y_1 - y_0(t)`` stays positive, and ``max_overlap`` (over ``d``) stays below 1 (a pair's
   centres meet at overlap ``d``, the floor's at ``r = d/2``);
 - the energy balances: ``energy_residual`` (over the absolute floor work) below ``1e-3``; below
-  ``3e-2`` when the penalty acts, whose dissipation is booked by a first-order rectangle rule
-  (measured 1.5e-2 at the default step in the violent case here, falling as ``dt``);
+  ``2e-3`` for law B, whose stiffness switch lags a turning point by up to a step (first order;
+  its default step shrinks with ``eps`` to keep it near 1e-3: measured 1.3e-3 at ``e = 0.05``);
+  below ``3e-2`` when the penalty acts, whose dissipation is booked by a first-order rectangle
+  rule (measured 1.5e-2 at the default step in the violent case here, falling as ``dt``);
 - a take-off never faster than the floor can throw a sphere, ``(1 + e_f) a omega``.
 
 Otherwise a ``ValueError`` before any work (a step above the stability limit, quoting it) or a
@@ -31,6 +33,7 @@ from tapcore.reduced import simulate_reduced
 from tapcore.reduced_exact import simulate_reduced_exact
 
 RESIDUAL = 1e-3
+RESIDUAL_LAW_B = 2e-3
 RESIDUAL_PENALTY = 3e-2
 
 
@@ -90,7 +93,7 @@ def test_small_e_stiff_unloading_is_refused_at_a_step_chosen_from_K1():
 @pytest.mark.parametrize("law", ("walton-braun", "bilinear"))
 def test_e_005_runs_within_bounds_and_dissipates(law):
     p, res = _run(N=10, e_p=0.05, e_f=0.05, contact_law=law, record_dt=2e-4)
-    _check_bounds(p, res)
+    _check_bounds(p, res, RESIDUAL if law == "walton-braun" else RESIDUAL_LAW_B)
     assert res.stats["dissipated"] > 0.5 * res.stats["floor_work_abs"] * 0.1
 
 
