@@ -23,8 +23,11 @@ import math
 from . import config
 from .dem import _iterate, _law_code, _Model, _param_vector, _simulate, equilibrium
 from .params import ColumnParams
+from .reduced_exact import iter_reduced_exact, simulate_reduced_exact
 
-INTEGRATORS = ("verlet",)
+#: ``"verlet"``: the DEM kernel with N = 1 (steps ``dt``); ``"exact"``: piecewise-exact closed
+#: forms between located events (``tapcore.reduced_exact``; no step, ``dt`` is not used).
+INTEGRATORS = ("verlet", "exact")
 
 
 def reduced_model(params: ColumnParams) -> _Model:
@@ -50,9 +53,14 @@ def simulate_reduced(params: ColumnParams, taps: int, *, dt=None, record=("ybar"
 
     Same conventions as ``tapcore.dem.simulate_dem`` (segments, continuation, stats, errors);
     ``ybar`` and ``tap_samples`` hold ``z`` and ``dz/dt``.  ``dt`` is checked against the
-    reduced model's own limit (``reduced_model(params).dt_stable``).
+    reduced model's own limit (``reduced_model(params).dt_stable``).  ``integrator="exact"``
+    runs ``tapcore.reduced_exact.simulate_reduced_exact`` instead (no step: ``dt`` is not
+    used; its ``final_state`` continues only an ``"exact"`` run).
     """
     _check_integrator(integrator)
+    if integrator == "exact":
+        return simulate_reduced_exact(params, taps, record=record, record_dt=record_dt,
+                                      state=state)
     return _simulate(reduced_model(params), taps, dt, record, record_dt, state)
 
 
@@ -60,6 +68,8 @@ def iter_reduced(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), 
                  state=None, integrator="verlet"):
     """Yield one ``Result`` per tap of the reduced model (see ``tapcore.dem.iter_dem``)."""
     _check_integrator(integrator)
+    if integrator == "exact":
+        return iter_reduced_exact(params, taps, record=record, record_dt=record_dt, state=state)
     return _iterate(reduced_model(params), taps, dt, record, record_dt, state)
 
 

@@ -14,7 +14,7 @@ import pytest
 from tapcore import ColumnParams
 from tapcore import accuracy as acc
 from tapcore.errors import SimulationError
-from tapcore.reduced import reduced_model, simulate_reduced
+from tapcore.reduced import iter_reduced, reduced_model, simulate_reduced
 from tapcore.reduced_exact import (FREE, ReducedExactState, iter_reduced_exact,
                                    simulate_reduced_exact)
 
@@ -114,6 +114,16 @@ def test_verlet_converges_to_exact_at_second_order():
     order = np.polyfit(np.log(fr), np.log(errs), 1)[0]
     assert errs[-1] < 1e-4 * p.d
     assert 1.7 < order < 2.5, (order, errs)
+
+
+def test_exact_is_a_reduced_model_integrator():
+    p = ColumnParams(a_over_d=1.5)
+    via = simulate_reduced(p, 2, integrator="exact", record_dt=1e-3)
+    direct = simulate_reduced_exact(p, 2, record_dt=1e-3)
+    np.testing.assert_array_equal(via.ybar, direct.ybar)
+    assert via.model == "reduced" and via.extra["integrator"] == "exact"
+    chunks = list(iter_reduced(p, 2, integrator="exact", record_dt=1e-3))
+    np.testing.assert_array_equal(np.concatenate([c.ybar for c in chunks]), direct.ybar)
 
 
 def test_exact_without_penalty_refuses_a_ball_through_the_floor():
