@@ -109,6 +109,26 @@ def test_dem_sweep_equals_direct_runs(client, tmp_path):
     assert np.isnan(ds.lyapunov.values).all()  # not asked for: NaN, never a made-up number
 
 
+@pytest.mark.parametrize("model,options", [("hard_ball", {"gravity": "g"}),
+                                           ("reduced", {"integrator": "exact"})])
+def test_model_options_reach_the_model(client, tmp_path, model, options):
+    from tapcore.hard_ball import simulate_hard_ball
+    from tapcore.reduced import simulate_reduced
+    run = {"hard_ball": simulate_hard_ball, "reduced": simulate_reduced}[model]
+    spec = GridSpec(model, {"a_over_d": [0.5, 1.0]}, taps=4, transient=2, options=options,
+                    base={"N": 5})
+    run_sweep(spec, tmp_path / "o.zarr", client=client, progress=False)
+    ds = open_atlas(tmp_path / "o.zarr")
+    for a in (0.5, 1.0):
+        p = ColumnParams(N=5, a_over_d=a)
+        r = run(p, 6, record=(), **options)
+        np.testing.assert_array_equal(ds.ybar.sel(a_over_d=a).values,
+                                      r.tap_samples["ybar"][-4:] / p.d)
+    # tapcore.analysis' Benettin runs the models at their defaults: not this model, so NaN.
+    assert np.isnan(ds.lyapunov.values).all()
+    assert ds.attrs["lyapunov_method"].startswith("not computed")
+
+
 def test_failed_point_is_recorded_not_hidden(client, tmp_path):
     # Without the penalty, a tap of 20 d at 100 Hz on soft springs drives sphere 1 through the
     # floor: simulate_dem raises SimulationError there, and the sweep must say so per point.

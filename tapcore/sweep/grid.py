@@ -27,8 +27,12 @@ STEPPED = ("reduced", "dem")  # the models that take a step dt
 PRESETS = ("default", "interactive", "paper")
 
 def _reduced_integrators():
-    from ..reduced import INTEGRATORS
-    return INTEGRATORS
+    """The reduced model's integrators, its default first."""
+    import inspect
+
+    from ..reduced import INTEGRATORS, simulate_reduced
+    default = inspect.signature(simulate_reduced).parameters["integrator"].default
+    return (default,) + tuple(i for i in INTEGRATORS if i != default)
 
 
 #: Model options a grid may set, with their allowed values (first = the model's default; a

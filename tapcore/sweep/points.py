@@ -113,7 +113,8 @@ def _simulated_point(spec, i, out):
                            f"expected the last {spec.taps}")
     out["ybar"], out["w"] = samples["ybar"] / p.d, samples["w"].copy()
     for k in STAT_KEYS[spec.model]:
-        out[f"stat_{k}"] = float(result.stats.get(k, np.nan))
+        value = result.stats.get(k)
+        out[f"stat_{k}"] = np.nan if value is None else float(value)  # None: not applicable
     _classify(out, out["ybar"], _rest_flags(spec.model, p, samples))
     if spec.lyapunov and lyapunov_supported(spec):
         _exponent(out, lambda: _largest_exponent(spec, p, result.final_state))
