@@ -17,10 +17,10 @@ import time
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
-from tapcore import ColumnParams  # noqa: E402
-from tapcore.accuracy import preset_dt  # noqa: E402
-from tapcore.reduced import simulate_reduced  # noqa: E402
-from tapcore.reduced_exact import simulate_reduced_exact  # noqa: E402
+from tapcore import ColumnParams
+from tapcore.accuracy import preset_dt
+from tapcore.reduced import simulate_reduced
+from tapcore.reduced_exact import simulate_reduced_exact
 
 K1S = (1e3, 2.8e5, 1e7, 1e9)
 
@@ -45,8 +45,9 @@ def main() -> None:
     for K1 in K1S:
         p = ColumnParams(K1=K1)
         dt = preset_dt(p, "interactive", "reduced")
-        ex, t_ex = best(lambda: simulate_reduced_exact(p, args.taps, record=()), args.repeat)
-        ve, t_ve = best(lambda: simulate_reduced(p, args.taps, dt=dt, record=()), args.repeat)
+        ex, t_ex = best(lambda p=p: simulate_reduced_exact(p, args.taps, record=()), args.repeat)
+        ve, t_ve = best(lambda p=p, dt=dt: simulate_reduced(p, args.taps, dt=dt, record=()),
+                        args.repeat)
         err = abs(ve.tap_samples["ybar"][-1] - ex.tap_samples["ybar"][-1]) / p.d
         rows.append({"K1": K1, "exact_ms_per_tap": 1e3 * t_ex / args.taps,
                      "exact_events_per_tap": ex.stats["steps"] / args.taps,

@@ -26,6 +26,7 @@ error per contact at any ``K1``, ``e``, ``m`` or ``N``; the paper's step is its 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import os
@@ -36,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .dem import dem_state, make_state, simulate_dem
+from .dem import dem_state, equilibrium, simulate_dem
 from .params import ColumnParams
 from .reduced import reduced_model, simulate_reduced
 from .reduced_exact import FREE, ReducedExactState, simulate_reduced_exact
@@ -56,7 +57,7 @@ PRESETS = {
 #: the ball's error N times, so it needs a finer fraction; its ``"exact"`` integrator is better).
 REDUCED_PRESETS = {"interactive": 5e-4, "paper": None}
 
-CASES = {"fig1": dict(f=15.0, a_over_d=0.5), "fig2": dict(f=15.0, a_over_d=1.5)}
+CASES = {"fig1": {"f": 15.0, "a_over_d": 0.5}, "fig2": {"f": 15.0, "a_over_d": 1.5}}
 LAWS = ("walton-braun", "bilinear")
 HORIZON_D = 0.1
 INTERACTIVE_TOL = 1e-3
@@ -207,9 +208,9 @@ def dem_study(case: str, law: str, s: Settings, log) -> dict:
             "pulse": pulse_error(check, ref, p), "interpolation": interpolation_error(ref, p),
             "growth": _growth(check.t, np.abs(check.ybar - np.interp(check.t, ref.t, ref.ybar))
                               / p.d)}
-    dts = [("t_c/%d" % n, tc / n) for n in s.steps]
+    dts = [(f"t_c/{n}", tc / n) for n in s.steps]
     if s.ref_steps is None:
-        dts += [("paper", hp)] + [("paper*%g" % b, hp * b) for b in s.below]
+        dts += [("paper", hp)] + [(f"paper*{b:g}", hp * b) for b in s.below]
     rows = []
     for label, dt in sorted(dts, key=lambda x: -x[1]):
         if dt > p.dt_stable:
@@ -243,7 +244,7 @@ def reduced_study(case: str, law: str, s: Settings, log) -> dict:
         if dt > model.dt_stable:
             continue
         run, wall = _timed(simulate_reduced, p, s.taps, dt=dt, record_dt=_record_dt(p, dt))
-        rows.append({"label": "t_c/%d" % n, "integrator": "verlet", "dt": dt,
+        rows.append({"label": f"t_c/{n}", "integrator": "verlet", "dt": dt,
                      "dt_over_tc": dt / tc, "dt_over_stable": dt / model.dt_stable,
                      "first_tap": first_tap_error(run, ref, p), "tap": tap_error(run, ref, p),
                      "pulse": pulse_error(run, ref, p),
@@ -266,7 +267,7 @@ def restitution_study(law: str, s: Settings) -> dict:
         dt = paper_dt(p) if n == "paper" else tc / n
         res = simulate_dem(p, 1, dt=dt, record=(), state=dem_state(p, [p.r + gap], [-v_in]))
         (imp,) = res.floor_impacts
-        rows.append({"label": n if n == "paper" else "t_c/%d" % n, "dt": dt, "dt_over_tc": dt / tc,
+        rows.append({"label": n if n == "paper" else f"t_c/{n}", "dt": dt, "dt_over_tc": dt / tc,
                      "dt_over_stable": dt / p.dt_stable,
                      "error": abs(imp["v"] / v_in - p.e_f)})
     st = ReducedExactState(0, 0.0, p.r + gap, -v_in, FREE, 0.0, 0.0, p.values())
@@ -287,7 +288,7 @@ def horizon_study(law: str, s: Settings, log) -> dict:
     for n in s.horizon_steps:
         run, _ = _timed(simulate_dem, p, s.horizon_taps, dt=tc / n, record_dt=_record_dt(p, tc / n))
         err = np.abs(run.ybar - np.interp(run.t, ref.t, ref.ybar)) / p.d
-        rows.append({"label": "t_c/%d" % n, "dt": tc / n, "dt_over_tc": 1.0 / n,
+        rows.append({"label": f"t_c/{n}", "dt": tc / n, "dt_over_tc": 1.0 / n,
                      "horizon": divergence_time(run, ref, p),
                      "first_tap": first_tap_error(run, ref, p),
                      "growth": _growth(run.t, err)})
@@ -314,7 +315,7 @@ def stats_study(law: str, s: Settings, log) -> dict:
     def samples(dt, shift=0.0):
         state = None
         if shift:
-            y, v = _equilibrium(p)
+            y, v = equilibrium(p)
             state = dem_state(p, y + shift * p.d, v)
         res = simulate_dem(p, n_all, dt=dt, record=(), state=state)
         return res.tap_samples["ybar"][-s.stats_taps:] / p.d
@@ -326,17 +327,12 @@ def stats_study(law: str, s: Settings, log) -> dict:
     rows = []
     for n in s.stats_steps:
         a = samples(tc / n)
-        rows.append({"label": "t_c/%d" % n, "dt": tc / n, "dt_over_tc": 1.0 / n,
+        rows.append({"label": f"t_c/{n}", "dt": tc / n, "dt_over_tc": 1.0 / n,
                      "wasserstein": wasserstein(a, ref), "mean": float(a.mean()),
                      "std": float(a.std())})
     return {"law": law, "taps": s.stats_taps, "transient": s.stats_transient,
             "dt_ref": tc / s.stats_ref, "noise_floor": wasserstein(twin, ref),
             "ref_mean": float(ref.mean()), "ref_std": float(ref.std()), "rows": rows}
-
-
-def _equilibrium(p):
-    from .dem import equilibrium
-    return equilibrium(p)
 
 
 # ----------------------------------------------------------------------------- the report
@@ -437,7 +433,7 @@ def exact_speedup(report: dict) -> list:
 def _cost_for(rows, tol) -> float | None:
     """Verlet's wall per tap at error ``tol`` (log-log interpolation; None if not bracketed)."""
     pts = sorted((r["first_tap"], r["wall_per_tap"]) for r in rows if r["first_tap"] > 0)
-    for (e1, w1), (e2, w2) in zip(pts, pts[1:]):
+    for (e1, w1), (e2, w2) in itertools.pairwise(pts):
         if e1 <= tol <= e2:
             f = math.log(tol / e1) / math.log(e2 / e1)
             return float(math.exp(math.log(w1) + f * math.log(w2 / w1)))

@@ -346,7 +346,7 @@ def _work(pc, mode, tau_end, pulse, st, Q):
     if not pulse or mode == FREE or mode == FREE_H or tau_end <= 0.0:
         return 0.0, 0.0
     om, a = Q[_OM], Q[_A]
-    n = int(math.ceil(tau_end * max(pc[6], om) / 0.5))
+    n = math.ceil(tau_end * max(pc[6], om) / 0.5)
     hw = 0.5 * tau_end / n
     W = 0.0
     Wabs = 0.0
@@ -356,7 +356,7 @@ def _work(pc, mode, tau_end, pulse, st, Q):
         for q in range(8):
             tau = mid + hw * _GL_X[q]
             x = _x(pc, tau, om)[0]
-            y0, v0, acc0 = _floor(True, pc[7] + tau, a, om)
+            _, v0, acc0 = _floor(True, pc[7] + tau, a, om)
             part += _GL_W[q] * _force(mode, x, acc0, st, Q) * v0
         W += hw * part
         Wabs += abs(hw * part)
@@ -375,7 +375,6 @@ def _dissipate(mode, x_start, x_end, Q):
     return 0.5 * (K1 - Q[_KS]) * (x_end * x_end - x_start * x_start)
 
 
-
 @njit(cache=True, nogil=True)
 def _loading(x, Q):
     """LOAD, or PEN once the overlap is past the penalty onset (penalty on)."""
@@ -387,7 +386,7 @@ def _pen_rhs(x, xd, u, pulse, Q):
     """Eq. 10 with the penalty of ``tapcore.contact`` (approach on the K1 line): ``x''``, the
     penalty's extra power (dissipated) and the floor's power."""
     r, sp, K1 = Q[_R], Q[_SP], Q[_K1]
-    y0, v0, acc0 = _floor(pulse, u, Q[_A], Q[_OM])
+    _, v0, acc0 = _floor(pulse, u, Q[_A], Q[_OM])
     s = x / r
     z = (s - sp) / (1.0 - s) if s > sp else 0.0
     F = K1 * x * (1.0 + z * z)
@@ -615,7 +614,7 @@ class ReducedExactState:
     floor_work: float = 0.0
     model: str = "reduced-exact"
 
-    def copy(self) -> "ReducedExactState":
+    def copy(self) -> ReducedExactState:
         return replace(self, params=dict(self.params))
 
 
@@ -647,7 +646,7 @@ def _start_state(p: ColumnParams, state) -> ReducedExactState:
         y_eq, _ = equilibrium(p)
         Y = float(y_eq.mean()) / p.N
         return ReducedExactState(0, 0.0, Y, 0.0, LOAD, max(0.0, p.r - Y), 0.0, p.values())
-    if not isinstance(state, ReducedExactState):
+    if not isinstance(state, ReducedExactState) or state.model != "reduced-exact":
         raise ValueError(f"state must be the final_state of an integrator='exact' reduced run, "
                          f"got {type(state).__name__}")
     state = state.copy()
@@ -807,4 +806,4 @@ def _result(p, state, Q, E0, acc, acc0, taps_out, impacts, record, rec_t, rec_Y,
                   extra={"integrator": "exact"})
 
 
-__all__ = ["simulate_reduced_exact", "iter_reduced_exact", "ReducedExactState"]
+__all__ = ["ReducedExactState", "iter_reduced_exact", "simulate_reduced_exact"]

@@ -15,8 +15,12 @@ from tapcore import ColumnParams
 from tapcore import accuracy as acc
 from tapcore.errors import SimulationError
 from tapcore.reduced import iter_reduced, reduced_model, simulate_reduced
-from tapcore.reduced_exact import (FREE, ReducedExactState, iter_reduced_exact,
-                                   simulate_reduced_exact)
+from tapcore.reduced_exact import (
+    FREE,
+    ReducedExactState,
+    iter_reduced_exact,
+    simulate_reduced_exact,
+)
 
 LAWS = ("walton-braun", "bilinear")
 

@@ -27,8 +27,7 @@ from tapcore import ColumnParams
 from tapcore.dem import simulate_dem
 from tapcore.errors import SimulationError
 from tapcore.floor import floor_position
-from tapcore.impact_map import (impact_map_lyapunov, impact_map_orbit, map_step,
-                                reduce_phase)
+from tapcore.impact_map import impact_map_lyapunov, impact_map_orbit, map_step, reduce_phase
 from tapcore.reduced import simulate_reduced
 from tapcore.reduced_exact import simulate_reduced_exact
 
@@ -141,7 +140,7 @@ def test_no_rest_between_taps():
 
 
 # ----------------------------------------------------------------------------- penalty
-VIOLENT = dict(N=20, K1=1e5, a_over_d=5.0, f=200.0, tau_r=0.01)
+VIOLENT = {"N": 20, "K1": 1e5, "a_over_d": 5.0, "f": 200.0, "tau_r": 0.01}
 
 
 def test_penalty_holds_a_violent_tap():
