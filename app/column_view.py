@@ -41,6 +41,7 @@ class ColumnView(pn.viewable.Viewer):
         self.state = state
         self.n_spheres = 0
         self.params = None
+        self._fresh = True
         self.sources = {}
         self.note = pn.pane.Markdown("", margin=(0, 10))
         self.pane = pn.pane.Bokeh(sizing_mode="stretch_width")
@@ -54,10 +55,10 @@ class ColumnView(pn.viewable.Viewer):
             self.sources = {"lines": ColumnDataSource(cols, name="column-lines"),
                             "dots": ColumnDataSource({"t": [], "ybar": []}, name="column-dots"),
                             "taps": ColumnDataSource({"t": [], "y": []}, name="column-taps")}
-        self.sources["lines"].data = cols
-        self.sources["dots"].data = {"t": [], "ybar": []}
+        self._fresh = True  # the old run stays on screen until the new one's first tap
         self.sources["taps"].data = {"t": taps_t, "y": [0.0] * len(taps_t)}
         if n_spheres != self.n_spheres:  # one line per sphere: a new figure
+            self.sources["lines"].data = cols
             self.n_spheres = n_spheres
             self.pane.object = column_figure(self.sources, n_spheres)
 
@@ -75,9 +76,14 @@ class ColumnView(pn.viewable.Viewer):
         y = chunk.positions / p.d
         new = {"t": chunk.t, "floor": floor_position(chunk.t, p.a, p.omega, p.T) / p.d,
                **{f"y{i}": y[:, i] for i in range(y.shape[1])}}
-        self.sources["lines"].stream(new)
-        self.sources["dots"].stream({"t": chunk.t[::DOT_EVERY],
-                                     "ybar": chunk.ybar[::DOT_EVERY] / p.d})
+        dots = {"t": chunk.t[::DOT_EVERY], "ybar": chunk.ybar[::DOT_EVERY] / p.d}
+        if self._fresh:  # replace in one message rather than clear, then append
+            self._fresh = False
+            self.sources["lines"].data = new
+            self.sources["dots"].data = dots
+        else:
+            self.sources["lines"].stream(new)
+            self.sources["dots"].stream(dots)
 
     def export_figure(self):
         return column_figure({k: clone_source(s) for k, s in self.sources.items()},

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import panel as pn
+from bokeh.core.property.vectorization import value
 from bokeh.models import ColumnDataSource
 
 from .plotting import clone_source, new_figure
@@ -35,8 +36,11 @@ class Fig5View(pn.viewable.Viewer):
             self.d = payload["params"].d
             for s in self.sources.values():
                 s.data = {"t": [], "y": []}
-            self.labels = {"f": f"f = {self.state.f:g} Hz", "f2": f"f = {self.state.f2:g} Hz"}
-            self.pane.object = fig5_figure(self.sources, self.labels)
+            labels = {"f": f"f = {self.state.f:g} Hz", "f2": f"f = {self.state.f2:g} Hz"}
+            if labels != self.labels:  # relabel in place: building a figure costs ~0.3 s
+                self.labels = labels
+                for item, key in zip(self.pane.object.legend[0].items, ("f", "f2")):
+                    item.label = value(labels[key])
             missing = "dem" in payload["missing"]
             self.note.object = "*The DEM is not available yet.*" if missing else ""
         elif event == "fig5_chunk":

@@ -284,11 +284,11 @@ class ExplorerState(param.Parameterized):
             return
         self.message = self.sticky
         wanted = self.needs()
+        self.start_run(p, wanted)  # first, so the worker runs while the map is computed here
         if "map" in wanted:
             self.compute_map(p)
             if "bifurcation" in self.scene_obj.panels:
                 self.compute_bifurcation(p)
-        self.start_run(p, wanted)
 
     def start(self) -> None:
         """The first computation of a new session (changes before it only set values)."""

@@ -72,8 +72,9 @@ def slider_to_tap(page, repeats: int) -> list[float]:
                return s.data.t.length > 0 && s.data.t.length < window._old }}"""
     out = []
     for _ in range(repeats):
-        page.wait_for_function(f"() => {MODEL}('column-lines').data.t.length > 3000",
-                               timeout=60000)  # the previous run has finished
+        page.wait_for_function(f"() => {MODEL}('column-lines').data.t.length >= 4000",
+                               timeout=60000)  # the previous run (10 taps) has finished
+        time.sleep(0.5)
         out.append(press_and_time(page, ".slider-a_over_d", arm, done))
     return out
 
