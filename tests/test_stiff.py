@@ -181,9 +181,8 @@ def test_map_huge_gamma_keeps_theta_reduced():
     theta, v = impact_map_orbit(gamma, e, wT, 10000)
     assert np.all((theta >= 0) & (theta < wT))
     assert v.max() < gamma / (1 - e) * 1.01
-    for n in range(0, 10000, 97):
+    for n in range(0, 9999, 97):
         th1, v1, _ = map_step(theta[n], v[n], gamma, e, wT)
-        assert th1 == pytest.approx(theta[n + 1], abs=1e-9 * wT) if n + 1 < 10000 else True
-        if n + 1 < 10000:
-            assert v1 == pytest.approx(v[n + 1], rel=1e-12)
+        assert th1 == pytest.approx(theta[n + 1], abs=1e-9 * wT)
+        assert v1 == pytest.approx(v[n + 1], rel=1e-12)
     assert reduce_phase(theta[-1] + v[-1], wT) < wT
