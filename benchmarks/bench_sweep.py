@@ -1,6 +1,7 @@
 """Sweep throughput on Dask: DEM points per second with 1 and 2 workers, scheduling overhead.
 
-    python benchmarks/bench_sweep.py [--points 32] [--taps 10] [--batch-sizes 1,8] [--json out]
+    python benchmarks/bench_sweep.py [--points 32] [--taps 10] [--batch-sizes 1,8]
+                                     [--preset interactive] [--json out]
 
 Each worker is a single-threaded process (the default local cluster).  Timings exclude the
 cluster's start and numba's first call: every worker runs one point before the clock starts.
@@ -70,13 +71,13 @@ def main(argv=None):
     ap.add_argument("--points", type=int, default=32)
     ap.add_argument("--taps", type=int, default=10)
     ap.add_argument("--batch-sizes", default="1,8")
+    ap.add_argument("--preset", default="interactive", help="the DEM step preset")
     ap.add_argument("--json", help="also write the rows as JSON here")
     args = ap.parse_args(argv)
 
     from distributed import Client, LocalCluster
 
-    from tapcore import config
-    preset = "interactive" if "interactive" in getattr(config, "PRESETS", {}) else "default"
+    preset = args.preset
     rows = []
     workdir = tempfile.mkdtemp(prefix="bench-sweep-")
     try:

@@ -91,15 +91,16 @@ def test_both_workers_share_the_batches(client, tmp_path):
 
 
 def test_dem_sweep_equals_direct_runs(client, tmp_path):
+    from tapcore.accuracy import preset_dt
     from tapcore.dem import simulate_dem
     spec = GridSpec("dem", {"N": [2, 3], "a_over_d": [0.5, 1.0]}, taps=4, transient=1,
-                    lyapunov=False, batch_size=3)
+                    lyapunov=False, batch_size=3, preset="interactive")
     run_sweep(spec, tmp_path / "d.zarr", client=client, progress=False)
     ds = open_atlas(tmp_path / "d.zarr")
     for N in (2, 3):
         for a in (0.5, 1.0):
             p = ColumnParams(N=N, a_over_d=a)
-            r = simulate_dem(p, 5, record=())
+            r = simulate_dem(p, 5, record=(), dt=preset_dt(p, "interactive"))
             cell = ds.sel(N=N, a_over_d=a)
             np.testing.assert_array_equal(cell.ybar.values, r.tap_samples["ybar"][-4:] / p.d)
             np.testing.assert_array_equal(cell.w.values, r.tap_samples["w"][-4:])

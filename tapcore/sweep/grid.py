@@ -22,8 +22,9 @@ MODELS = ("map", "hard_ball", "reduced", "dem")
 STEPPED = ("reduced", "dem")  # the models that take a step dt
 
 #: Accuracy presets of the stepped models (dem, reduced).  ``"default"`` is the model's own
-#: ``dt=None`` choice, ``"paper"`` the paper's ``1e-3 sqrt(m/K1)``; ``"interactive"`` is chosen
-#: by the accuracy report (issue 5) and read from ``config.PRESETS`` once it is there.
+#: ``dt=None`` choice; ``"interactive"`` (the cheapest step with a first-tap error below
+#: 1e-3 d) and ``"paper"`` (``1e-3 sqrt(m*/K1)``) are the accuracy report's (issue 5).  The
+#: event-driven models (map, hard ball) take no step and ignore the preset.
 PRESETS = ("default", "interactive", "paper")
 
 def _reduced_integrators():
@@ -130,18 +131,16 @@ class GridSpec:
             return cls(**{**parse_toml(tomllib.load(fh)), **overrides})
 
 
-def preset_dt(preset: str, params) -> float | None:
-    """The step of the stepped models under ``preset`` (None: the model's own default)."""
+def preset_dt(preset: str, params, model: str = "dem") -> float | None:
+    """The step of a stepped model (``"dem"`` or ``"reduced"``) under ``preset``.
+
+    ``"default"`` is None: the model's own ``dt=None`` choice.  ``"interactive"`` and
+    ``"paper"`` are the accuracy report's (``tapcore.accuracy.preset_dt``).
+    """
     if preset == "default":
         return None
-    if preset == "paper":
-        return 1e-3 * math.sqrt(params.m / params.K1)  # the paper's step
-    from .. import config
-    presets = getattr(config, "PRESETS", {})
-    if preset not in presets:
-        raise ValueError(f"preset = {preset!r} is not defined yet: the accuracy report "
-                         f"(tapcore accuracy) sets it in tapcore.config.PRESETS")
-    return presets[preset] * math.sqrt(params.m / params.K1)
+    from ..accuracy import preset_dt as accuracy_preset_dt
+    return accuracy_preset_dt(params, preset, model)
 
 
 def column_params(base: dict, coords: dict) -> ColumnParams:
@@ -247,7 +246,7 @@ def _validate(spec: GridSpec) -> None:
     _check_options(spec)
     _check_axes(spec)
     if spec.model in STEPPED:
-        preset_dt(spec.preset, column_params(spec.base, {}))  # the preset is defined
+        preset_dt(spec.preset, column_params(spec.base, {}), spec.model)  # it is defined
 
 
 def _check_count(name, value, lo):

@@ -134,7 +134,7 @@ def simulate(spec: GridSpec, params, taps: int, state=None):
     if spec.model == "hard_ball":
         from ..hard_ball import simulate_hard_ball
         return simulate_hard_ball(params, taps, record=(), state=state, **opts)
-    dt = preset_dt(spec.preset, params)
+    dt = preset_dt(spec.preset, params, spec.model)
     if spec.model == "reduced":
         from ..reduced import simulate_reduced
         return simulate_reduced(params, taps, dt=dt, record=(), state=state, **opts)
