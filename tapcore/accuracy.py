@@ -483,7 +483,8 @@ def verdict(report: dict) -> str:
     for h in report["horizon"]:
         hs = ", ".join(f"{r['label']}: {r['horizon']:.2f} s" for r in h["rows"])
         lines.append(f"fig2 {h['law']} predictability horizon (error 0.1 d): {hs}; "
-                     f"reference pair (paper step, half of it) {h['ref_horizon']:.2f} s")
+                     f"reference pair (dt = {h['dt_ref']:.3g} s and half) "
+                     f"{h['ref_horizon']:.2f} s")
     for st in report["statistics"]:
         ds = ", ".join(f"{r['label']}: {r['wasserstein']:.2g}" for r in st["rows"])
         lines.append(f"fig2 {st['law']} tap-sample distribution, Wasserstein distance to the "
