@@ -82,6 +82,14 @@ def test_cli_runs_against_a_scheduler_address(tmp_path, capsys):
                                       impact_map_orbit(g, 0.95, ColumnParams().omega_T, 8)[1])
 
 
+def test_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):
+    import dask
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        code = sweep_cli.main([str(tmp_path / "u.zarr"), "--model", "map", "--axis", "gamma=1",
+                               "--scheduler", "tcp://127.0.0.1:1", "--no-progress"])
+    assert code == 1 and "tcp://127.0.0.1:1" in capsys.readouterr().err
+
+
 def test_both_workers_share_the_batches(client, tmp_path):
     spec = GridSpec(**{**MAP_GRID, "batch_size": 1})
     with distributed.get_task_stream(client) as ts:

@@ -1,6 +1,6 @@
-"""``tapcore sweep STORE [GRID.toml] [options]``: run, or resume, a sweep into a Zarr store.
+"""tapcore sweep STORE [GRID.toml] [options]: run, or resume, a sweep into a Zarr store.
 
-The grid comes from GRID.toml (see ``tapcore.sweep.grid.parse_toml``) and/or the options; an
+The grid comes from GRID.toml (see tapcore.sweep.grid.parse_toml) and/or the options; an
 option overrides the file.  With STORE alone an existing store's own grid is resumed.  The grid
 is validated in full before a cluster starts.  Rerunning the same command after an interrupt
 computes only what is missing.
@@ -81,4 +81,8 @@ def main(argv=None, prog="tapcore sweep") -> int:
         print(f"{prog}: interrupted; what is stored stays stored: rerun to resume",
               file=sys.stderr)
         return 130
+    except OSError as err:  # includes timeouts: an unreachable scheduler
+        print(f"{prog}: error: {err}; what is stored stays stored: rerun to resume",
+              file=sys.stderr)
+        return 1
     return 0
