@@ -217,6 +217,33 @@ def test_estimate_error_interpolates_the_report_log_log():
     assert acc.estimate_error(p, 1e-4 * p.dt_stable, report=rep)["extrapolated"]
 
 
+def test_interactive_rule_takes_the_largest_step_with_every_finer_one_passing():
+    def study(law, ref_change, errs):
+        rows = [{"dt_over_stable": x, "dt": x, "pulse": pu, "first_tap": ft,
+                 "wall_per_tap": 1 / x, "energy_residual": 0.0} for x, pu, ft in errs]
+        return {"case": "fig1", "law": law, "dt_stable": 1.0, "paper_dt": 1e-3, "rows": rows,
+                "reference": {"first_tap": ref_change}}
+    resolved = [(0.2, 5e-4, 2e-3), (0.1, 2e-3, 5e-4), (0.05, 1e-4, 4e-4), (0.02, 1e-5, 1e-4)]
+    report = {"dem": [study("walton-braun", 1e-6, resolved),
+                      study("bilinear", 1e-2, resolved)],  # first tap not resolved there
+              "reduced": []}
+    got = acc.choose_presets(report)["interactive_fraction_measured"]
+    # law A: 0.2 fails the first tap, 0.1 fails the pulse, 0.05 and finer pass everything
+    assert got["walton-braun"] == 0.05
+    # law B: only the pulse counts, and 0.1 fails it, so 0.05 again (0.2 passes alone: ignored)
+    assert got["bilinear"] == 0.05
+
+
+def test_presets_agree_with_the_committed_report():
+    # The presets are read off assets/accuracy/accuracy.json: at most the measured fraction,
+    # and not needlessly smaller (within a factor 2).
+    pr = acc.choose_presets(acc.load_report())
+    dem = min(pr["interactive_fraction_measured"].values())
+    assert 0.5 * dem <= acc.PRESETS["interactive"] <= dem
+    red = pr["reduced_interactive_fraction_measured"]
+    assert 0.5 * red <= acc.REDUCED_PRESETS["interactive"] <= red
+
+
 @pytest.fixture(scope="module")
 def tiny_report():
     s = replace(acc.QUICK, N=3, steps=(10, 100), reduced_steps=(30,), restitution_steps=(10,),
