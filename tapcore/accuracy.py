@@ -639,8 +639,11 @@ def estimate_error(params: ColumnParams, dt, report=None, model: str = "dem") ->
 
     Log-log interpolation of the report at ``dt/dt_stable`` (the transferable measure, see the
     module docstring), over the report's cases with the same contact law; the larger of the
-    Fig. 1 and Fig. 2 values is returned as ``error``.  Outside the measured steps the nearest
-    value is used and ``extrapolated`` is set.  ``model="reduced"`` uses the reduced model's
+    Fig. 1 and Fig. 2 values is returned as ``error``, the launch (pulse) error as
+    ``pulse_error``.  ``resolved[case]`` is False where the report's reference did not resolve
+    the whole first tap (the landing's collision cascade amplifies any difference: there the
+    value is the spread between steps, not a step error).  Outside the measured steps the
+    nearest value is used and ``extrapolated`` is set.  ``model="reduced"`` uses the reduced model's
     Verlet rows; the exact integrator (``dt=None``) is at round-off.
     """
     report = load_report() if report is None else report
@@ -648,7 +651,7 @@ def estimate_error(params: ColumnParams, dt, report=None, model: str = "dem") ->
         return {"error": 0.0, "extrapolated": False, "basis": "exact integrator", "cases": {}}
     stable = params.dt_stable if model == "dem" else reduced_model(params).dt_stable
     x = dt / stable
-    cases, pulse, extrap = {}, {}, False
+    cases, pulse, resolved, extrap = {}, {}, {}, False
     for study in report[model]:
         if study["law"] != params.contact_law:
             continue
@@ -656,6 +659,7 @@ def estimate_error(params: ColumnParams, dt, report=None, model: str = "dem") ->
                       key=lambda r: r["dt_over_stable"])
         xs = np.log([r["dt_over_stable"] for r in rows])
         extrap |= not (xs[0] <= math.log(x) <= xs[-1])
+        resolved[study["case"]] = model == "reduced" or resolves_first_tap(study)
         for key, into in (("first_tap", cases), ("pulse", pulse)):
             ys = np.log(np.maximum([r.get(key, 0.0) for r in rows], 1e-300))
             into[study["case"]] = float(np.exp(np.interp(math.log(x), xs, ys)))
@@ -664,6 +668,7 @@ def estimate_error(params: ColumnParams, dt, report=None, model: str = "dem") ->
                          f"{params.contact_law!r}")
     return {"error": max(cases.values()), "pulse_error": max(pulse.values()),
             "dt_over_stable": x, "extrapolated": extrap, "cases": cases,
+            "resolved": resolved,
             "basis": f"report N = {report['settings']['N']}, Figs. 1-2"}
 
 

@@ -201,8 +201,8 @@ def test_divergence_time_and_first_tap_error():
 def _fake_report():
     rows = [{"dt_over_stable": x, "first_tap": 0.5 * x**2, "dt": x} for x in (0.01, 0.1, 1.0)]
     return {"settings": {"N": 20},
-            "dem": [{"case": c, "law": law, "rows": [dict(r, first_tap=r["first_tap"] * k)
-                                                      for r in rows]}
+            "dem": [{"case": c, "law": law, "reference": {"first_tap": 1e-9},
+                     "rows": [dict(r, first_tap=r["first_tap"] * k) for r in rows]}
                     for c, k in (("fig1", 1.0), ("fig2", 3.0)) for law in LAWS]}
 
 
@@ -214,6 +214,7 @@ def test_estimate_error_interpolates_the_report_log_log():
     mid = acc.estimate_error(p, math.sqrt(0.1 * 0.01) * p.dt_stable, report=rep)
     assert mid["error"] == pytest.approx(3 * 0.5 * 0.1 * 0.01, rel=1e-9)  # a power law is exact
     assert not mid["extrapolated"]
+    assert mid["resolved"] == {"fig1": True, "fig2": True}
     assert acc.estimate_error(p, 1e-4 * p.dt_stable, report=rep)["extrapolated"]
 
 
