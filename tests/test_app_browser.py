@@ -118,15 +118,23 @@ def test_no_work_continues_after_the_tab_closes(app_server, browser):
     url, proc = app_server
     context = browser.new_context()
     page = context.new_page()
-    open_page(page, url, "?scene=Fig.+1&taps=400&N=100")  # a run of about a minute
-    c0 = cpu_seconds(proc.pid)
-    time.sleep(1.0)
-    assert cpu_seconds(proc.pid) - c0 > 0.3  # the run is busy while the tab is open
+    open_page(page, url, "?scene=Fig.+1&taps=400&N=100")  # a run of minutes on this machine
+    length = f"() => {MODEL}('column-lines').data.t.length"
+    n0 = page.evaluate(length)
+    page.wait_for_function(f"() => ({length})() > {n0}", timeout=60000)  # the run is going
     context.close()
-    time.sleep(9.0)  # the server reaps the session after its unused lifetime (5 s, conftest)
-    c1 = cpu_seconds(proc.pid)
-    time.sleep(2.0)
-    assert cpu_seconds(proc.pid) - c1 < 0.2
+    time.sleep(6.0)  # the server reaps the session after its unused lifetime (5 s, conftest)
+    # Then the process goes quiet: an orphaned N = 100 run would take a core (or its share of a
+    # loaded machine, still > 0.05 s a second) in every window.
+    windows = [cpu_window(proc.pid) for _ in range(8)]
+    quiet = [w < 0.05 for w in windows]
+    assert any(all(quiet[i:i + 3]) for i in range(6)), windows
+
+
+def cpu_window(pid: int, seconds=1.0) -> float:
+    c0 = cpu_seconds(pid)
+    time.sleep(seconds)
+    return cpu_seconds(pid) - c0
 
 
 def test_screenshots_of_every_scene(app_server, page, tmp_path_factory):
