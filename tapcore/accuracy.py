@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import config
 from .dem import dem_state, equilibrium, simulate_dem
 from .params import ColumnParams
 from .reduced import reduced_model, simulate_reduced
@@ -49,7 +50,7 @@ PAPER_STEP = 1e-3
 #: ``"interactive"``: the cheapest step whose first-tap error stayed below 1e-3 d in every case
 #: of the full report (see README and assets/accuracy/accuracy.json).
 PRESETS = {
-    "interactive": 0.02,
+    "interactive": config.DT_FRACTION,  # also the DEM's default step (ColumnParams.dt_default)
     "paper": None,
 }
 
@@ -81,7 +82,7 @@ def preset_dt(params: ColumnParams, name: str, model: str = "dem") -> float:
     if name == "paper":
         return PAPER_STEP * math.sqrt(mass / params.K1)
     if model == "dem":
-        return PRESETS[name] * params.dt_stable
+        return params.dt_default  # PRESETS["interactive"] dt_stable (law B: shorter at e < 0.95)
     return REDUCED_PRESETS[name] * reduced_model(params).dt_stable
 
 

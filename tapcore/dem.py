@@ -23,8 +23,8 @@ Choices (physics.md and the lead's design):
   ``int F_floor v0 dt`` (trapezoid on step boundaries); ``residual = E(t) - E(0) + D - W``.
   Measured (tests/test_dem.py): second order in ``dt`` for law A, forced or not; first order for
   law B, whose force jumps at every turning point, so long law-B columns need a smaller ``dt``
-  than ``dt_default`` (N = 200, one tap at ``dt_default``: residual 2e-2 to 1e-1 of the floor
-  work for e = 0.95 to 0.8).
+  than ``dt_default`` (N = 200, one tap at ``dt_default`` = 0.02 ``dt_stable``, shortened by
+  ``EPS_REF/eps`` for law B: residual 1e-2 of the floor work at e = 0.95, 5e-2 at e = 0.8).
 - Law B's zero-velocity dead band is ``DEAD_BAND sqrt(g d)`` (see ``tapcore.contact``).
 """
 

@@ -257,7 +257,7 @@ def test_penalty_stops_a_violent_tap_that_passes_through_without_it(law):
 def test_unstable_penalty_step_is_refused():
     p = ColumnParams(N=3, K1=50.0, a_over_d=3.0, f=15.0, tau_r=0.1)
     with pytest.raises(SimulationError, match=r"unstable.*must be below [0-9.e-]+ s"):
-        simulate_dem(p, 1)
+        simulate_dem(p, 1, dt=0.05 * p.dt_stable)
 
 
 def test_dt_above_the_stability_limit_is_a_value_error():
