@@ -7,7 +7,6 @@ triangles on the floor.
 
 from __future__ import annotations
 
-import numpy as np
 import panel as pn
 from bokeh.models import ColumnDataSource
 

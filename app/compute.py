@@ -79,7 +79,7 @@ class Runner:
                 self.active += 1
             try:
                 job(alive, gen)
-            except Exception as exc:  # shown in the page by on_error, never swallowed
+            except Exception as exc:  # noqa: BLE001 -- shown in the page by on_error
                 if on_error is not None and alive():
                     on_error(exc)
             finally:

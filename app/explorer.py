@@ -15,20 +15,20 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run from a checkout without installing
     sys.path.insert(0, str(ROOT))
 
-import panel as pn  # noqa: E402
-from bokeh.embed import file_html  # noqa: E402
-from bokeh.layouts import column as bokeh_column  # noqa: E402
-from bokeh.resources import CDN  # noqa: E402
+import panel as pn
+from bokeh.embed import file_html
+from bokeh.layouts import column as bokeh_column
+from bokeh.resources import CDN
 
-from app import server  # noqa: E402
-from app.bifurcation_view import BifurcationView  # noqa: E402
-from app.column_view import ColumnView  # noqa: E402
-from app.controls_view import ControlsView  # noqa: E402
-from app.fig5_view import Fig5View  # noqa: E402
-from app.map_view import MapView  # noqa: E402
-from app.overlay_view import OverlayView  # noqa: E402
-from app.scenes import SCENES  # noqa: E402
-from app.state import ExplorerState  # noqa: E402
+from app import server
+from app.bifurcation_view import BifurcationView
+from app.column_view import ColumnView
+from app.controls_view import ControlsView
+from app.fig5_view import Fig5View
+from app.map_view import MapView
+from app.overlay_view import OverlayView
+from app.scenes import SCENES
+from app.state import ExplorerState
 
 ASSETS = ROOT / "assets"
 TITLES = {"column": "Column trajectories", "overlay": "Mass-centre overlay",

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from bokeh.palettes import Category20_20
 from bokeh.plotting import figure
 
 #: Sphere colours cycle through a palette that stays readable with 20 lines.
-from bokeh.palettes import Category20_20 as SPHERE_COLORS  # noqa: E402
+SPHERE_COLORS = Category20_20
 
 MODEL_COLORS = {"dem": "#222222", "reduced": "#e6550d", "hard_ball": "#3182bd",
                 "N y_1": "#31a354", "map": "#756bb1"}

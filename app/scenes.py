@@ -22,7 +22,7 @@ class Scene:
     gamma_mode: str = "gamma"
 
 
-_FIG_BASE = dict(N=20, tau_r=0.4, e=0.95, e_f=None, taps=10)
+_FIG_BASE = {"N": 20, "tau_r": 0.4, "e": 0.95, "e_f": None, "taps": 10}
 
 SCENES = {s.name: s for s in [
     Scene("Explore", ("column", "overlay", "map", "bifurcation"),
@@ -33,42 +33,43 @@ SCENES = {s.name: s for s in [
           "The paper's Fig. 1: f = 15 Hz, a/d = 0.5. The column settles into the same state "
           "before every tap: the mass centre (bold dots) is periodic with period 1. The triangles "
           "mark the tap starts.",
-          dict(_FIG_BASE, f=15.0, a_over_d=0.5)),
+          {**_FIG_BASE, "f": 15.0, "a_over_d": 0.5}),
     Scene("Fig. 2", ("column",),
           "The paper's Fig. 2: the amplitude is three times larger (a/d = 1.5). The spheres "
           "separate and the mass centre no longer repeats from tap to tap: the motion is irregular.",
-          dict(_FIG_BASE, f=15.0, a_over_d=1.5)),
+          {**_FIG_BASE, "f": 15.0, "a_over_d": 1.5}),
     Scene("Fig. 3", ("column",),
           "The paper's Fig. 3: Fig. 2 with an elastic floor (e_f = 1.0, e_p = 0.95). This small "
           "change alters the bottom sphere's flights and then the whole column: a sensitivity "
           "characteristic of chaos.",
-          dict(_FIG_BASE, f=15.0, a_over_d=1.5, e_f=1.0)),
+          {**_FIG_BASE, "f": 15.0, "a_over_d": 1.5, "e_f": 1.0}),
     Scene("Fig. 4", ("column",),
           "The paper's Fig. 4: a/d = 1 at f = 30 Hz. A higher frequency at fixed amplitude raises "
           "gamma, and the column's motion is chaotic.",
-          dict(_FIG_BASE, f=30.0, a_over_d=1.0)),
+          {**_FIG_BASE, "f": 30.0, "a_over_d": 1.0}),
     Scene("Fig. 5", ("fig5",),
           "The paper's Fig. 5: the mass centre over 50 taps at a/d = 1 for f = 15 Hz (solid) and "
           "f = 20 Hz (dotted). One might expect chaos at these large gammas, yet periodic motion "
           "can appear: the impact map has windows of stable periodic orbits at large gamma.",
-          dict(_FIG_BASE, f=15.0, a_over_d=1.0, taps=50)),
+          {**_FIG_BASE, "f": 15.0, "a_over_d": 1.0, "taps": 50}),
     Scene("Period-doubling route", ("map", "bifurcation"),
           "The impact map (eq. 13) at e = 0.95, f = 10 Hz. Raise a/d: the period-1 orbit loses "
           "stability at gamma = sqrt(c^2 + 4(1+e)^2), c = omega T (1 - e), and doubles; further "
           "doublings lead to chaos. Only the map is computed in this scene.",
-          dict(N=20, tau_r=0.4, e=0.95, e_f=None, f=10.0, a_over_d=0.1)),
+          {"N": 20, "tau_r": 0.4, "e": 0.95, "e_f": None, "f": 10.0, "a_over_d": 0.1}),
     Scene("gamma vs gamma_N", ("map", "bifurcation"),
           "The reduced model's ball feels gravity g/N, so its own map parameter is "
           "gamma_N = N gamma, not gamma. The map here uses gamma_N; the reduced model's floor "
           "impacts (orange) fall on its orbit. Toggle to gamma to see how far off the other "
           "choice is.",
-          dict(N=20, tau_r=0.4, e=0.95, e_f=None, f=15.0, a_over_d=0.05, taps=30),
+          {"N": 20, "tau_r": 0.4, "e": 0.95, "e_f": None, "f": 15.0, "a_over_d": 0.05,
+           "taps": 30},
           extra_models=("reduced",), gamma_mode="gamma_N"),
     Scene("Reduced model vs DEM", ("column", "overlay", "map"),
           "The paper's postulate y_1 ~ ybar/N: compare N y_1 with the DEM's mass centre ybar, and "
           "both with the reduced model's z and the hard ball. They agree while the column moves "
           "as a block (periodic cases) and part when it spreads out.",
-          dict(_FIG_BASE, f=15.0, a_over_d=0.5)),
+          {**_FIG_BASE, "f": 15.0, "a_over_d": 0.5}),
 ]}
 
 DEFAULT_SCENE = "Explore"

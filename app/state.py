@@ -14,6 +14,7 @@ import logging
 import math
 import os
 import threading
+from typing import ClassVar
 
 import numpy as np
 import param
@@ -269,7 +270,7 @@ class ExplorerState(param.Parameterized):
             return
         try:
             self._refresh()
-        except Exception as exc:  # shown in the page; the session and the server live on
+        except Exception as exc:  # noqa: BLE001 -- shown in the page; the server lives on
             self.fail(f"{type(exc).__name__}: {exc}")
 
     def _refresh(self) -> None:
@@ -314,7 +315,8 @@ class ExplorerState(param.Parameterized):
         self.emit("map", self.map_data)
 
     # The bifurcation diagram depends on everything but its own axis parameter.
-    _AXIS_REFERENCE = {"gamma": {"a_over_d": 1.0}, "a_over_d": {"a_over_d": 1.0}, "f": {"f": 1.0}}
+    _AXIS_REFERENCE: ClassVar[dict] = {"gamma": {"a_over_d": 1.0}, "a_over_d": {"a_over_d": 1.0},
+                                       "f": {"f": 1.0}}
 
     def bifurcation_range(self, p: ColumnParams) -> tuple[float, float]:
         if self.bif_axis == "a_over_d":

@@ -97,7 +97,7 @@ def test_scene_switch_shows_only_its_panels(explorer_page):
 
 
 def test_standalone_html_has_the_shown_figures(explorer_page):
-    state, ex = explorer_page
+    _, ex = explorer_page
     html = ex.html().getvalue()
     for name in ("column-figure", "overlay-figure", "map-figure", "bifurcation-figure"):
         assert name in html
