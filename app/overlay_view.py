@@ -38,7 +38,8 @@ class OverlayView(pn.viewable.Viewer):
         self.state = state
         self.params = None
         self._missing = []
-        self.sources = {k: ColumnDataSource({"t": [], "y": []}, name=f"overlay-{k.replace(' ', '')}")
+        self.sources = {k: ColumnDataSource({"t": [], "y": []},
+                                            name=f"overlay-{k.replace(' ', '')}")
                         for k in LABELS}
         self.numbers = pn.pane.Markdown("", name="overlay-numbers", margin=(0, 10))
         self.pane = pn.pane.Bokeh(overlay_figure(self.sources), sizing_mode="stretch_width")

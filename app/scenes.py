@@ -1,4 +1,5 @@
-"""Classroom scenes: a named preset, the panels it shows, and a few sentences (physics.md, design.md).
+"""Classroom scenes: a named preset, the panels it shows, and a few sentences (physics.md,
+design.md).
 
 A scene computes only what its panels need: ``needs(scene)`` says which models run, and the
 state counts the calls so tests can check it.
@@ -36,7 +37,8 @@ SCENES = {s.name: s for s in [
           {**_FIG_BASE, "f": 15.0, "a_over_d": 0.5}),
     Scene("Fig. 2", ("column",),
           "The paper's Fig. 2: the amplitude is three times larger (a/d = 1.5). The spheres "
-          "separate and the mass centre no longer repeats from tap to tap: the motion is irregular.",
+          "separate and the mass centre no longer repeats from tap to tap: the motion is "
+          "irregular.",
           {**_FIG_BASE, "f": 15.0, "a_over_d": 1.5}),
     Scene("Fig. 3", ("column",),
           "The paper's Fig. 3: Fig. 2 with an elastic floor (e_f = 1.0, e_p = 0.95). This small "

@@ -405,8 +405,9 @@ class ExplorerState(param.Parameterized):
     def _run_models(self, alive, gen, p, wanted) -> None:
         record_dt = p.T / SAMPLES_PER_TAP
         self.run = {"params": p, "dem": [], "fig5": {"f": [], "f2": []}}
-        self.emit("run_start", {"params": p, "taps": self.taps, "positions": "dem_positions" in
-                                wanted, "missing": compute.missing(sorted(wanted & set(compute.MODEL_PATHS)))}, gen)
+        lacking = compute.missing(sorted(wanted & set(compute.MODEL_PATHS)))
+        self.emit("run_start", {"params": p, "taps": self.taps, "missing": lacking,
+                                "positions": "dem_positions" in wanted}, gen)
         if "fig5" in self.scene_obj.panels:
             self._run_fig5(alive, gen, p, record_dt)
             return
