@@ -13,6 +13,7 @@ import param
 
 from . import config
 
+
 def _range_text(lo, hi, lo_open, hi_open):
     left = "(" if lo_open else "["
     right = ")" if hi_open else "]"
@@ -22,7 +23,7 @@ def _range_text(lo, hi, lo_open, hi_open):
 class _Checked(param.Number):
     """A finite real number in ``(lo, hi)`` / ``[lo, hi]``, with one clear error message."""
 
-    __slots__ = ["lo", "hi", "lo_open", "hi_open", "integer"]
+    __slots__ = ["hi", "hi_open", "integer", "lo", "lo_open"]
 
     def __init__(self, default, *, lo=None, hi=None, lo_open=False, hi_open=True,
                  integer=False, **kw):
@@ -202,6 +203,6 @@ class ColumnParams(param.Parameterized):
         """The settable values as a plain dict (for results and provenance)."""
         return {k: v for k, v in self.param.values().items() if k != "name"}
 
-    def copy(self, **changes) -> "ColumnParams":
+    def copy(self, **changes) -> ColumnParams:
         """A new ``ColumnParams`` with ``changes`` applied (validated)."""
         return ColumnParams(**{**self.values(), **changes})
