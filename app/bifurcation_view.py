@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import panel as pn
-from bokeh.events import Tap
-from bokeh.models import ColumnDataSource, LogColorMapper, Span
+from bokeh.events import RangesUpdate, Reset, Tap
+from bokeh.models import ColumnDataSource, LogColorMapper, Range1d, Span
 
 from .plotting import clone_source, new_figure
 
@@ -29,8 +29,10 @@ def rasterise(data: dict) -> dict:
 
 
 def bifurcation_figure(sources: dict, axis: str, marker: float):
-    fig = new_figure("bifurcation-figure", "Impact-map orbit diagram (click to set)",
-                     AXIS_LABELS[axis], "v (last iterates)", height=340)
+    # Explicit ranges: a zoom recomputes exactly the box shown (no auto padding feedback).
+    fig = new_figure("bifurcation-figure", "Impact-map orbit diagram (click to set, zoom to "
+                     "refine)", AXIS_LABELS[axis], "v (last iterates)", height=340,
+                     x_range=Range1d(0, 1), y_range=Range1d(0, 1))
     mapper = LogColorMapper(palette="Viridis256", low=1, nan_color=(0, 0, 0, 0))
     fig.image(image="image", x="x", y="y", dw="dw", dh="dh", source=sources["raster"],
               color_mapper=mapper)
@@ -47,6 +49,7 @@ class BifurcationView(pn.viewable.Viewer):
             {"image": [], "x": [], "y": [], "dw": [], "dh": []}, name="bif-raster")}
         self.axis = state.bif_axis
         self._shown = None
+        self._shown_range = (0.0, 1.0)
         self.header = pn.pane.Markdown("", margin=(0, 10))
         self.pane = pn.pane.Bokeh(sizing_mode="stretch_width")
         self._build(0.0)
@@ -57,6 +60,8 @@ class BifurcationView(pn.viewable.Viewer):
     def _build(self, marker):
         fig = bifurcation_figure(self.sources, self.axis, marker)
         fig.on_event(Tap, self._on_tap)
+        fig.on_event(RangesUpdate, self._on_ranges)
+        fig.on_event(Reset, lambda _ev: self.state.zoom_bifurcation(None))
         self.pane.object = fig
 
     @property
@@ -66,6 +71,15 @@ class BifurcationView(pn.viewable.Viewer):
     def _on_tap(self, event):
         self.state.set_from_bifurcation(event.x)
 
+    def _on_ranges(self, event):
+        """A zoom or pan: recompute over the new parameter range when it differs."""
+        lo, hi = self._shown_range
+        if event.x0 is None or event.x1 is None:
+            return
+        tol = 1e-3 * (hi - lo)
+        if abs(event.x0 - lo) > tol or abs(event.x1 - hi) > tol:
+            self.state.zoom_bifurcation(event.x0, event.x1)
+
     def on_event(self, event, payload):
         if event != "bifurcation":
             return
@@ -74,12 +88,17 @@ class BifurcationView(pn.viewable.Viewer):
             return
         if payload["axis"] != self.axis:
             self.axis = payload["axis"]
+            self._shown = None
             self._build(payload["marker"])
         if payload.get("raster") is None:
             payload["raster"] = rasterise(payload)  # once per diagram, not per marker move
         if payload["raster"] is not self._shown:
             self._shown = payload["raster"]
             self.sources["raster"].data = payload["raster"]
+            fig = self.pane.object
+            self._shown_range = payload["range"]
+            fig.x_range.start, fig.x_range.end = payload["range"]
+            fig.y_range.start, fig.y_range.end = 0.0, payload["raster"]["dh"][0]
         self.marker.location = payload["marker"]
         which = "γ_N = N γ" if payload["mode"] == "gamma_N" else "γ"
         self.header.object = (f"Map (eq. 13) with {which}, from rest at a tap start; "

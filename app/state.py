@@ -84,6 +84,7 @@ class ExplorerState(param.Parameterized):
         self._idle = threading.Event()
         self._idle.set()
         self._bif_key = None
+        self._bif_zoom = None  # (axis, mode, lo, hi) of a zoomed diagram
         self.map_data = None
         self.bif_data = None
         self.run = {"params": None, "dem": [], "fig5": {"f": [], "f2": []}}
@@ -319,6 +320,8 @@ class ExplorerState(param.Parameterized):
                                        "f": {"f": 1.0}}
 
     def bifurcation_range(self, p: ColumnParams) -> tuple[float, float]:
+        if self._bif_zoom is not None and self._bif_zoom[:2] == (self.bif_axis, self.gamma_mode):
+            return self._bif_zoom[2:]
         if self.bif_axis == "a_over_d":
             return 0.0, 2.0
         if self.bif_axis == "f":
@@ -342,6 +345,20 @@ class ExplorerState(param.Parameterized):
         if errors:
             self.fail("; ".join(errors))
 
+    def zoom_bifurcation(self, lo: float | None = None, hi: float | None = None) -> None:
+        """Recompute the diagram over ``[lo, hi]`` at full resolution (``None``: the default
+        range), as DynamicalSystems' interactive orbit diagram does for a zoomed box."""
+        if lo is None or hi is None or not hi > lo:
+            self._bif_zoom = None
+        else:
+            floor = 1e-6 if self.bif_axis == "f" else 0.0  # f > 0; a and gamma >= 0
+            self._bif_zoom = (self.bif_axis, self.gamma_mode, max(lo, floor), max(hi, floor * 2))
+        self._bif_key = None
+        try:
+            self.compute_bifurcation(self.column_params())
+        except ValueError as exc:
+            self.fail(str(exc))
+
     def compute_bifurcation(self, p: ColumnParams) -> None:
         orbit = compute.model("map")
         if orbit is None:
@@ -349,7 +366,8 @@ class ExplorerState(param.Parameterized):
             self.emit("bifurcation", None)
             return
         base = p.copy(**self._AXIS_REFERENCE[self.bif_axis])
-        key = (self.bif_axis, self.gamma_mode, tuple(sorted(base.values().items())))
+        key = (self.bif_axis, self.gamma_mode, tuple(sorted(base.values().items())),
+               self._bif_zoom)
         if key != self._bif_key:
             self._bif_key = key
             self.calls["bifurcation"] += 1

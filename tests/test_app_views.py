@@ -117,3 +117,19 @@ def test_chunks_stay_in_time_order_when_callbacks_run_out_of_order():
     t = np.array(ex.views["column"].sources["lines"].data["t"])
     assert len(t) > 4 * 300 and np.all(np.diff(t) > 0)
     state.close()
+
+
+def test_zooming_the_diagram_recomputes_the_box_at_full_resolution(explorer_page):
+    state, ex = explorer_page
+    view = ex.views["bifurcation"]
+    n = state.calls["bifurcation"]
+    state.zoom_bifurcation(10.0, 12.0)
+    assert state.calls["bifurcation"] == n + 1
+    x = np.unique(state.bif_data["x"])
+    assert len(x) == 300 and x[0] == 10.0 and x[-1] == 12.0  # all values inside the box
+    raster = view.sources["raster"].data
+    assert (raster["x"][0], raster["dw"][0]) == (10.0, 2.0)
+    fig = view.pane.object
+    assert (fig.x_range.start, fig.x_range.end) == (10.0, 12.0)
+    state.zoom_bifurcation(None)  # reset: the default range again
+    assert state.bif_data["range"][0] == 0.0 and state.calls["bifurcation"] == n + 2
