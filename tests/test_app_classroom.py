@@ -233,19 +233,19 @@ def classroom_server():
 
 
 def get_stats(root: str) -> dict:
-    with urllib.request.urlopen(root + "/tapcolumn-stats", timeout=30) as r:
+    with urllib.request.urlopen(root + "/tapcolumn-stats", timeout=60) as r:
         return json.load(r)
 
 
 def open_page(browser, url: str):
     context = browser.new_context(viewport={"width": 1300, "height": 900})
     page = context.new_page()
-    page.goto(url)
+    page.goto(url, timeout=120000)  # the machine is shared: generous timeouts
     return context, page
 
 
 def wait_first_tap(page):
-    page.wait_for_function(FIRST_TAP, polling=100, timeout=60000)
+    page.wait_for_function(FIRST_TAP, polling=100, timeout=120000)
 
 
 def press(page, slider: str, key="ArrowRight", times=1):
@@ -253,6 +253,14 @@ def press(page, slider: str, key="ArrowRight", times=1):
     handle.focus()
     for _ in range(times):
         handle.press(key)
+
+
+def burst(page, slider: str, times: int):
+    """``times`` keyboard steps on ``slider`` dispatched in one go inside the page (each is a
+    release: Bokeh sends ``value_throttled``), independent of how loaded the machine is."""
+    page.locator(f".slider-{slider} .noUi-handle").first.evaluate(
+        """(h, n) => { for (let i = 0; i < n; i++) h.dispatchEvent(new KeyboardEvent(
+             "keydown", {key: "ArrowRight", keyCode: 39, which: 39, bubbles: true})) }""", times)
 
 
 def column_data(page) -> dict:
@@ -270,7 +278,7 @@ DEEP_TEXT = """e => { const walk = n => (n.shadowRoot ? walk(n.shadowRoot) : "")
 
 def message_text(page) -> str:
     alert = page.locator(".app-message")
-    alert.wait_for(state="visible", timeout=30000)
+    alert.wait_for(state="visible", timeout=60000)
     return alert.evaluate(DEEP_TEXT)
 
 
@@ -328,7 +336,8 @@ def test_concurrent_sessions_keep_their_own_parameters_and_data(classroom_server
 def test_bad_url_values_show_a_message_and_the_server_serves_on(classroom_server, browser,
                                                                query, words):
     url, _, proc = classroom_server
-    context, page = open_page(browser, f"{url}?scene=Fig.+1&taps=2&{query}")
+    base = "scene=Fig.+1" if "taps" in query else "scene=Fig.+1&taps=2"  # the first value counts
+    context, page = open_page(browser, f"{url}?{base}&{query}")
     try:
         text = message_text(page)
         assert all(w in text for w in words), text
@@ -355,7 +364,7 @@ def test_a_spammed_slider_in_the_page_computes_a_few_runs(classroom_server, brow
 
         assert len(mine()) == 1
         before = mine()[0]["calls"].get("dem_taps", 0)
-        press(page, "a_over_d", times=50)  # 50 releases (a keyboard step releases at once)
+        burst(page, "a_over_d", 50)  # 50 releases within milliseconds
         time.sleep(2.0)
         settled(page, 4)
         assert wait_for(lambda: mine()[0]["calls"].get("dem_taps", 0) >= before + 4, 30)
@@ -376,16 +385,16 @@ def process_cpu_s(pid: int) -> float:
 @pytest.mark.browser
 def test_closed_sessions_leave_no_state_job_thread_or_work(classroom_server, browser):
     url, root, proc = classroom_server
-    assert wait_for(lambda: get_stats(root)["bokeh_sessions"] == 0, 30)
+    assert wait_for(lambda: get_stats(root)["bokeh_sessions"] == 0, 60)
     base = get_stats(root)
-    pages = [open_page(browser, f"{url}?scene=Explore&taps=60&N={20 + i}") for i in range(8)]
+    pages = [open_page(browser, f"{url}?scene=Fig.+1&taps=400&N={40 + i}") for i in range(6)]
     for _, page in pages:
         wait_first_tap(page)
     during = get_stats(root)
-    assert during["sessions_open"] >= 8 and during["jobs_active"] > 0  # runs are going on
+    assert during["sessions_open"] >= 6 and during["jobs_active"] > 0  # runs are going on
     for context, _ in pages:
-        context.close()  # mid-run: 60 taps take far longer than this test waits
-    assert wait_for(lambda: get_stats(root)["bokeh_sessions"] == 0, 30)
+        context.close()  # mid-run: 6 x 400 taps of 40 spheres take minutes
+    assert wait_for(lambda: get_stats(root)["bokeh_sessions"] == 0, 60)
     after = get_stats(root)
     assert after["states_alive"] == 0, after  # every session's state was freed
     assert after["jobs_active"] == 0 and after["slots_busy"] == 0 and after["slots_waiting"] == 0
@@ -409,8 +418,9 @@ def test_the_page_has_no_widget_that_reads_or_writes_files(classroom_server, bro
     try:
         wait_first_tap(page)
         types = page.evaluate("() => [...Bokeh.documents[0].all_models].map(m => m.type)")
-        assert "FileDownload" in types  # the session's own data, generated in memory
-        assert [t for t in types if FILE_MODELS.search(t) and t != "FileDownload"] == []
+        downloads = [t for t in types if t.endswith("FileDownload")]
+        assert len(downloads) == 2  # the session's own CSV and HTML, generated in memory
+        assert [t for t in types if FILE_MODELS.search(t) and t not in downloads] == []
         assert page.locator("input[type=file]").count() == 0
     finally:
         context.close()
