@@ -26,8 +26,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
-from conftest import (CHROMIUM, CHROMIUM_ARGS, free_port, start_server,  # noqa: E402
-                      stop_server, wait_for_http)
+from conftest import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, wait_for_http
 
 MODEL = "Bokeh.documents[0].get_model_by_name"
 FIRST_TAP = (f"() => window.Bokeh && Bokeh.documents.length > 0 && {MODEL}('column-lines') && "

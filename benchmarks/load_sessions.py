@@ -26,8 +26,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
-from conftest import (CHROMIUM, CHROMIUM_ARGS, free_port, start_server,  # noqa: E402
-                      stop_server, wait_for_http)
+from conftest import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, wait_for_http
 
 MODEL = "Bokeh.documents[0].get_model_by_name"
 LINES = f"{MODEL}('column-lines')"
