@@ -14,6 +14,8 @@ equilibrium (overlap ``N m g/K1``), so the ball first oscillates about it.
 
 Its stiffest mode is the floor spring on mass ``N^2 m``: ``dt_stable = 2 sqrt(N^2 m / k)``,
 ``N`` times one sphere's on the floor, and ``dt_default = config.DT_FRACTION * dt_stable``.
+That default step is coarse for ``z`` (the ball's error times ``N``), so the default integrator is
+the exact one (``tapcore.reduced_exact``); a ``dt`` selects Verlet.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import math
 from . import config
 from .dem import _iterate, _law_code, _Model, _param_vector, _simulate, equilibrium
 from .params import ColumnParams
-from .reduced_exact import iter_reduced_exact, simulate_reduced_exact
+from .reduced_exact import ReducedExactState, iter_reduced_exact, simulate_reduced_exact
 
 #: ``"verlet"``: the DEM kernel with N = 1 (steps ``dt``); ``"exact"``: piecewise-exact closed
 #: forms between located events (``tapcore.reduced_exact``; no step, ``dt`` is not used).
@@ -42,33 +44,49 @@ def reduced_model(params: ColumnParams) -> _Model:
                   ybar_scale=float(N), extra={"start": start})
 
 
-def _check_integrator(integrator):
+def _resolve(integrator, dt, state):
+    """The integrator to run: the one asked for, else the one ``state`` came from, else
+    ``"exact"`` unless a step ``dt`` is given (a step means the stepped Verlet integrator).
+
+    The exact integrator is the default: at the Verlet default step the reduced ball's
+    ``z = N Y`` carries ``N`` times the ball's error (1e-2 to 3e-1 d over a tap in the accuracy
+    report), while the exact one costs ~0.1 ms a tap at any ``K1``.
+    """
+    if integrator is None:
+        if isinstance(state, ReducedExactState):
+            integrator = "exact"
+        elif state is not None or dt is not None:
+            integrator = "verlet"
+        else:
+            integrator = "exact"
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator = {integrator!r} is not one of {INTEGRATORS}")
+    if integrator == "exact" and dt is not None:
+        raise ValueError(f"dt = {dt!r}: the exact integrator takes no step; give "
+                         "integrator='verlet' to run with a step")
+    return integrator
 
 
 def simulate_reduced(params: ColumnParams, taps: int, *, dt=None, record=("ybar",),
-                     record_dt=None, state=None, integrator="verlet"):
+                     record_dt=None, state=None, integrator=None):
     """Run eqs. 10-11 for ``taps`` whole taps; a ``Result`` with ``model="reduced"``.
 
-    Same conventions as ``tapcore.dem.simulate_dem`` (segments, continuation, stats, errors);
-    ``ybar`` and ``tap_samples`` hold ``z`` and ``dz/dt``.  ``dt`` is checked against the
-    reduced model's own limit (``reduced_model(params).dt_stable``).  ``integrator="exact"``
-    runs ``tapcore.reduced_exact.simulate_reduced_exact`` instead (no step: ``dt`` is not
-    used; its ``final_state`` continues only an ``"exact"`` run).
+    ``ybar`` and ``tap_samples`` hold ``z`` and ``dz/dt``.  ``integrator`` (see ``_resolve``):
+    ``"exact"`` (``tapcore.reduced_exact``, piecewise closed forms between located events; the
+    default) or ``"verlet"`` (the DEM kernel with one ball: same conventions as
+    ``tapcore.dem.simulate_dem``, ``dt`` checked against the reduced model's own limit
+    ``reduced_model(params).dt_stable``).  A ``final_state`` continues its own integrator.
     """
-    _check_integrator(integrator)
-    if integrator == "exact":
+    if _resolve(integrator, dt, state) == "exact":
         return simulate_reduced_exact(params, taps, record=record, record_dt=record_dt,
                                       state=state)
     return _simulate(reduced_model(params), taps, dt, record, record_dt, state)
 
 
 def iter_reduced(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), record_dt=None,
-                 state=None, integrator="verlet"):
+                 state=None, integrator=None):
     """Yield one ``Result`` per tap of the reduced model (see ``tapcore.dem.iter_dem``)."""
-    _check_integrator(integrator)
-    if integrator == "exact":
+    if _resolve(integrator, dt, state) == "exact":
         return iter_reduced_exact(params, taps, record=record, record_dt=record_dt, state=state)
     return _iterate(reduced_model(params), taps, dt, record, record_dt, state)
 

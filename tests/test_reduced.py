@@ -62,7 +62,7 @@ def test_reduced_model_is_one_ball_of_mass_N2m_under_g_over_N(law):
 def test_free_flight_of_z_falls_at_g():
     # z = N Y and Y falls at g/N, so z itself falls at g between contacts.
     p = ColumnParams(N=20, a_over_d=0.5, f=15.0)
-    res = simulate_reduced(p, 1, record_dt=1e-3)
+    res = simulate_reduced(p, 1, record_dt=1e-3, integrator="verlet")
     t, z = res.t, res.ybar
     take_off = res.floor_impacts["t"][0]
     assert take_off < p.pulse_duration  # launched during the pulse, flies through the rest
@@ -76,7 +76,7 @@ def test_free_flight_of_z_falls_at_g():
 @pytest.mark.parametrize("law", LAWS)
 def test_start_is_the_dem_equilibrium_mass_centre_at_rest(law):
     p = ColumnParams(N=12, contact_law=law, e_f=0.8, e_p=0.9)
-    res = simulate_reduced(p, 0)
+    res = simulate_reduced(p, 0, integrator="verlet")
     start = res.tap_samples[0]
     assert start["ybar"] == pytest.approx(_equilibrium_mass_centre(p), rel=1e-14)
     assert start["w"] == 0.0
@@ -122,7 +122,7 @@ def test_own_step_limit_and_default():
     ball_limit = 2 * math.sqrt(p.N**2 * p.m / p.K2_floor)
     assert model.dt_stable == pytest.approx(ball_limit)
     assert model.dt_stable == pytest.approx(p.N * p.copy(N=1).dt_stable)
-    res = simulate_reduced(p, 1)
+    res = simulate_reduced(p, 1, integrator="verlet")
     frac = config.DT_FRACTION
     assert res.stats["dt"] <= frac * ball_limit and res.stats["dt"] > 0.8 * frac * ball_limit
     simulate_reduced(p, 0, dt=0.9 * ball_limit)  # far above the DEM's limit: accepted
@@ -134,11 +134,30 @@ def test_own_step_limit_and_default():
 
 def test_reduced_continuation_is_bitwise():
     p = ColumnParams(N=5, a_over_d=1.0, f=20.0, tau_r=0.3)
-    whole = simulate_reduced(p, 4)
-    first = simulate_reduced(p, 2)
+    whole = simulate_reduced(p, 4, integrator="verlet")
+    first = simulate_reduced(p, 2, integrator="verlet")
     second = simulate_reduced(p, 2, state=first.final_state)
     assert np.array_equal(np.concatenate([first.ybar, second.ybar]), whole.ybar)
     assert np.array_equal(np.concatenate([first.tap_samples, second.tap_samples]),
                           whole.tap_samples)
     with pytest.raises(ValueError, match="reduced"):
         simulate_dem(p.copy(N=1), 1, state=first.final_state)
+
+
+def test_integrator_follows_the_step_or_the_state_and_defaults_to_exact():
+    from tapcore.dem import DEMState
+    from tapcore.reduced_exact import ReducedExactState
+
+    p = ColumnParams(N=5, a_over_d=1.0, f=20.0, tau_r=0.3)
+    exact = simulate_reduced(p, 1)
+    assert isinstance(exact.final_state, ReducedExactState) and exact.stats["dt"] is None
+    stepped = simulate_reduced(p, 1, dt=0.5 * reduced_model(p).dt_default)
+    assert isinstance(stepped.final_state, DEMState)
+    # a final_state continues with the integrator that made it
+    assert isinstance(simulate_reduced(p, 1, state=stepped.final_state).final_state, DEMState)
+    assert isinstance(simulate_reduced(p, 1, state=exact.final_state).final_state,
+                      ReducedExactState)
+    with pytest.raises(ValueError, match="takes no step"):
+        simulate_reduced(p, 1, dt=1e-5, integrator="exact")
+    with pytest.raises(ValueError, match="final_state of an integrator='exact'"):
+        simulate_reduced(p, 1, state=stepped.final_state, integrator="exact")

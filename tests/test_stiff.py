@@ -111,7 +111,7 @@ def test_N_1_is_the_reduced_model_of_one_sphere():
     # With N = 1 the reduced model (mass N^2 m, gravity g/N) is the DEM's single sphere.
     p, res = _run(N=1, record_dt=2e-4)
     _check_bounds(p, res)
-    red = simulate_reduced(p, 1, record=())  # same default step: same dt_stable
+    red = simulate_reduced(p, 1, record=(), integrator="verlet")  # same default step
     np.testing.assert_allclose(red.tap_samples["ybar"], res.tap_samples["ybar"], rtol=1e-12)
     exact = simulate_reduced_exact(p, 1, record=())
     assert exact.tap_samples["ybar"][-1] == pytest.approx(res.tap_samples["ybar"][-1], rel=1e-3)

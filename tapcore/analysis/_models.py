@@ -179,6 +179,9 @@ def state_with_coords(model: str, params: ColumnParams, state, coords) -> object
         from ..dem import dem_state
         return dem_state(params, y, v, state.k, state.a_max)
     if model == "reduced":
+        from ..reduced_exact import ReducedExactState
+        if isinstance(state, ReducedExactState):  # its contact mode is re-derived at each segment
+            return replace(state, Y=float(y[0]), V=float(v[0]), params=dict(state.params))
         from ..dem import make_state
         from ..reduced import reduced_model
         return make_state(reduced_model(params), y, v, state.k, state.a_max)
@@ -192,6 +195,6 @@ def _coord_scale(model, params):
 
 
 def _state_yv(model, state):
-    if model in ("dem", "reduced"):
+    if hasattr(state, "y"):  # DEM, or the reduced model's Verlet state
         return state.y, state.v
-    return state.Y, state.V
+    return state.Y, state.V  # hard ball, or the reduced model's exact state

@@ -50,10 +50,9 @@ def period1_state(model: str, params: ColumnParams, m: int = 1):
         from ..dem import dem_state
         N = params.N
         return dem_state(params, Y + params.d * np.arange(N), np.full(N, W), 0, np.zeros(N))
-    if model == "reduced":
-        from ..dem import make_state
-        from ..reduced import reduced_model
-        return make_state(reduced_model(params), [Y], [W], 0, np.zeros(1))
+    if model == "reduced":  # the default (exact) integrator's state, in flight
+        from ..reduced_exact import FREE, ReducedExactState
+        return ReducedExactState(0, 0.0, Y, W, FREE, 0.0, 0.0, params.values())
     from ..hard_ball import HardBallState
     return HardBallState(0, 0.0, Y, W, False, "g/N", params.values())
 
