@@ -118,7 +118,7 @@ def test_no_work_continues_after_the_tab_closes(app_server, browser):
     url, proc = app_server
     context = browser.new_context()
     page = context.new_page()
-    open_page(page, url, "?scene=Fig.+1&taps=400&N=100")  # a run of minutes on this machine
+    open_page(page, url, "?scene=Fig.+1&taps=400&N=40")  # a run of a minute or more
     length = f"() => {MODEL}('column-lines').data.t.length"
     n0 = page.evaluate(length)
     page.wait_for_function(f"() => ({length})() > {n0}", timeout=60000)  # the run is going
