@@ -135,6 +135,21 @@ def _orbits(theta0, v0, gamma, e, omega_T, out_theta, out_v):
 
 
 @njit(cache=True, nogil=True)
+def qr_step(a0, a1, b0, b1, k, e):
+    """Apply the Jacobian ``[[1, 1], [k, e + k]]`` (``k = gamma W'``) to the orthonormal frame
+    ``(a, b)``, re-orthonormalise it (Gram-Schmidt); return the frame and R's diagonal."""
+    ja0, ja1 = a0 + a1, k * a0 + (e + k) * a1
+    jb0, jb1 = b0 + b1, k * b0 + (e + k) * b1
+    r11 = math.hypot(ja0, ja1)
+    a0, a1 = ja0 / r11, ja1 / r11
+    r12 = a0 * jb0 + a1 * jb1
+    jb0 -= r12 * a0
+    jb1 -= r12 * a1
+    r22 = math.hypot(jb0, jb1)
+    return a0, a1, jb0 / r22, jb1 / r22, r11, r22
+
+
+@njit(cache=True, nogil=True)
 def _lyapunov_one(theta, v, gamma, e, omega_T, n, transient):
     """Both exponents per iterate by Gram-Schmidt QR of the Jacobian products."""
     for _ in range(transient):
@@ -148,16 +163,7 @@ def _lyapunov_one(theta, v, gamma, e, omega_T, n, transient):
         if kind != ORDINARY:
             return -np.inf, -np.inf
         k = gamma * W_prime(theta, omega_T)
-        # J = [[1, 1], [k, e + k]] applied to both frame vectors.
-        ja0, ja1 = a0 + a1, k * a0 + (e + k) * a1
-        jb0, jb1 = b0 + b1, k * b0 + (e + k) * b1
-        r11 = math.hypot(ja0, ja1)
-        a0, a1 = ja0 / r11, ja1 / r11
-        r12 = a0 * jb0 + a1 * jb1
-        jb0 -= r12 * a0
-        jb1 -= r12 * a1
-        r22 = math.hypot(jb0, jb1)
-        b0, b1 = jb0 / r22, jb1 / r22
+        a0, a1, b0, b1, r11, r22 = qr_step(a0, a1, b0, b1, k, e)
         s1 += math.log(r11)
         s2 += math.log(r22)
     return s1 / n, s2 / n

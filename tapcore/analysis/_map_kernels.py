@@ -11,7 +11,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..impact_map import ORDINARY, W_prime, map_step, reduce_phase
+from ..impact_map import ORDINARY, W_prime, map_step, qr_step, reduce_phase
 
 
 @njit(cache=True, nogil=True)
@@ -51,20 +51,6 @@ def orbit_tails_continued(theta0, v0, gamma, e, omega_T, transient, out_theta, o
 
 
 @njit(cache=True, nogil=True)
-def _qr_step(a0, a1, b0, b1, k, e):
-    """Apply ``J = [[1, 1], [k, e + k]]`` to the frame (a, b); Gram-Schmidt; return R's diagonal."""
-    ja0, ja1 = a0 + a1, k * a0 + (e + k) * a1
-    jb0, jb1 = b0 + b1, k * b0 + (e + k) * b1
-    r11 = math.hypot(ja0, ja1)
-    a0, a1 = ja0 / r11, ja1 / r11
-    r12 = a0 * jb0 + a1 * jb1
-    jb0 -= r12 * a0
-    jb1 -= r12 * a1
-    r22 = math.hypot(jb0, jb1)
-    return a0, a1, jb0 / r22, jb1 / r22, r11, r22
-
-
-@njit(cache=True, nogil=True)
 def lyapunov_running(theta, v, gamma, e, omega_T, transient, running):
     """Running estimates ``running[n] = (l1, l2)`` after ``n + 1`` iterates (QR of Jacobians).
 
@@ -81,7 +67,7 @@ def lyapunov_running(theta, v, gamma, e, omega_T, transient, running):
         if kind != ORDINARY:
             running[n:, :] = -np.inf
             return n
-        a0, a1, b0, b1, r11, r22 = _qr_step(a0, a1, b0, b1, gamma * W_prime(theta, omega_T), e)
+        a0, a1, b0, b1, r11, r22 = qr_step(a0, a1, b0, b1, gamma * W_prime(theta, omega_T), e)
         s1 += math.log(r11)
         s2 += math.log(r22)
         running[n, 0] = s1 / (n + 1)
