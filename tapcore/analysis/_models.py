@@ -129,6 +129,14 @@ def simulate(model: str, params: ColumnParams, taps: int, *, state=None, record=
     raise ValueError(f"model = {model!r} is not a simulated model; one of {SIMULATED}")
 
 
+def simulate_after(model: str, params: ColumnParams, taps: int, *, transient=0, state=None,
+                   dt=None, **record):
+    """``simulate`` for ``taps`` taps after ``transient`` unrecorded ones."""
+    if transient:
+        state = simulate(model, params, transient, state=state, dt=dt).final_state
+    return simulate(model, params, taps, state=state, dt=dt, **record)
+
+
 def rest_height(model: str, params: ColumnParams) -> float:
     """Mass-centre height (m) at rest on the floor at a tap start.
 

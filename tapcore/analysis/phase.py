@@ -80,10 +80,8 @@ def phase_map(source, params=None, *, taps=50, transient=0, height=None, record_
         params = ColumnParams() if params is None else params
         if model == "map":
             return _map_phase_map(params, taps, transient, tol)
-        if transient:
-            state = _models.simulate(model, params, transient, state=state, dt=dt).final_state
-        res = _models.simulate(model, params, taps, state=state, record=("ybar",),
-                               record_dt=record_dt, dt=dt)
+        res = _models.simulate_after(model, params, taps, transient=transient, state=state,
+                                     dt=dt, record=("ybar",), record_dt=record_dt)
     else:
         res = source
         model = res.model

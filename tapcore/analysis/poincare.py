@@ -49,9 +49,8 @@ def poincare(source, params=None, *, taps=100, transient=0, state=None,
         params = ColumnParams() if params is None else params
         if model == "map":
             return _map_poincare(params, taps, transient, gamma_kind)
-        if transient:
-            state = _models.simulate(model, params, transient, state=state, dt=dt).final_state
-        source = _models.simulate(model, params, taps, state=state, dt=dt)
+        source = _models.simulate_after(model, params, taps, transient=transient, state=state,
+                                        dt=dt)
     params = ColumnParams(**source.params) if params is None else params
     ts = source.tap_samples
     y = (ts["ybar"] - _models.rest_height(source.model, params)) / params.d
