@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-PANELS = ("column", "overlay", "map", "bifurcation", "fig5")
+PANELS = ("column", "overlay", "map", "bifurcation", "fig5", "accuracy", "atlas")
 
 
 @dataclass(frozen=True)
@@ -72,6 +72,16 @@ SCENES = {s.name: s for s in [
           "both with the reduced model's z and the hard ball. They agree while the column moves "
           "as a block (periodic cases) and part when it spreads out.",
           {**_FIG_BASE, "f": 15.0, "a_over_d": 0.5}),
+    Scene("Accuracy", ("accuracy",),
+          "Error against the step and the cost, from the shipped work-precision report (nothing "
+          "is simulated here). The launch (pulse) error converges at order 2 in the step for "
+          "law A (Walton-Braun): that is the step error. At Fig. 1 the whole-tap error barely falls with the "
+          "step: it is the landing cascade's sensitivity, not a step error. The star is the "
+          "current step: change the preset or the parameters to move it."),
+    Scene("Atlas", ("atlas",),
+          "A precomputed parameter atlas (tapcore sweep): the period class or the largest "
+          "Lyapunov exponent over two chosen axes, the other axes fixed by the sliders. Click a "
+          "cell to load that point into the explorer. Nothing is simulated until you do."),
 ]}
 
 DEFAULT_SCENE = "Explore"
