@@ -76,8 +76,8 @@ SCENES = {s.name: s for s in [
           "Error against the step and the cost, from the shipped work-precision report (nothing "
           "is simulated here). The launch (pulse) error converges at order 2 in the step for "
           "law A (Walton-Braun): that is the step error. At Fig. 1 the whole-tap error barely "
-          "falls with the step: it is the landing cascade's sensitivity, not a step error. The star is the "
-          "current step: change the preset or the parameters to move it."),
+          "falls with the step: it is the landing cascade's sensitivity, not a step error. "
+          "The star is the current step: change the preset or the parameters to move it."),
     Scene("Atlas", ("atlas",),
           "A precomputed parameter atlas (tapcore sweep): the period class or the largest "
           "Lyapunov exponent over two chosen axes, the other axes fixed by the sliders. Click a "
