@@ -21,6 +21,7 @@ MODEL_PATHS = {
     "map": ("tapcore.impact_map", "impact_map_orbit"),
     "lyapunov": ("tapcore.impact_map", "impact_map_lyapunov"),
     "classify": ("tapcore.analysis", "classify"),
+    "preset_dt": ("tapcore.accuracy", "preset_dt"),
 }
 
 #: Heavy work shares one process-wide pool whose compute slots are sized to the machine

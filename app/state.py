@@ -101,7 +101,11 @@ class ExplorerState(param.Parameterized):
         return ColumnParams(e_p=e, e_f=e if e_f is None else e_f, **v)
 
     def dt(self, p: ColumnParams) -> float:
-        """The step of the accuracy preset (until the accuracy issue refines the choice)."""
+        """The DEM step of the accuracy preset (``tapcore.accuracy.preset_dt``, chosen from the
+        work-precision report; the paper's ``1e-3 sqrt(m/K1)`` or ``dt_default`` without it)."""
+        preset_dt = compute.model("preset_dt")
+        if preset_dt is not None:
+            return preset_dt(p, self.preset)
         if self.preset == "paper":
             return 1e-3 * math.sqrt(p.m / p.K1)
         return p.dt_default
