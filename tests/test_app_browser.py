@@ -145,8 +145,9 @@ def test_screenshots_of_every_scene(app_server, page, tmp_path_factory):
         first = scene.panels[0]
         wait = {"column": f"{MODEL}('column-lines').data.t.length >= 4000",  # all 10 taps
                 "fig5": f"{MODEL}('fig5-f2').data.t.length >= 20000",  # all 50 taps
-                "map": f"{MODEL}('map-orbit').data.v.length > 0"}[first]
+                "map": f"{MODEL}('map-orbit').data.v.length > 0"}.get(first, "true")
         open_page(page, url, "?scene=" + urllib.parse.quote_plus(name), wait=wait)
+        page.locator(f".panel-{first}").wait_for(state="visible", timeout=30000)
         time.sleep(1.0)  # let the canvas paint
         path = out / (name.replace(" ", "_").replace(".", "") + ".png")
         page.screenshot(path=str(path), full_page=True)
