@@ -21,6 +21,8 @@ from bokeh.layouts import column as bokeh_column
 from bokeh.resources import CDN
 
 from app import server
+from app.accuracy_view import AccuracyView
+from app.atlas_view import AtlasView
 from app.bifurcation_view import BifurcationView
 from app.column_view import ColumnView
 from app.controls_view import ControlsView
@@ -33,9 +35,11 @@ from app.state import ExplorerState
 ASSETS = ROOT / "assets"
 TITLES = {"column": "Column trajectories", "overlay": "Mass-centre overlay",
           "map": "Impact-map orbit", "bifurcation": "Bifurcation diagram",
-          "fig5": "Fig. 5: mass centre at two frequencies"}
+          "fig5": "Fig. 5: mass centre at two frequencies",
+          "accuracy": "Accuracy against run time", "atlas": "Parameter atlas"}
 VIEWS = {"column": ColumnView, "overlay": OverlayView, "map": MapView,
-         "bifurcation": BifurcationView, "fig5": Fig5View}
+         "bifurcation": BifurcationView, "fig5": Fig5View, "accuracy": AccuracyView,
+         "atlas": AtlasView}
 
 pn.extension(raw_css=[(ASSETS / "style.css").read_text()])
 

@@ -1,0 +1,322 @@
+"""The Atlas scene's panel (issue 6): a shipped sweep store's regime map (period class or largest
+Lyapunov exponent) over two chosen axes, the other axes fixed by sliders; a click on a cell loads
+that point into the explorer.
+
+Only the stores in ``ATLAS_STORES`` can be opened (no path widget: the page must not read
+arbitrary server files).  ``AtlasBrowser`` is the logic (``param``, no Panel); ``AtlasView``
+draws it.  Nothing here runs a model: reading a store is a look-up.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import panel as pn
+import param
+from bokeh.events import Tap
+from bokeh.models import ColumnDataSource, FixedTicker, HoverTool, Range1d
+from bokeh.palettes import RdBu11
+
+from tapcore.sweep import REGIME_CODES, open_atlas, point_setup, regime_slice
+
+from .plotting import clone_source, new_figure
+
+ASSETS = Path(__file__).resolve().parents[1] / "assets"
+#: The stores the page may open: label -> path (the shipped atlases).
+ATLAS_STORES = {
+    "paper DEM: a/d x f (N = 20, tau_r = 0.4 s)": ASSETS / "atlas_paper_dem.zarr",
+    "reduced model: a/d x f x N x tau_r": ASSETS / "atlas_reduced_N_tau.zarr",
+}
+REGIME_COLORS = {-1: "#000000", 0: "#d9d9d9", 1: "#c6dbef", 2: "#31a354", 3: "#fdae6b",
+                 4: "#de2d26"}
+REGIME_SHORT = {-1: "failed", 0: "", 1: "rest", 2: "P", 3: "QP", 4: "chaos"}
+AXIS_LABELS = {"a_over_d": "a/d", "f": "f (Hz)", "N": "N", "tau_r": "τ_r (s)", "e": "e",
+               "e_p": "e_p", "e_f": "e_f", "gamma": "γ"}
+#: The scene a loaded point opens in, by the atlas's model.
+NATURAL_SCENE = {"dem": "Explore", "reduced": "Explore", "hard_ball": "Explore",
+                 "map": "Period-doubling route"}
+
+
+class AtlasBrowser(param.Parameterized):
+    """Which store, which map, which slice; and the explorer values of one cell."""
+
+    store = param.Selector(objects=list(ATLAS_STORES))
+    color_by = param.Selector(default="regime", objects=["regime", "lyapunov"],
+                              doc="period class or largest Lyapunov exponent")
+    x = param.Selector(default=None, objects=[], allow_None=True)
+    y = param.Selector(default=None, objects=[], allow_None=True)
+    fixed = param.Dict(default={}, doc="values of the axes other than x and y")
+    message = param.String("", doc="why no map is shown (a missing or malformed store)")
+
+    def __init__(self, stores: dict | None = None, **kw):
+        self.stores = dict(ATLAS_STORES if stores is None else stores)
+        self.param.store.objects = list(self.stores)
+        kw.setdefault("store", next(iter(self.stores)))
+        super().__init__(**kw)
+        self.ds = None
+        self.axes: list[str] = []
+
+    def open(self) -> bool:
+        """Open the selected store; on failure ``message`` says why (no exception escapes)."""
+        path = Path(self.stores[self.store])
+        self.ds, self.axes = None, []
+        try:
+            ds = open_atlas(path)
+            axes = json.loads(ds.attrs["axes"])
+            lacking = {"regime", "lyapunov", "period", "completed"} - set(ds.data_vars)
+            if lacking:
+                raise KeyError(f"no variable {sorted(lacking)}")
+        except Exception as exc:  # noqa: BLE001 -- any unreadable store: a message, not a trace
+            text = f"{type(exc).__name__}: {exc}".replace(str(path.parent), "…")
+            self.message = f"The atlas “{self.store}” ({path.name}) could not be opened: {text}"
+            return False
+        if len(axes) < 2:
+            self.message = f"The atlas “{self.store}” has one axis ({axes}); a map needs two."
+            return False
+        self.ds, self.axes = ds, axes
+        self.param.x.objects = self.param.y.objects = list(axes)
+        self.param.update(x=axes[0], y=axes[1], message="",
+                          fixed={a: self.values(a)[0] for a in axes[2:]})
+        return True
+
+    def values(self, axis: str) -> list:
+        return [v.item() for v in self.ds[axis].values]
+
+    def others(self) -> list[str]:
+        return [a for a in self.axes if a not in (self.x, self.y)]
+
+    def set_axes(self, x: str, y: str) -> None:
+        """Choose the map's axes (swapping if ``x`` takes ``y``'s place)."""
+        if x == y:
+            y = self.x if x != self.x else next(a for a in self.axes if a != x)
+        fixed = {a: self.fixed.get(a, self.values(a)[0]) for a in self.axes if a not in (x, y)}
+        self.param.update(x=x, y=y, fixed=fixed)
+
+    def slice(self) -> dict | None:
+        """``tapcore.sweep.regime_slice`` of the current choice (``None`` with no store)."""
+        if self.ds is None:
+            return None
+        return regime_slice(self.ds, self.x, self.y, **self.fixed)
+
+    def cell_setup(self, i: int, j: int) -> dict:
+        """``point_setup`` of cell ``(x index i, y index j)`` of the current slice."""
+        sl = self.slice()
+        coords = {self.x: sl["x"][i].item(), self.y: sl["y"][j].item(), **sl["fixed"]}
+        return point_setup(self.ds, **coords)
+
+
+def explorer_values(setup: dict) -> dict:
+    """The explorer's control values (``ExplorerState`` names) for a ``point_setup``."""
+    p = setup["params"]
+    values = {"a_over_d": p.a_over_d, "f": p.f, "N": p.N, "tau_r": p.tau_r, "e": p.e_p,
+              "e_f": None if p.e_f == p.e_p else p.e_f, "contact_law": p.contact_law,
+              "d": p.d, "K1": p.K1, "preset": "paper" if setup["preset"] == "paper" else
+              "interactive"}
+    if setup.get("gamma") is not None:  # a map atlas: gamma is linear in a (eq. 13)
+        values["a_over_d"] = setup["gamma"] / p.copy(a_over_d=1.0).gamma
+    return values
+
+
+def cell_colors(sl: dict, color_by: str) -> list[str]:
+    """One colour per cell: the period class, or the exponent on a diverging scale at 0."""
+    if color_by == "regime":
+        return [REGIME_COLORS.get(int(c), "#d9d9d9") for c in sl["regime"].ravel()]
+    lam = sl["lyapunov"].ravel()
+    finite = lam[np.isfinite(lam)]
+    top = max(float(np.max(np.abs(finite))), 1e-12) if finite.size else 1.0
+    palette = RdBu11  # from dark blue (stable, lambda < 0) to dark red (chaotic)
+    out = []
+    for v in lam:
+        if math.isnan(v):
+            out.append("#d9d9d9")
+        else:
+            k = (np.clip(v, -top, top) / top + 1) / 2 * (len(palette) - 1)
+            out.append(palette[round(k)])
+    return out
+
+
+def cell_data(sl: dict, color_by: str) -> dict:
+    """The Bokeh columns of a regime map: cells at integer positions (any axis spacing)."""
+    ny, nx = sl["regime"].shape
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny))
+    period = sl["period"].ravel()
+    labels = [f"P{p}" if c == 2 and p > 0 else REGIME_SHORT.get(int(c), "")
+              for c, p in zip(sl["regime"].ravel(), period)]
+    lam = sl["lyapunov"].ravel()
+    return {"i": i.ravel(), "j": j.ravel(), "xv": np.repeat(sl["x"][None], ny, 0).ravel(),
+            "yv": np.repeat(sl["y"][:, None], nx, 1).ravel(), "color": cell_colors(sl, color_by),
+            "label": labels, "regime": [REGIME_CODES.get(int(c), "?") for c in
+                                        sl["regime"].ravel()],
+            "period": period, "lyapunov": [f"{v:.3g}" for v in lam]}
+
+
+def atlas_figure(source, x_label="x", y_label="y"):
+    fig = new_figure("atlas-figure", "Regime map (click a cell to load it)", x_label, y_label,
+                     height=420, x_range=Range1d(-0.5, 0.5), y_range=Range1d(-0.5, 0.5))
+    fig.rect("i", "j", width=0.96, height=0.96, source=source, fill_color="color",
+             line_color="white")
+    fig.text("i", "j", text="label", source=source, text_align="center",
+             text_baseline="middle", text_font_size="9pt")
+    fig.add_tools(HoverTool(tooltips=[("x", "@xv"), ("y", "@yv"), ("regime", "@regime"),
+                                      ("period", "@period"), ("λ₁ per tap", "@lyapunov")]))
+    fig.xgrid.visible = fig.ygrid.visible = False
+    return fig
+
+
+class AtlasView(pn.viewable.Viewer):
+    """Opens its store the first time the scene shows it (other scenes never read it)."""
+
+    def __init__(self, state, stores: dict | None = None, **params):
+        super().__init__(**params)
+        self.state = state
+        self.browser = AtlasBrowser(stores)
+        self.source = ColumnDataSource(cell_data(_EMPTY, "regime"), name="atlas-cells")
+        self.header = pn.pane.Markdown("", name="atlas-header", margin=(0, 10),
+                                       sizing_mode="stretch_width")
+        self.alert = pn.pane.Alert("", alert_type="warning", visible=False,
+                                   css_classes=["atlas-message"])
+        self.store_select = pn.widgets.Select.from_param(self.browser.param.store, name="atlas")
+        self.color_toggle = pn.widgets.RadioButtonGroup(
+            name="colour", options={"period class": "regime", "largest exponent": "lyapunov"},
+            value="regime")
+        self.x_select = pn.widgets.Select(name="x axis", options=[], width=140)
+        self.y_select = pn.widgets.Select(name="y axis", options=[], width=140)
+        self.sliders = pn.Column(sizing_mode="stretch_width")
+        self.pane = pn.pane.Bokeh(sizing_mode="stretch_width")
+        self._build_figure()
+        self._syncing = False
+        self.browser.param.watch(self._on_store, "store")
+        self.color_toggle.param.watch(self._on_color, "value")
+        for w in (self.x_select, self.y_select):
+            w.param.watch(self._on_axes, "value")
+        state.param.watch(self._on_scene, "scene")
+        self.opened = False
+        self._on_scene()
+
+    def _build_figure(self):
+        fig = atlas_figure(self.source)
+        fig.on_event(Tap, self._on_tap)
+        self.pane.object = fig
+
+    # -- browsing --------------------------------------------------------------------------------
+    def _on_scene(self, *_):
+        if not self.opened and "atlas" in self.state.scene_obj.panels:
+            self.open()
+
+    def _on_store(self, *_):
+        self.open()
+
+    def open(self) -> None:
+        self.opened = True
+        ok = self.browser.open()
+        self.alert.object, self.alert.visible = self.browser.message, not ok
+        if not ok:
+            self.source.data = cell_data(_EMPTY, "regime")
+            self.header.object = ""
+            return
+        self._syncing = True
+        labels = {AXIS_LABELS.get(a, a): a for a in self.browser.axes}
+        self.x_select.options = self.y_select.options = labels
+        self.x_select.value, self.y_select.value = self.browser.x, self.browser.y
+        self._syncing = False
+        self._build_sliders()
+        self.redraw()
+
+    def _build_sliders(self):
+        b = self.browser
+        sliders = []
+        for axis in b.others():
+            w = pn.widgets.DiscreteSlider(name=AXIS_LABELS.get(axis, axis),
+                                          options=b.values(axis), value=b.fixed[axis],
+                                          css_classes=[f"atlas-slider-{axis}"])
+            w.param.watch(lambda ev, axis=axis: self.set_fixed(axis, ev.new), "value")
+            sliders.append(w)
+        self.sliders.objects = sliders
+
+    def _on_color(self, event):
+        self.browser.color_by = event.new
+        self.redraw()
+
+    def _on_axes(self, _event):
+        if self._syncing or self.browser.ds is None:
+            return
+        self.browser.set_axes(self.x_select.value, self.y_select.value)
+        self._syncing = True
+        self.x_select.value, self.y_select.value = self.browser.x, self.browser.y
+        self._syncing = False
+        self._build_sliders()
+        self.redraw()
+
+    def set_fixed(self, axis: str, value) -> None:
+        self.browser.fixed = {**self.browser.fixed, axis: value}
+        self.redraw()
+
+    def redraw(self) -> None:
+        sl = self.browser.slice()
+        if sl is None:
+            return
+        self.slice_data = sl
+        self.source.data = cell_data(sl, self.browser.color_by)
+        fig = self.pane.object
+        nx, ny = len(sl["x"]), len(sl["y"])
+        fig.x_range.start, fig.x_range.end = -0.5, nx - 0.5
+        fig.y_range.start, fig.y_range.end = -0.5, ny - 0.5
+        for ax, values, name in ((fig.xaxis, sl["x"], self.browser.x),
+                                 (fig.yaxis, sl["y"], self.browser.y)):
+            ax.ticker = FixedTicker(ticks=list(range(len(values))))
+            ax.major_label_overrides = {k: f"{v:g}" for k, v in enumerate(values)}
+            ax.axis_label = AXIS_LABELS.get(name, name)
+        self.header.object = self._describe(sl)
+
+    def _describe(self, sl: dict) -> str:
+        ds = self.browser.ds
+        fixed = ", ".join(f"{AXIS_LABELS.get(a, a)} = {v:g}" for a, v in sl["fixed"].items())
+        done = int(np.sum(sl["completed"]))
+        what = ("period class (P = periodic with its period, QP = quasi-periodic)"
+                if self.browser.color_by == "regime" else
+                "largest Lyapunov exponent per tap (blue < 0 < red)")
+        return (f"**{ds.attrs.get('model', '?')}** atlas, {ds.attrs.get('preset', '?')} preset"
+                f"{', ' + fixed if fixed else ''}: {what}; {done} of {sl['regime'].size} cells "
+                "computed.")
+
+    # -- loading a cell ---------------------------------------------------------------------------
+    def _on_tap(self, event):
+        if event.x is None or event.y is None:
+            return
+        self.load_cell(round(event.x), round(event.y))
+
+    def load_cell(self, i: int, j: int) -> None:
+        """Set the explorer to cell ``(i, j)``'s point and switch to the model's scene."""
+        sl = getattr(self, "slice_data", None)
+        if sl is None or not (0 <= i < len(sl["x"]) and 0 <= j < len(sl["y"])):
+            return
+        setup = self.browser.cell_setup(i, j)
+        scene = NATURAL_SCENE.get(setup["model"], "Explore")
+        errors = self.state.set_values(explorer_values(setup), source="atlas",
+                                       base=self.state.scene_values(scene))
+        if errors:
+            self.state.fail("; ".join(errors))
+
+    def export_figure(self):
+        fig = atlas_figure(clone_source(self.source))
+        src = self.pane.object
+        fig.x_range, fig.y_range = Range1d(src.x_range.start, src.x_range.end), \
+            Range1d(src.y_range.start, src.y_range.end)
+        for new, old in ((fig.xaxis, src.xaxis), (fig.yaxis, src.yaxis)):
+            new.ticker = FixedTicker(ticks=list(old[0].ticker.ticks))
+            new.major_label_overrides = dict(old[0].major_label_overrides)
+            new.axis_label = old[0].axis_label
+        return fig
+
+    def __panel__(self):
+        return pn.Column(pn.Row(self.store_select, self.color_toggle),
+                         pn.Row(self.x_select, self.y_select), self.sliders, self.alert,
+                         self.header, self.pane, sizing_mode="stretch_width")
+
+
+_EMPTY = {"x": np.zeros(0), "y": np.zeros(0), "regime": np.zeros((0, 0), int),
+          "period": np.zeros((0, 0), int), "lyapunov": np.zeros((0, 0)),
+          "completed": np.zeros((0, 0), bool), "fixed": {}}
