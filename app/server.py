@@ -214,7 +214,8 @@ def stats(tornado_app=None) -> dict:
         "job_threads": sum(t.name.startswith("tapcolumn") for t in threads),
         "rss_kb": _rss_kb(),
         # per session: only what identifies it in a test (N) and what it ran, no parameters
-        "sessions": [{"N": s.N, "closed": s.runner.closed, "calls": dict(s.calls)}
+        "sessions": [{"N": s.N, "closed": s.runner.closed, "calls": dict(s.calls),
+                      "held_by": _holders(s, states) if s.runner.closed else []}
                      for s in states],
     }
     if tornado_app is not None:
@@ -223,6 +224,11 @@ def stats(tornado_app=None) -> dict:
         out["bokeh_sessions"] = len(sessions)
         out["session_callbacks"] = sum(len(s.document.session_callbacks) for s in sessions)
     return out
+
+
+def _holders(obj, ignore) -> list[str]:
+    """The types of what still refers to a closed session's state (to find a leak)."""
+    return sorted({type(r).__qualname__ for r in gc.get_referrers(obj) if r is not ignore})
 
 
 def _rss_kb() -> int:

@@ -370,8 +370,9 @@ def test_a_spammed_slider_in_the_page_computes_a_few_runs(classroom_server, brow
         assert wait_for(lambda: mine()[0]["calls"].get("dem_taps", 0) >= before + 4, 30)
         time.sleep(1.0)
         computed = mine()[0]["calls"]["dem_taps"] - before
-        # the run going when the burst began (at most its chunk in flight), then the last value
-        assert 4 <= computed <= 4 + server.WORKERS, computed  # not 50 runs x 4 taps
+        # at most three runs' work (the last value's, and the few jobs that began before the
+        # burst was seen), against 50 x 4 taps uncancelled and ~25 taps measured unsettled
+        assert 4 <= computed <= 3 * 4, computed
         assert slider_value(page, "a/d") == pytest.approx(1.0)  # 50 steps: 0.5 -> 1.0
     finally:
         context.close()
