@@ -135,7 +135,7 @@ class AccuracyView(pn.viewable.Viewer):
         self.text = pn.pane.Markdown("", name="accuracy-text", margin=(0, 10),
                                      sizing_mode="stretch_width")
         self.axis_toggle = pn.widgets.RadioButtonGroup(
-            name="x axis", options={"dt / dt_stable": "dt", "wall time per tap": "wall"},
+            label="x axis", options={"dt / dt_stable": "dt", "wall time per tap": "wall"},
             value="dt", width=300)
         self.axis_toggle.param.watch(self._on_axis, "value")
         self.pane = pn.pane.Bokeh(accuracy_figure(self.sources, self.axis, 1.0),

@@ -178,12 +178,12 @@ class AtlasView(pn.viewable.Viewer):
                                        sizing_mode="stretch_width")
         self.alert = pn.pane.Alert("", alert_type="warning", visible=False,
                                    css_classes=["atlas-message"])
-        self.store_select = pn.widgets.Select.from_param(self.browser.param.store, name="atlas")
+        self.store_select = pn.widgets.Select.from_param(self.browser.param.store, label="atlas")
         self.color_toggle = pn.widgets.RadioButtonGroup(
-            name="colour", options={"period class": "regime", "largest exponent": "lyapunov"},
+            label="colour", options={"period class": "regime", "largest exponent": "lyapunov"},
             value="regime")
-        self.x_select = pn.widgets.Select(name="x axis", options=[], width=140)
-        self.y_select = pn.widgets.Select(name="y axis", options=[], width=140)
+        self.x_select = pn.widgets.Select(label="x axis", options=[], width=140)
+        self.y_select = pn.widgets.Select(label="y axis", options=[], width=140)
         self.sliders = pn.Column(sizing_mode="stretch_width")
         self.pane = pn.pane.Bokeh(sizing_mode="stretch_width")
         self._build_figure()
@@ -229,7 +229,7 @@ class AtlasView(pn.viewable.Viewer):
         b = self.browser
         sliders = []
         for axis in b.others():
-            w = pn.widgets.DiscreteSlider(name=AXIS_LABELS.get(axis, axis),
+            w = pn.widgets.DiscreteSlider(label=AXIS_LABELS.get(axis, axis),
                                           options=b.values(axis), value=b.fixed[axis],
                                           css_classes=[f"atlas-slider-{axis}"])
             w.param.watch(lambda ev, axis=axis: self.set_fixed(axis, ev.new), "value")

@@ -1,0 +1,308 @@
+"""The Accuracy and Atlas scenes: headless (the panels' data after parameter and toggle changes,
+a click loading a cell, a malformed store, no model run) and in the browser (each renders;
+screenshots go to a temporary folder or to $TAPCOLUMN_SCREENSHOTS)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+from bokeh.events import Tap
+
+from app import compute
+from app.accuracy_view import AccuracyView
+from app.atlas_view import ATLAS_STORES, REGIME_COLORS, AtlasView
+from app.explorer import Explorer
+from app.state import ExplorerState
+
+ROOT = Path(__file__).resolve().parents[1]
+REPORT = json.loads((ROOT / "assets/accuracy/accuracy.json").read_text())
+DEM_STORE, REDUCED_STORE = list(ATLAS_STORES)
+MODEL = "Bokeh.documents[0].get_model_by_name"
+
+
+def report_rows(case: str, law: str) -> list[dict]:
+    study = next(s for s in REPORT["dem"] if s["case"] == case and s["law"] == law)
+    return sorted(study["rows"], key=lambda r: r["dt_over_stable"])
+
+
+def loglog(x, xs, ys):
+    """Independent of the view: straight lines between the report's points in log-log."""
+    return math.exp(np.interp(math.log(x), np.log(xs), np.log(ys)))
+
+
+@pytest.fixture
+def accuracy():
+    state = ExplorerState(scene="Accuracy")
+    return state, AccuracyView(state)
+
+
+# -- Accuracy ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("law", ["walton-braun", "bilinear"])
+def test_accuracy_curves_are_the_reports_rows_for_the_law_in_use(accuracy, law):
+    state, view = accuracy
+    state.contact_law = law
+    for case in ("fig1", "fig2"):
+        rows = report_rows(case, law)
+        for measure in ("first_tap", "pulse"):
+            src = view.sources[f"{case}-{measure}"].data
+            np.testing.assert_allclose(src["x"], [r["dt_over_stable"] for r in rows])
+            np.testing.assert_allclose(src["y"], [r[measure] for r in rows])
+
+
+def test_the_current_step_line_follows_the_preset_and_the_restitution(accuracy):
+    state, view = accuracy
+    p = state.column_params()
+    assert view.current_line.location == pytest.approx(0.02)  # interactive: 0.02 dt_stable
+    state.preset = "paper"
+    paper = 1e-3 * math.sqrt(p.m / p.K1) / p.dt_stable  # the paper's rule, not a fraction
+    assert view.current_line.location == pytest.approx(paper, rel=1e-12)
+    assert "preset *paper*" in view.text.object
+    state.e = 0.5  # a stiffer unloading branch: dt_stable shrinks, the paper's step does not
+    q = state.column_params()
+    assert view.current_line.location == pytest.approx(1e-3 * math.sqrt(q.m / q.K1)
+                                                       / q.dt_stable, rel=1e-12)
+    assert view.current_line.location > 1.5 * paper
+
+
+def test_the_current_error_is_the_reports_log_log_interpolation(accuracy):
+    state, view = accuracy
+    state.preset = "interactive"
+    x = view.current_line.location
+    stars = view.sources["current"].data  # (fig1 first tap, fig1 pulse, fig2 ...)
+    expected = [loglog(x, [r["dt_over_stable"] for r in report_rows(c, "walton-braun")],
+                       [r[m] for r in report_rows(c, "walton-braun")])
+                for c in ("fig1", "fig2") for m in ("first_tap", "pulse")]
+    np.testing.assert_allclose(stars["y"], expected, rtol=1e-9)
+    worst = max(expected[0], expected[2])
+    assert f"**{worst:.2g} d**" in view.text.object
+    assert "landing cascade" in view.text.object  # Fig. 1's first tap is not resolved
+
+
+def test_the_launch_error_falls_at_order_two_between_the_presets_for_law_a(accuracy):
+    """What the scene's text claims: the pulse error is a step error of order 2 (law A)."""
+    _, view = accuracy
+    a, b = view.sources["preset-interactive"].data, view.sources["preset-paper"].data
+    for k in (1, 3):  # the pulse markers of Fig. 1 and Fig. 2
+        order = math.log(a["y"][k] / b["y"][k]) / math.log(a["x"][k] / b["x"][k])
+        assert 1.7 < order < 2.3
+
+
+def test_the_wall_time_axis_plots_the_measured_cost(accuracy):
+    _, view = accuracy
+    view.axis_toggle.value = "wall"
+    rows = report_rows("fig2", "walton-braun")
+    src = view.sources["fig2-first_tap"].data
+    np.testing.assert_allclose(src["x"], [r["wall_per_tap"] for r in rows])
+    assert not view.current_line.visible
+    star = view.sources["current"].data["x"][2]  # Fig. 2 at the current step
+    assert star == pytest.approx(loglog(0.02, [r["dt_over_stable"] for r in rows],
+                                        [r["wall_per_tap"] for r in rows]))
+    assert "wall time" in view.pane.object.xaxis.axis_label
+
+
+def test_a_missing_report_is_a_message_not_a_traceback():
+    state = ExplorerState(scene="Accuracy")
+    view = AccuracyView(state, report={"settings": {"N": 20}, "dem": [], "reduced": []})
+    assert "not available" in view.text.object
+    assert len(view.sources["current"].data["x"]) == 0
+
+
+# -- Atlas -------------------------------------------------------------------------------------
+@pytest.fixture
+def atlas():
+    state = ExplorerState(scene="Atlas")
+    return state, AtlasView(state)
+
+
+def test_the_regime_map_is_the_stores_period_class(atlas):
+    state, view = atlas
+    ds = xr.open_zarr(ATLAS_STORES[DEM_STORE], consolidated=True)  # read apart from the view
+    src = view.source.data
+    assert len(src["i"]) == 36
+    for xv, yv, color in zip(src["xv"], src["yv"], src["color"]):
+        point = (ds["a_over_d"] == xv) & (ds["f"] == yv)
+        code = int(ds["regime"].values[point.values][0])
+        assert color == REGIME_COLORS[code]
+    assert {"rest", "chaotic"} <= set(src["regime"])  # the paper's grid holds both
+
+
+def test_the_exponent_toggle_colours_by_the_sign_of_lambda(atlas):
+    _, view = atlas
+    view.color_toggle.value = "lyapunov"
+    src = view.source.data
+    lam = np.array([float(v) for v in src["lyapunov"]])
+    blue, red = {"#053061", "#2166ac", "#4393c3", "#92c5de", "#d1e5f0"}, \
+        {"#fddbc7", "#f4a582", "#d6604d", "#b2182b", "#67001f"}
+    for value, color in zip(lam, src["color"]):
+        if abs(value) > 0.1 * np.max(np.abs(lam)):
+            assert color in (blue if value < 0 else red), (value, color)
+    assert "Lyapunov" in view.header.object
+
+
+def test_sliders_fix_the_other_axes_and_the_axes_can_be_swapped(atlas):
+    _, view = atlas
+    view.browser.store = REDUCED_STORE
+    assert [w.label for w in view.sliders.objects] == ["N", "τ_r (s)"]
+    view.sliders.objects[0].value = 40
+    view.sliders.objects[1].value = 0.2
+    ds = xr.open_zarr(ATLAS_STORES[REDUCED_STORE], consolidated=True)
+    src = view.source.data
+    for xv, yv, lam in zip(src["xv"], src["yv"], src["lyapunov"]):
+        point = ((ds["a_over_d"] == xv) & (ds["f"] == yv) & (ds["N"] == 40)
+                 & (ds["tau_r"] == 0.2)).values
+        assert lam == f"{float(ds['lyapunov'].values[point][0]):.3g}"
+    view.x_select.value = "N"  # N becomes an axis, a/d a slider
+    assert (view.browser.x, view.browser.y) == ("N", "f")
+    assert [w.label for w in view.sliders.objects] == ["a/d", "τ_r (s)"]
+    assert sorted(set(view.source.data["xv"])) == [5, 10, 20, 40]
+
+
+def test_clicking_a_cell_loads_that_point_into_the_explorer(atlas):
+    state, view = atlas
+    view.browser.store = REDUCED_STORE
+    view.sliders.objects[0].value = 40  # N
+    view.sliders.objects[1].value = 0.2  # tau_r
+    fig = view.pane.object
+    view._on_tap(Tap(fig, x=2.2, y=3.8))  # the cell (a/d index 2, f index 4)
+    assert (state.a_over_d, state.f, state.N, state.tau_r) == (0.75, 25.0, 40, 0.2)
+    assert (state.e, state.e_f, state.scene) == (0.95, None, "Explore")
+    assert state.message == ""
+    view._on_tap(Tap(fig, x=9.0, y=0.0))  # outside the map: nothing changes
+    assert state.a_over_d == 0.75
+
+
+def test_a_cell_over_the_servers_budget_is_explained(atlas, monkeypatch):
+    import app.state as state_module
+    state, view = atlas
+    monkeypatch.setattr(state_module, "MAX_SPHERE_TAPS", 300)
+    view.browser.store = REDUCED_STORE
+    view.sliders.objects[0].value = 40
+    view.load_cell(0, 0)  # N = 40 at 10 taps: 400 sphere-taps
+    assert "budget" in state.message and state.N != 40
+
+
+def test_a_malformed_or_missing_store_shows_a_message(tmp_path):
+    bare = tmp_path / "no_attrs.zarr"
+    xr.Dataset({"regime": ("point", np.zeros(3))}).to_zarr(bare, consolidated=True)
+    junk = tmp_path / "junk.zarr"
+    junk.mkdir()
+    (junk / ".zmetadata").write_text("{not json")
+    stores = {"bare": bare, "junk": junk, "missing": tmp_path / "missing.zarr"}
+    state = ExplorerState(scene="Atlas")
+    view = AtlasView(state, stores=stores)
+    for name in stores:
+        view.browser.store = name
+        assert view.alert.visible and "could not be opened" in view.alert.object
+        assert str(tmp_path) not in view.alert.object  # no server paths in the page
+        assert len(view.source.data["i"]) == 0
+        view.load_cell(0, 0)  # nothing to load
+        assert state.scene == "Atlas"
+    view.browser.store = "bare"
+    assert "axes" in view.alert.object
+
+
+def test_the_atlas_is_not_read_until_its_scene_is_shown():
+    state = ExplorerState(scene="Explore")
+    view = AtlasView(state)
+    assert not view.opened and view.browser.ds is None
+    state.apply_scene("Atlas")
+    assert view.opened and view.browser.ds is not None
+
+
+# -- both --------------------------------------------------------------------------------------
+@pytest.fixture
+def counted_models(monkeypatch):
+    """Every tapcore model the app looks up, counted (besides the state's own counter)."""
+    looked_up = []
+    real = compute.model
+
+    def model(kind):
+        if kind != "preset_dt":  # the accuracy preset's step rule, not a model
+            looked_up.append(kind)
+        return real(kind)
+
+    monkeypatch.setattr(compute, "model", model)
+    return looked_up
+
+
+@pytest.mark.parametrize("scene", ["Accuracy", "Atlas"])
+def test_neither_scene_runs_a_model(scene, counted_models):
+    state = ExplorerState(scene=scene)
+    explorer = Explorer(state)
+    state.start()
+    state.a_over_d, state.f, state.preset, state.contact_law = 1.0, 20.0, "paper", "bilinear"
+    explorer.views["accuracy"].axis_toggle.value = "wall"
+    explorer.views["atlas"].color_toggle.value = "lyapunov"
+    explorer.views["atlas"].browser.store = REDUCED_STORE
+    assert state.wait_idle(10)
+    assert sum(state.calls.values()) == 0 and counted_models == []
+    assert state.runner.active == 0
+    assert {k for k, c in explorer.cards.items() if c.visible} == {scene.lower()}
+    assert f"{scene.lower()}-figure" in explorer.html().getvalue()
+    state.close()
+
+
+# -- in the browser ----------------------------------------------------------------------------
+def screenshot(page, tmp_path_factory, name: str) -> Path:
+    out = Path(os.environ.get("TAPCOLUMN_SCREENSHOTS") or tmp_path_factory.mktemp("scenes"))
+    out.mkdir(parents=True, exist_ok=True)
+    time.sleep(1.0)  # let the canvas paint
+    path = out / f"{name}.png"
+    page.screenshot(path=str(path), full_page=True)
+    assert path.stat().st_size > 20_000
+    return path
+
+
+@pytest.mark.browser
+def test_the_accuracy_scene_renders_and_follows_the_preset(app_server, page,
+                                                             tmp_path_factory):
+    url, _ = app_server
+    page.set_viewport_size({"width": 1400, "height": 1000})
+    page.goto(url + "?scene=Accuracy")
+    line = f"{MODEL}('accuracy-current')"
+    page.wait_for_function(f"() => window.Bokeh && Bokeh.documents.length > 0 && "
+                           f"{MODEL}('accuracy-fig1-first_tap').data.x.length > 0", timeout=60000)
+    assert page.evaluate(f"() => {line}.location") == pytest.approx(0.02)
+    assert page.locator(".panel-accuracy").is_visible()
+    assert not page.locator(".panel-column").is_visible()
+    screenshot(page, tmp_path_factory, "Accuracy")
+    page.get_by_role("button", name="paper").click()  # the sidebar's accuracy preset
+    page.wait_for_function(f"() => {line}.location < 0.01", timeout=30000)
+    assert "preset=paper" in page.url
+    assert "Traceback" not in page.content()
+
+
+@pytest.mark.browser
+def test_the_atlas_scene_renders_and_a_click_loads_the_cell(app_server, page,
+                                                              tmp_path_factory):
+    url, _ = app_server
+    page.set_viewport_size({"width": 1400, "height": 1000})
+    page.goto(url + "?scene=Atlas")
+    page.wait_for_function(f"() => window.Bokeh && Bokeh.documents.length > 0 && "
+                           f"{MODEL}('atlas-cells').data.i.length == 36", timeout=60000)
+    assert not page.locator(".panel-column").is_visible()
+    screenshot(page, tmp_path_factory, "Atlas")
+    # The cell (a/d index 3, f index 1): the plot frame spans the six cells in each direction.
+    box = page.locator(".panel-atlas canvas").first.bounding_box()
+    frame = page.evaluate(FRAME_BOX)
+    x = box["x"] + frame["x"] + frame["width"] * (3.5 / 6)
+    y = box["y"] + frame["y"] + frame["height"] * (1 - 1.5 / 6)
+    page.mouse.click(x, y)
+    page.locator(".panel-column").wait_for(state="visible", timeout=30000)  # now Explore
+    assert "scene=Explore" in page.url and "a_over_d=1" in page.url and "f=10" in page.url
+    assert "Traceback" not in page.content()
+
+
+#: The atlas figure's plotting frame inside its canvas (CSS pixels), from Bokeh's views.
+FRAME_BOX = f"""() => {{
+  const fig = {MODEL}('atlas-figure');
+  const view = [...Bokeh.index.all_views()].find(v => v.model === fig);
+  const b = view.frame.bbox;
+  return {{x: b.left, y: b.top, width: b.width, height: b.height}} }}"""
