@@ -31,7 +31,7 @@ FINGERPRINT = f"""() => {{
 def open_page(page, url, query="", wait=f"{MODEL}('column-lines').data.t.length > 0"):
     page.set_viewport_size({"width": 1400, "height": 1000})
     page.goto(url + query)
-    page.wait_for_function(f"() => {READY} && {wait}", timeout=60000)
+    page.wait_for_function(f"() => {READY} && {wait}", timeout=120000)  # 2 loaded cores
     return page
 
 
