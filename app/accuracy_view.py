@@ -105,17 +105,17 @@ def accuracy_figure(sources: dict, axis: str, current_x: float):
             fig.line("x", "y", source=sources[f"{case}-{measure}"], color=color, line_width=2,
                      line_dash=dash, legend_label=f"{case_label}: {m_label}")
             fig.scatter("x", "y", source=sources[f"{case}-{measure}"], color=color, size=4)
-    for name, marker in PRESET_MARKERS.items():
-        fig.scatter("x", "y", source=sources[f"preset-{name}"], marker=marker, size=11,
-                    fill_color="white", line_color="#3182bd", line_width=2,
-                    legend_label=f"preset: {name}")
-    fig.scatter("x", "y", source=sources["current"], marker="star", size=14,
+    fig.scatter("x", "y", source=sources["current"], marker="star", size=11,
                 color="#31a354", legend_label="current step")
+    for name, marker in PRESET_MARKERS.items():  # hollow, over the star: both stay visible
+        fig.scatter("x", "y", source=sources[f"preset-{name}"], marker=marker, size=15,
+                    fill_alpha=0, line_color="#3182bd", line_width=2,
+                    legend_label=f"preset: {name}")
     fig.add_layout(Span(location=current_x, dimension="height", line_color="#31a354",
-                        line_width=2, line_dash="dotdash", name="accuracy-current",
+                        line_width=2, line_dash="dotdash", name="accuracy-step-line",
                         visible=axis == "dt"))
-    fig.legend.location = "bottom_right"
     fig.legend.click_policy = "hide"
+    fig.add_layout(fig.legend[0], "right")  # outside the frame: the curves fill it
     return fig
 
 
@@ -150,7 +150,7 @@ class AccuracyView(pn.viewable.Viewer):
     @property
     def current_line(self):
         return next(r for r in self.pane.object.center
-                    if getattr(r, "name", "") == "accuracy-current")
+                    if getattr(r, "name", "") == "accuracy-step-line")
 
     def _on_axis(self, event):
         self.axis = event.new

@@ -143,8 +143,8 @@ def cell_data(sl: dict, color_by: str) -> dict:
     ny, nx = sl["regime"].shape
     i, j = np.meshgrid(np.arange(nx), np.arange(ny))
     period = sl["period"].ravel()
-    labels = [f"P{p}" if c == 2 and p > 0 else REGIME_SHORT.get(int(c), "")
-              for c, p in zip(sl["regime"].ravel(), period)]
+    labels = [f"P{p}{' rest' if c == 1 else ''}" if c in (1, 2) and p > 0 else
+              REGIME_SHORT.get(int(c), "") for c, p in zip(sl["regime"].ravel(), period)]
     lam = sl["lyapunov"].ravel()
     return {"i": i.ravel(), "j": j.ravel(), "xv": np.repeat(sl["x"][None], ny, 0).ravel(),
             "yv": np.repeat(sl["y"][:, None], nx, 1).ravel(), "color": cell_colors(sl, color_by),
@@ -275,7 +275,8 @@ class AtlasView(pn.viewable.Viewer):
         ds = self.browser.ds
         fixed = ", ".join(f"{AXIS_LABELS.get(a, a)} = {v:g}" for a, v in sl["fixed"].items())
         done = int(np.sum(sl["completed"]))
-        what = ("period class (P = periodic with its period, QP = quasi-periodic)"
+        what = ("period class (Pk = periodic of period k, 'rest' = back at rest between taps, "
+                "QP = quasi-periodic)"
                 if self.browser.color_by == "regime" else
                 "largest Lyapunov exponent per tap (blue < 0 < red)")
         return (f"**{ds.attrs.get('model', '?')}** atlas, {ds.attrs.get('preset', '?')} preset"

@@ -122,7 +122,7 @@ def atlas():
 
 
 def test_the_regime_map_is_the_stores_period_class(atlas):
-    state, view = atlas
+    _, view = atlas
     ds = xr.open_zarr(ATLAS_STORES[DEM_STORE], consolidated=True)  # read apart from the view
     src = view.source.data
     assert len(src["i"]) == 36
@@ -266,14 +266,15 @@ def test_the_accuracy_scene_renders_and_follows_the_preset(app_server, page,
     url, _ = app_server
     page.set_viewport_size({"width": 1400, "height": 1000})
     page.goto(url + "?scene=Accuracy")
-    line = f"{MODEL}('accuracy-current')"
+    line = f"{MODEL}('accuracy-step-line')"
     page.wait_for_function(f"() => window.Bokeh && Bokeh.documents.length > 0 && "
                            f"{MODEL}('accuracy-fig1-first_tap').data.x.length > 0", timeout=60000)
     assert page.evaluate(f"() => {line}.location") == pytest.approx(0.02)
     assert page.locator(".panel-accuracy").is_visible()
     assert not page.locator(".panel-column").is_visible()
     screenshot(page, tmp_path_factory, "Accuracy")
-    page.get_by_role("button", name="paper").click()  # the sidebar's accuracy preset
+    page.get_by_text("Advanced").first.click()  # the sidebar's accuracy preset
+    page.get_by_role("button", name="paper", exact=True).click()
     page.wait_for_function(f"() => {line}.location < 0.01", timeout=30000)
     assert "preset=paper" in page.url
     assert "Traceback" not in page.content()
