@@ -121,16 +121,22 @@ def atlas():
     return state, AtlasView(state)
 
 
-def test_the_regime_map_is_the_stores_period_class(atlas):
+@pytest.mark.parametrize("store", [DEM_STORE, REDUCED_STORE])
+def test_the_regime_map_is_the_stores_period_class(atlas, store):
     _, view = atlas
-    ds = xr.open_zarr(ATLAS_STORES[DEM_STORE], consolidated=True)  # read apart from the view
+    view.browser.store = store
+    ds = xr.open_zarr(ATLAS_STORES[store], consolidated=True)  # read apart from the view
+    first = {a: ds[a].values[0] for a in ("N", "tau_r") if a in ds}  # the sliders' start
     src = view.source.data
     assert len(src["i"]) == 36
     for xv, yv, color in zip(src["xv"], src["yv"], src["color"]):
         point = (ds["a_over_d"] == xv) & (ds["f"] == yv)
+        for axis, value in first.items():
+            point &= ds[axis] == value
         code = int(ds["regime"].values[point.values][0])
         assert color == REGIME_COLORS[code]
-    assert {"rest", "chaotic"} <= set(src["regime"])  # the paper's grid holds both
+    if store == DEM_STORE:
+        assert {"rest", "chaotic"} <= set(src["regime"])  # the paper's grid holds both
 
 
 def test_the_exponent_toggle_colours_by_the_sign_of_lambda(atlas):
