@@ -32,6 +32,7 @@ ATLAS_STORES = {
 }
 REGIME_COLORS = {-1: "#000000", 0: "#d9d9d9", 1: "#c6dbef", 2: "#31a354", 3: "#fdae6b",
                  4: "#de2d26"}
+DARK = {"#000000", "#de2d26", "#053061", "#2166ac", "#b2182b", "#67001f"}
 REGIME_SHORT = {-1: "failed", 0: "", 1: "rest", 2: "P", 3: "QP", 4: "chaos"}
 AXIS_LABELS = {"a_over_d": "a/d", "f": "f (Hz)", "N": "N", "tau_r": "τ_r (s)", "e": "e",
                "e_p": "e_p", "e_f": "e_f", "gamma": "γ"}
@@ -125,8 +126,8 @@ def cell_colors(sl: dict, color_by: str) -> list[str]:
     if color_by == "regime":
         return [REGIME_COLORS.get(int(c), "#d9d9d9") for c in sl["regime"].ravel()]
     lam = sl["lyapunov"].ravel()
-    finite = lam[np.isfinite(lam)]
-    top = max(float(np.max(np.abs(finite))), 1e-12) if finite.size else 1.0
+    top = _largest(lam)
+    top = max(top, 1e-12) if math.isfinite(top) else 1.0
     palette = RdBu11  # from dark blue (stable, lambda < 0) to dark red (chaotic)
     out = []
     for v in lam:
@@ -146,11 +147,18 @@ def cell_data(sl: dict, color_by: str) -> dict:
     labels = [f"P{p}{' rest' if c == 1 else ''}" if c in (1, 2) and p > 0 else
               REGIME_SHORT.get(int(c), "") for c, p in zip(sl["regime"].ravel(), period)]
     lam = sl["lyapunov"].ravel()
+    colors = cell_colors(sl, color_by)
     return {"i": i.ravel(), "j": j.ravel(), "xv": np.repeat(sl["x"][None], ny, 0).ravel(),
-            "yv": np.repeat(sl["y"][:, None], nx, 1).ravel(), "color": cell_colors(sl, color_by),
-            "label": labels, "regime": [REGIME_CODES.get(int(c), "?") for c in
+            "yv": np.repeat(sl["y"][:, None], nx, 1).ravel(), "color": colors,
+            "label": labels, "text_color": ["white" if c in DARK else "black" for c in colors],
+            "regime": [REGIME_CODES.get(int(c), "?") for c in
                                         sl["regime"].ravel()],
             "period": period, "lyapunov": [f"{v:.3g}" for v in lam]}
+
+
+def _largest(lam) -> float:
+    finite = np.abs(lam[np.isfinite(lam)])
+    return float(finite.max()) if finite.size else math.nan
 
 
 def atlas_figure(source, x_label="x", y_label="y"):
@@ -159,7 +167,7 @@ def atlas_figure(source, x_label="x", y_label="y"):
     fig.rect("i", "j", width=0.96, height=0.96, source=source, fill_color="color",
              line_color="white")
     fig.text("i", "j", text="label", source=source, text_align="center",
-             text_baseline="middle", text_font_size="9pt")
+             text_baseline="middle", text_font_size="9pt", text_color="text_color")
     fig.add_tools(HoverTool(tooltips=[("x", "@xv"), ("y", "@yv"), ("regime", "@regime"),
                                       ("period", "@period"), ("λ₁ per tap", "@lyapunov")]))
     fig.xgrid.visible = fig.ygrid.visible = False
@@ -278,10 +286,13 @@ class AtlasView(pn.viewable.Viewer):
         what = ("period class (Pk = periodic of period k, 'rest' = back at rest between taps, "
                 "QP = quasi-periodic)"
                 if self.browser.color_by == "regime" else
-                "largest Lyapunov exponent per tap (blue < 0 < red)")
+                f"largest Lyapunov exponent per tap, blue < 0 < red, full colour at "
+                f"±{_largest(sl['lyapunov']):.3g}")
+        taps = ds["tap"].values
         return (f"**{ds.attrs.get('model', '?')}** atlas, {ds.attrs.get('preset', '?')} preset"
                 f"{', ' + fixed if fixed else ''}: {what}; {done} of {sl['regime'].size} cells "
-                "computed.")
+                f"computed, classified over taps {taps[0]}-{taps[-1]} (a loaded point starts "
+                "from rest: its attractor appears after that transient).")
 
     # -- loading a cell ---------------------------------------------------------------------------
     def _on_tap(self, event):

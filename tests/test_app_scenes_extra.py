@@ -8,6 +8,7 @@ import json
 import math
 import os
 import time
+import urllib.parse
 from pathlib import Path
 
 import numpy as np
@@ -296,6 +297,12 @@ def test_the_atlas_scene_renders_and_a_click_loads_the_cell(app_server, page,
                            f"{MODEL}('atlas-cells').data.i.length == 36", timeout=60000)
     assert not page.locator(".panel-column").is_visible()
     screenshot(page, tmp_path_factory, "Atlas")
+    page.locator(".panel-atlas select").first.select_option(label=REDUCED_STORE)
+    page.locator(".atlas-slider-tau_r").first.wait_for(state="visible", timeout=30000)
+    page.get_by_role("button", name="largest exponent").click()
+    page.wait_for_function(f"() => {MODEL}('atlas-cells').data.color.includes('#67001f')",
+                           timeout=30000)  # the exponent's scale: its largest |lambda| (> 0)
+    screenshot(page, tmp_path_factory, "Atlas_exponent")
     # The cell (a/d index 3, f index 1): the plot frame spans the six cells in each direction.
     box = page.locator(".panel-atlas canvas").first.bounding_box()
     frame = page.evaluate(FRAME_BOX)
@@ -303,7 +310,9 @@ def test_the_atlas_scene_renders_and_a_click_loads_the_cell(app_server, page,
     y = box["y"] + frame["y"] + frame["height"] * (1 - 1.5 / 6)
     page.mouse.click(x, y)
     page.locator(".panel-column").wait_for(state="visible", timeout=30000)  # now Explore
-    assert "scene=Explore" in page.url and "a_over_d=1" in page.url and "f=10" in page.url
+    query = urllib.parse.parse_qs(urllib.parse.urlparse(page.url).query)
+    assert query["scene"] == ["Explore"] and query["a_over_d"] == ["1.0"]
+    assert (query["f"], query["N"], query["tau_r"]) == (["10.0"], ["5"], ["0.1"])
     assert "Traceback" not in page.content()
 
 
