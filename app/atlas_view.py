@@ -90,9 +90,9 @@ class AtlasBrowser(param.Parameterized):
         return [a for a in self.axes if a not in (self.x, self.y)]
 
     def set_axes(self, x: str, y: str) -> None:
-        """Choose the map's axes (swapping if ``x`` takes ``y``'s place)."""
+        """Choose the map's axes; the axes left out keep (or take) a slider value."""
         if x == y:
-            y = self.x if x != self.x else next(a for a in self.axes if a != x)
+            raise ValueError(f"x and y are both {x!r}; choose two different axes")
         fixed = {a: self.fixed.get(a, self.values(a)[0]) for a in self.axes if a not in (x, y)}
         self.param.update(x=x, y=y, fixed=fixed)
 
@@ -248,10 +248,16 @@ class AtlasView(pn.viewable.Viewer):
         self.browser.color_by = event.new
         self.redraw()
 
-    def _on_axes(self, _event):
+    def _on_axes(self, event):
         if self._syncing or self.browser.ds is None:
             return
-        self.browser.set_axes(self.x_select.value, self.y_select.value)
+        x, y = self.x_select.value, self.y_select.value
+        if x == y:  # one select took the other's axis: swap them
+            if event.obj is self.x_select:
+                y = self.browser.x
+            else:
+                x = self.browser.y
+        self.browser.set_axes(x, y)
         self._syncing = True
         self.x_select.value, self.y_select.value = self.browser.x, self.browser.y
         self._syncing = False

@@ -169,6 +169,9 @@ def test_sliders_fix_the_other_axes_and_the_axes_can_be_swapped(atlas):
     assert (view.browser.x, view.browser.y) == ("N", "f")
     assert [w.label for w in view.sliders.objects] == ["a/d", "τ_r (s)"]
     assert sorted(set(view.source.data["xv"])) == [5, 10, 20, 40]
+    view.y_select.value = "N"  # y takes x's axis: the two swap
+    assert (view.browser.x, view.browser.y) == ("f", "N")
+    assert sorted(set(view.source.data["yv"])) == [5, 10, 20, 40]
 
 
 def test_clicking_a_cell_loads_that_point_into_the_explorer(atlas):
