@@ -19,6 +19,7 @@ import argparse
 import json
 import os
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -52,6 +53,19 @@ ARM = f"""() => {{
   }}
   window._t0 = performance.now();
 }}"""
+
+
+def drain(proc) -> list[str]:
+    """Read the server's output as it comes: the pipe holds 64 kB, and a server whose log
+    (Bokeh warns once per message to a closed tab) fills it blocks in ``write``, hanging."""
+    lines: list[str] = []
+
+    def pump():
+        for line in iter(proc.stdout.readline, b""):
+            lines.append(line.decode(errors="replace"))
+
+    threading.Thread(target=pump, daemon=True).start()
+    return lines
 
 
 def cpu_seconds(pid: int) -> float:
@@ -92,6 +106,7 @@ def one_round(pages) -> list[float]:
 def measure(pw, k: int, rounds: int) -> dict:
     port = free_port()
     proc = start_server(port)
+    drain(proc)
     url = f"http://127.0.0.1:{port}/explorer"
     browser = None
     try:

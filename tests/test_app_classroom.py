@@ -221,15 +221,29 @@ def classroom_server():
     """``panel serve`` with the stats route; yields (explorer URL, root URL, process)."""
     port = free_port()
     proc = start_server(port, extra=["--plugins", "app.server"])
+    lines = drain(proc)
     root = f"http://127.0.0.1:{port}"
     try:
         wait_for_http(root + "/tapcolumn-stats", proc)
         yield root + "/explorer", root, proc
     finally:
-        log = stop_server(proc)
+        log = "".join(lines) + stop_server(proc)
         # Bokeh logs tracebacks of its own for messages in flight when a tab closes; ours not
         ours = re.findall(r'File "[^"]*/(?:app|tapcore)/[^"]*"', log)
         assert ours == [], log[-3000:]
+
+
+def drain(proc) -> list[str]:
+    """Read the server's output as it comes: the pipe holds 64 kB, and a server whose log
+    (Bokeh warns once per message to a closed tab) fills it blocks in ``write``, hanging."""
+    lines: list[str] = []
+
+    def pump():
+        for line in iter(proc.stdout.readline, b""):
+            lines.append(line.decode(errors="replace"))
+
+    threading.Thread(target=pump, daemon=True).start()
+    return lines
 
 
 def get_stats(root: str) -> dict:
@@ -474,6 +488,7 @@ def test_the_launcher_listens_on_localhost_and_passes_the_limits(browser):
 
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True)
+    drain(proc)
     try:
         wait_for_http(f"http://127.0.0.1:{port}/tapcolumn-stats", proc)
         assert listening_addresses(port) == {"0100007F"}  # 127.0.0.1, nothing else
