@@ -117,6 +117,7 @@ def main(argv=None) -> list[dict]:
             for w in range(2):
                 batch(browser, root + "/explorer", args.batch, -args.batch * (w + 1))
             rows.append(row("baseline (after warm-up)", 0, proc.pid, reaped(root)))
+            print(rows[-1], file=sys.stderr, flush=True)  # each row as it comes (long run)
             opened = 0
             while opened < args.sessions:
                 n = min(args.batch, args.sessions - opened)
