@@ -104,7 +104,7 @@ GATE = FairGate(WORKERS)
 
 #: A job started within this many seconds of its session's previous one waits this long before
 #: its first chunk: a slider stepped quickly (keyboard, autorepeat) computes only the last value.
-SETTLE_S = 0.1
+SETTLE_S = 0.25  # 0.1 s let a 50-release burst through in pieces on a loaded machine
 _LAST_START: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
