@@ -14,7 +14,6 @@ import logging
 import math
 import os
 import threading
-import time
 from typing import ClassVar
 
 import numpy as np
@@ -26,9 +25,6 @@ from . import compute, server
 from .scenes import DEFAULT_SCENE, SCENES, needs
 
 log = logging.getLogger(__name__)
-
-#: Undelivered page events a streaming run may leave queued before it waits (``await_page``).
-MAX_UNDELIVERED = 2
 
 #: Parameters of ``ColumnParams`` the explorer exposes (``e`` sets both restitutions).
 PHYSICAL = ("a_over_d", "f", "e", "N", "tau_r", "e_f", "contact_law", "d", "K1")
@@ -84,7 +80,6 @@ class ExplorerState(param.Parameterized):
         self.listeners = [self._own_events]
         self._events = collections.deque()
         self._drain_lock = threading.RLock()
-        self._drain_pending = False
         self.dispatch = lambda fn: fn()
         self._idle = threading.Event()
         self._idle.set()
@@ -243,22 +238,11 @@ class ExplorerState(param.Parameterized):
         next-tick callbacks may run out of order, the queue keeps the chunks in time order.
         """
         self._events.append((event, payload, gen))
-        if not self._drain_pending:  # one drain in flight is enough: it takes every event queued
-            self._drain_pending = True
-            self.dispatch(self._drain)
+        self.dispatch(self._drain)
 
     def _drain(self) -> None:
         with self._drain_lock:  # headless, the worker and the caller may both drain
-            self._drain_pending = False
             self._drain_events()
-
-    def await_page(self, alive, timeout: float = 10.0) -> None:
-        """Backpressure: hold a run's worker while more than ``MAX_UNDELIVERED`` events wait for
-        the page, so a busy event loop paces the computation instead of piling up messages (with
-        30 sessions the loop, not the cores, is the bottleneck)."""
-        deadline = time.monotonic() + timeout
-        while len(self._events) > MAX_UNDELIVERED and alive() and time.monotonic() < deadline:
-            time.sleep(0.005)
 
     def _drain_events(self) -> None:
         while True:
@@ -470,7 +454,6 @@ class ExplorerState(param.Parameterized):
                 self.calls["dem_taps"] += 1
                 self.run["dem"].append(chunk)
                 self.emit("dem_chunk", chunk, gen)
-                self.await_page(alive)
                 if k == 0:  # the cheap models after the first tap, so that tap shows at once
                     self._run_light(alive, gen, p, record_dt, after_first)
         finally:
@@ -507,7 +490,6 @@ class ExplorerState(param.Parameterized):
                 for label, chunk in zip(runs, pair):
                     self.run["fig5"][label].append(chunk)
                 self.emit("fig5_chunk", dict(zip(runs, pair)), gen)
-                self.await_page(alive)
         finally:
             for it in runs.values():
                 it.close()
