@@ -427,8 +427,9 @@ def test_closed_sessions_leave_no_state_job_thread_or_work(classroom_server, bro
     for context, _ in pages:
         context.close()  # mid-run: 6 x 400 taps of 40 spheres take minutes
     assert wait_for(lambda: get_stats(root)["bokeh_sessions"] == 0, 60)
+    # every session's state is freed: one is sometimes released a few seconds after the others
+    assert wait_for(lambda: get_stats(root)["states_alive"] == 0, 30), get_stats(root)
     after = get_stats(root)
-    assert after["states_alive"] == 0, after  # every session's state was freed
     assert after["jobs_active"] == 0 and after["slots_busy"] == 0 and after["slots_waiting"] == 0
     assert after["session_callbacks"] == 0
     assert after["job_threads"] <= server.JOB_THREADS  # pooled, bounded; they idle
