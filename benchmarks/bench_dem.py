@@ -59,13 +59,29 @@ def throughput(params: ColumnParams, taps: int, repeat: int) -> dict:
             "cpu_s": min(cpu), "rate_wall": n / min(wall), "rate_cpu": n / min(cpu)}
 
 
-def first_result_latency() -> dict:
-    cmd = [sys.executable, "-c", _FIRST_RESULT]
-    subprocess.run(cmd, check=True, capture_output=True)  # make sure the cache is warm
-    t0 = time.perf_counter()
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True)
-    process = time.perf_counter() - t0
-    return {"import_to_result_s": float(out.stdout.strip()), "process_s": process}
+# numba probes for BLAS (``import scipy.linalg.cython_blas``) when it loads its first cached
+# kernel.  tapcore does not depend on scipy; the app's extra does (datashader), and scipy 1.17's
+# import costs ~0.2 s there.  "core" hides scipy, as an install of tapcore alone has none.
+_HIDE_SCIPY = "import sys; sys.modules['scipy'] = None\n"
+
+
+def first_result_latency(repeat: int = 7) -> dict:
+    """Median and worst of ``repeat`` fresh processes, for this environment and for tapcore's
+    own dependencies."""
+    out = {}
+    for env, prelude in (("this environment", ""), ("core (no scipy)", _HIDE_SCIPY)):
+        cmd = [sys.executable, "-c", prelude + _FIRST_RESULT]
+        subprocess.run(cmd, check=True, capture_output=True)  # make sure the cache is warm
+        runs = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            res = subprocess.run(cmd, check=True, capture_output=True, text=True)
+            runs.append((time.perf_counter() - t0, float(res.stdout.strip())))
+        runs.sort()
+        process, from_import = runs[len(runs) // 2]
+        out[env] = {"import_to_result_s": from_import, "process_s": process,
+                    "process_worst_s": runs[-1][0]}
+    return out
 
 
 def main(argv=None) -> dict:
@@ -85,9 +101,11 @@ def main(argv=None) -> dict:
         print(f"{label:<22} {r['steps']:>9d} {r['sphere_steps']:>13.3e} {r['wall_s']:>8.3f} "
               f"{r['cpu_s']:>8.3f} {r['rate_wall']:>12.3e} {r['rate_cpu']:>12.3e}  {verdict}")
     lat = first_result_latency()
-    print(f"first DEM result, fresh process, warm cache: {lat['import_to_result_s']:.3f} s from "
-          f"import ({lat['process_s']:.3f} s with interpreter start)  target < 1 s: "
-          f"{'met' if lat['process_s'] < LATENCY_TARGET else 'MISSED'}")
+    for env, r in lat.items():
+        print(f"first DEM result, fresh process, warm cache, {env}: median {r['process_s']:.3f} s "
+              f"with interpreter start ({r['import_to_result_s']:.3f} s from import), worst "
+              f"{r['process_worst_s']:.3f} s  target < 1 s: "
+              f"{'met' if r['process_worst_s'] < LATENCY_TARGET else 'MISSED'}")
     out = {"throughput": rows, "first_result": lat, "target_rate": TARGET}
     print(json.dumps(out, indent=1))
     if args.json:

@@ -10,29 +10,28 @@ Four models, one result type (``Result``):
 Analysis verbs that work on every model are in ``tapcore.analysis``.
 """
 
-from .dem import DEMState, equilibrium, iter_dem, simulate_dem
-from .errors import SimulationError
-from .hard_ball import HardBallState, iter_hard_ball, simulate_hard_ball
-from .impact_map import impact_map_jacobian, impact_map_lyapunov, impact_map_orbit
-from .params import ColumnParams
-from .reduced import iter_reduced, simulate_reduced
-from .result import Result
+import importlib
 
-__all__ = [
-    "ColumnParams",
-    "DEMState",
-    "HardBallState",
-    "Result",
-    "SimulationError",
-    "equilibrium",
-    "impact_map_jacobian",
-    "impact_map_lyapunov",
-    "impact_map_orbit",
-    "iter_dem",
-    "iter_hard_ball",
-    "iter_reduced",
-    "simulate_dem",
-    "simulate_hard_ball",
-    "simulate_reduced",
-]
+# Imported on first use (PEP 562), so that ``from tapcore.dem import simulate_dem`` in a fresh
+# process loads only the DEM's modules (issue 2: the first DEM result in under 1 s).
+_WHERE = {
+    "ColumnParams": "params", "DEMState": "dem", "HardBallState": "hard_ball", "Result": "result",
+    "SimulationError": "errors", "equilibrium": "dem", "impact_map_jacobian": "impact_map",
+    "impact_map_lyapunov": "impact_map", "impact_map_orbit": "impact_map", "iter_dem": "dem",
+    "iter_hard_ball": "hard_ball", "iter_reduced": "reduced", "simulate_dem": "dem",
+    "simulate_hard_ball": "hard_ball", "simulate_reduced": "reduced",
+}
+__all__ = sorted(_WHERE)
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    if name not in _WHERE:
+        raise AttributeError(f"module 'tapcore' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_WHERE))
