@@ -26,6 +26,7 @@ class ControlsView(pn.viewable.Viewer):
         super().__init__(**params)
         self.state = state
         self._syncing = False
+        self._typing = None  # the control whose own change is being applied: no echo back
         self.scene = pn.widgets.Select(name="Scene", options=list(SCENES), value=state.scene,
                                        css_classes=["scene-select"])
         self.scene.param.watch(self._on_scene, "value")
@@ -68,7 +69,11 @@ class ControlsView(pn.viewable.Viewer):
     def _set(self, key, value):
         if self._syncing:
             return
-        errors = self.state.set_values({key: value}, source="control")
+        self._typing = key
+        try:
+            errors = self.state.set_values({key: value}, source="control")
+        finally:
+            self._typing = None
         if errors:
             self.state.fail("; ".join(errors))
 
@@ -88,6 +93,8 @@ class ControlsView(pn.viewable.Viewer):
                     self.e_f.disabled = ev.new is None
                     if ev.new is not None:
                         self.e_f.value = ev.new
+                elif ev.name == self._typing:
+                    continue  # the widget already shows it; an echo could undo a later value
                 elif ev.name in self.sliders:
                     w = self.sliders[ev.name]
                     w.end = max(w.end, ev.new)  # a URL may go beyond the slider's range

@@ -392,8 +392,6 @@ def test_a_spammed_slider_in_the_page_computes_a_few_runs(classroom_server, brow
 
 
 @pytest.mark.browser
-@pytest.mark.xfail(strict=False, reason="issue 7, open: the server's echo of a mid-burst value "
-                   "can overwrite the slider after a burst of releases (seen at 0.85 and 0.88)")
 def test_a_burst_of_releases_leaves_the_slider_at_its_last_value(classroom_server, browser):
     url, _, _ = classroom_server
     context, page = open_page(browser, f"{url}?scene=Fig.+1&taps=4&N=7")
