@@ -22,7 +22,7 @@ from tapcore.accuracy import (
     work_precision_curves,
 )
 
-from .plotting import clone_source, new_figure
+from .plotting import LiveText, clone_source, new_figure
 
 #: Plot axes: the step (transferable between parameters) or the measured cost.
 X_AXES = {"dt": ("dt_over_stable", "dt / dt_stable"),
@@ -132,8 +132,7 @@ class AccuracyView(pn.viewable.Viewer):
             [f"preset-{n}" for n in PRESETS] + ["current"]
         self.sources = {k: ColumnDataSource({"x": [], "y": []}, name=f"accuracy-{k}")
                         for k in keys}
-        self.text = pn.pane.Markdown("", name="accuracy-text", margin=(0, 10),
-                                     sizing_mode="stretch_width")
+        self.text = LiveText("", name="accuracy-text", margin=(0, 10))
         self.axis_toggle = pn.widgets.RadioButtonGroup(
             label="x axis", options={"dt / dt_stable": "dt", "wall time per tap": "wall"},
             value="dt", width=300)

@@ -22,7 +22,7 @@ from bokeh.palettes import RdBu11
 
 from tapcore.sweep import REGIME_CODES, open_atlas, point_setup, regime_slice
 
-from .plotting import clone_source, new_figure
+from .plotting import LiveText, clone_source, new_figure
 
 ASSETS = Path(__file__).resolve().parents[1] / "assets"
 #: The stores the page may open: label -> path (the shipped atlases).
@@ -182,8 +182,7 @@ class AtlasView(pn.viewable.Viewer):
         self.state = state
         self.browser = AtlasBrowser(stores)
         self.source = ColumnDataSource(cell_data(_EMPTY, "regime"), name="atlas-cells")
-        self.header = pn.pane.Markdown("", name="atlas-header", margin=(0, 10),
-                                       sizing_mode="stretch_width")
+        self.header = LiveText("", name="atlas-header", margin=(0, 10))
         self.alert = pn.pane.Alert("", alert_type="warning", visible=False,
                                    css_classes=["atlas-message"])
         self.store_select = pn.widgets.Select.from_param(self.browser.param.store, label="atlas")

@@ -9,7 +9,7 @@ import panel as pn
 from bokeh.events import RangesUpdate, Reset, Tap
 from bokeh.models import ColumnDataSource, LogColorMapper, Range1d, Span
 
-from .plotting import clone_source, new_figure
+from .plotting import LiveText, clone_source, new_figure
 
 #: Raster size (bins along the parameter and along v).
 BINS_X, BINS_V = 300, 220
@@ -50,7 +50,7 @@ class BifurcationView(pn.viewable.Viewer):
         self.axis = state.bif_axis
         self._shown = None
         self._shown_range = (0.0, 1.0)
-        self.header = pn.pane.Markdown("", margin=(0, 10))
+        self.header = LiveText("", margin=(0, 10))
         self.pane = pn.pane.Bokeh(sizing_mode="stretch_width")
         self._build(0.0)
         self.axis_select = pn.widgets.RadioButtonGroup.from_param(

@@ -12,7 +12,7 @@ from bokeh.models import ColumnDataSource
 
 from tapcore.floor import floor_position
 
-from .plotting import SPHERE_COLORS, clone_source, new_figure
+from .plotting import SPHERE_COLORS, LiveText, clone_source, new_figure
 
 #: One mass-centre dot per this many recorded samples (a dotted line, as in the paper).
 DOT_EVERY = 10
@@ -42,7 +42,7 @@ class ColumnView(pn.viewable.Viewer):
         self.params = None
         self._fresh = True
         self.sources = {}
-        self.note = pn.pane.Markdown("", margin=(0, 10))
+        self.note = LiveText("", margin=(0, 10))
         self.pane = pn.pane.Bokeh(sizing_mode="stretch_width")
         self._reset(state.N, None, 0)
         state.listeners.append(self.on_event)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import panel as pn
 
+from .plotting import LiveText
 from .scenes import SCENES
 
 SLIDERS = {  # key: (start, end, step)
@@ -50,7 +51,7 @@ class ControlsView(pn.viewable.Viewer):
         }
         for key, w in self.inputs.items():
             w.param.watch(lambda ev, key=key: self._set(key, ev.new), "value")
-        self.derived = pn.pane.Markdown("", css_classes=["derived"], margin=(0, 5))
+        self.derived = LiveText("", css_classes=["derived"], margin=(0, 5))
         state.param.watch(self._from_state, list(SLIDERS) + ["scene", "e_f"] + list(self.inputs))
         self._show_derived()
 

@@ -6,7 +6,7 @@ import panel as pn
 from bokeh.core.property.vectorization import value
 from bokeh.models import ColumnDataSource
 
-from .plotting import clone_source, new_figure
+from .plotting import LiveText, clone_source, new_figure
 
 
 def fig5_figure(sources: dict, labels: dict):
@@ -26,7 +26,7 @@ class Fig5View(pn.viewable.Viewer):
         self.sources = {k: ColumnDataSource({"t": [], "y": []}, name=f"fig5-{k}")
                         for k in ("f", "f2")}
         self.labels = {"f": "f", "f2": "f2"}
-        self.note = pn.pane.Markdown("", margin=(0, 10))
+        self.note = LiveText("", margin=(0, 10))
         self.pane = pn.pane.Bokeh(fig5_figure(self.sources, self.labels),
                                   sizing_mode="stretch_width")
         state.listeners.append(self.on_event)

@@ -10,7 +10,7 @@ import math
 import panel as pn
 from bokeh.models import BoxAnnotation, ColumnDataSource, Range1d
 
-from .plotting import MODEL_COLORS, clone_source, new_figure
+from .plotting import MODEL_COLORS, LiveText, clone_source, new_figure
 
 
 def map_figure(sources: dict, omega_T: float):
@@ -56,7 +56,7 @@ class MapView(pn.viewable.Viewer):
         self.state = state
         self.sources = {k: ColumnDataSource({"theta": [], "v": []}, name=f"map-{k}")
                         for k in ("orbit", "dem", "reduced")}
-        self.header = pn.pane.Markdown("", name="map-header", margin=(0, 10))
+        self.header = LiveText("", name="map-header", margin=(0, 10))
         self.omega_T = 2 * math.pi
         self.pane = pn.pane.Bokeh(map_figure(self.sources, self.omega_T),
                                   sizing_mode="stretch_width")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import panel as pn
 from bokeh.models import ColumnDataSource
 
-from .plotting import MODEL_COLORS, clone_source, new_figure
+from .plotting import MODEL_COLORS, LiveText, clone_source, new_figure
 
 LABELS = {"dem": "DEM ybar/d", "reduced": "reduced model z/d", "hard_ball": "hard ball (g/N)",
           "N y_1": "N y_1/d (DEM)"}
@@ -41,7 +41,7 @@ class OverlayView(pn.viewable.Viewer):
         self.sources = {k: ColumnDataSource({"t": [], "y": []},
                                             name=f"overlay-{k.replace(' ', '')}")
                         for k in LABELS}
-        self.numbers = pn.pane.Markdown("", name="overlay-numbers", margin=(0, 10))
+        self.numbers = LiveText("", name="overlay-numbers", margin=(0, 10))
         self.pane = pn.pane.Bokeh(overlay_figure(self.sources), sizing_mode="stretch_width")
         state.listeners.append(self.on_event)
 

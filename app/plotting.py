@@ -27,3 +27,53 @@ def clone_source(source):
     from bokeh.models import ColumnDataSource
     return ColumnDataSource({k: list(v) if not hasattr(v, "copy") else v.copy()
                              for k, v in source.data.items()})
+
+
+class LiveText:
+    """Markdown that changes while a run streams (numbers, headers), drawn as a Bokeh ``Div``.
+
+    A Panel ``Markdown`` pane resends its stylesheets with every new text, and Bokeh then walks
+    every model of the page (~750 in the explorer) to find new references: 4 ms headless, tens
+    of ms in a served page with many sessions. A ``Div``'s new text is one small event. Only the
+    sidebar's table needs styles, given once.
+    """
+
+    CSS = ("table { border-collapse: collapse; width: 100%; font-size: 0.9em; }"
+           "td, th { padding: 1px 6px; border-bottom: 1px solid #ddd; text-align: left; }"
+           "td:last-child { text-align: right; font-family: monospace; }"
+           "p { margin: 0.3em 0; }")
+
+    def __init__(self, text: str = "", name: str | None = None, css_classes=(),
+                 margin=(0, 10)):
+        from bokeh.models import Div, InlineStyleSheet
+
+        self._text = None
+        self.div = Div(name=name, css_classes=list(css_classes), margin=margin,
+                       sizing_mode="stretch_width", stylesheets=[InlineStyleSheet(css=self.CSS)])
+        self.object = text
+
+    @property
+    def object(self) -> str:
+        """The Markdown source (what the headless tests read)."""
+        return self._text
+
+    @object.setter
+    def object(self, text: str) -> None:
+        if text != self._text:
+            self._text = text
+            self.div.text = _markdown().render(text)
+
+    def __panel__(self):
+        import panel as pn
+        return pn.pane.Bokeh(self.div, sizing_mode="stretch_width")
+
+
+def _markdown():
+    from markdown_it import MarkdownIt  # Panel's own Markdown renderer
+    global _MD
+    if _MD is None:
+        _MD = MarkdownIt("commonmark", {"html": False}).enable("table")
+    return _MD
+
+
+_MD = None
