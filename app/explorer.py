@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import sys
+from functools import partial
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,6 +99,14 @@ class Explorer:
                           sizing_mode="stretch_width")]
 
 
+def _held(doc, fn) -> None:
+    """Run a drain of the state's events on the document's loop (``add_next_tick_callback`` is
+    thread-safe and runs it under the document lock) with the document's events held: the
+    drain's changes reach the page in one message, drawn once, not one message per change."""
+    with pn.io.hold(doc):
+        fn()
+
+
 def url_query() -> dict:
     args = pn.state.session_args or {}
     return {k: v[0].decode() if isinstance(v[0], bytes) else v[0] for k, v in args.items() if v}
@@ -108,7 +117,7 @@ def serve_session():
     server.open_session(state)  # the server's limits (--args / env); counted in the stats
     doc = pn.state.curdoc
     if doc is not None and doc.session_context is not None:
-        state.dispatch = doc.add_next_tick_callback  # thread-safe: runs under the doc lock
+        state.dispatch = lambda fn: doc.add_next_tick_callback(partial(_held, doc, fn))
         pn.state.on_session_destroyed(lambda _ctx: state.close())
     state.apply_query(url_query())
     explorer = Explorer(state)

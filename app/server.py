@@ -62,11 +62,17 @@ POOL = ThreadPoolExecutor(max_workers=JOB_THREADS, thread_name_prefix="tapcolumn
 
 class FairGate:
     """``permits`` compute slots handed out in arrival order (no barging: a releasing thread
-    gives its slot straight to the longest waiter, so one session cannot starve the others)."""
+    gives its slot straight to the longest waiter, so one session cannot starve the others).
+
+    A run's first chunk (``first=True``) goes before every later chunk: a student who just
+    released a slider waits for the slot behind other first taps only, not behind the rest of
+    thirty runs already streaming.
+    """
 
     def __init__(self, permits: int):
         self.permits = permits
         self._free = permits
+        self._first: deque[threading.Event] = deque()
         self._queue: deque[threading.Event] = deque()
         self._lock = threading.Lock()
 
@@ -76,30 +82,36 @@ class FairGate:
 
     @property
     def waiting(self) -> int:
-        return len(self._queue)
+        return len(self._first) + len(self._queue)
 
     @contextmanager
-    def slot(self):
+    def slot(self, first: bool = False):
         with self._lock:
             turn = None
-            if self._free and not self._queue:
+            ahead = self._first if first else self._first or self._queue
+            if self._free and not ahead:
                 self._free -= 1
             else:
                 turn = threading.Event()
-                self._queue.append(turn)
+                (self._first if first else self._queue).append(turn)
         if turn is not None:
             turn.wait()
         try:
             yield
         finally:
             with self._lock:
-                if self._queue:
+                if self._first:
+                    self._first.popleft().set()
+                elif self._queue:
                     self._queue.popleft().set()
                 else:
                     self._free += 1
 
 
 GATE = FairGate(WORKERS)
+#: numba-parallel kernels (the impact map's) run one at a time: the workqueue threading layer
+#: does not take concurrent launches from several threads.
+PARALLEL = threading.Lock()
 
 
 #: A job started within this many seconds of its session's previous one waits this long before
@@ -125,8 +137,10 @@ def gated(chunks, alive, session=None):
     if session is not None and not settle(session, alive):
         return
     it = iter(chunks)
+    first = True
     while True:
-        with GATE.slot():
+        with GATE.slot(first):
+            first = False
             if not alive():
                 return
             try:
@@ -215,6 +229,7 @@ def stats(tornado_app=None) -> dict:
         "rss_kb": _rss_kb(),
         # per session: only what identifies it in a test (N) and what it ran, no parameters
         "sessions": [{"N": s.N, "closed": s.runner.closed, "calls": dict(s.calls),
+                      "first_tap_s": list(s.first_tap_s),
                       "held_by": _holders(s, states) if s.runner.closed else []}
                      for s in states],
     }

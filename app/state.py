@@ -14,6 +14,7 @@ import logging
 import math
 import os
 import threading
+import time
 from typing import ClassVar
 
 import numpy as np
@@ -36,6 +37,8 @@ URL_KEYS = ("scene", "a_over_d", "f", "e", "e_p", "e_f", "N", "tau_r", "taps", "
 MAX_SPHERE_TAPS = int(os.environ.get("TAPCOLUMN_MAX_SPHERE_TAPS", "40000"))
 MAX_TAPS = 500
 
+#: A streamed run's later chunks reach the page at most this often (held chunks go together).
+CHUNK_INTERVAL_S = 0.15
 #: Samples recorded per tap for the plots (the kernel's own step is much finer).
 SAMPLES_PER_TAP = 400
 #: Map orbit: iterates computed, and the last ones kept as the attractor.
@@ -80,6 +83,9 @@ class ExplorerState(param.Parameterized):
         self.listeners = [self._own_events]
         self._events = collections.deque()
         self._drain_lock = threading.RLock()
+        self._pending_lock = threading.Lock()
+        self._drain_pending = False
+        self._flushed = 0.0  # when the last drain was dispatched
         self.dispatch = lambda fn: fn()
         self._idle = threading.Event()
         self._idle.set()
@@ -90,6 +96,11 @@ class ExplorerState(param.Parameterized):
         self.run = {"params": None, "dem": [], "fig5": {"f": [], "f2": []}}
         self._started = False
         self.sticky = ""  # the URL's complaints stay shown until the user changes something
+        #: Seconds from a refresh to its run's first DEM tap handed to the views, server side
+        #: (the load script reports them beside the page's own timing).
+        self.first_tap_s = collections.deque(maxlen=100)
+        self._requested = None  # (generation, monotonic time) of the latest refresh
+        self._t_refresh = 0.0
 
     # -- parameters ---------------------------------------------------------------------------
     def column_params(self, **override) -> ColumnParams:
@@ -231,17 +242,41 @@ class ExplorerState(param.Parameterized):
         self.param.update(**self.scene_values(name))
 
     # -- events ----------------------------------------------------------------------------------
-    def emit(self, event: str, payload=None, gen: int | None = None) -> None:
+    def emit(self, event: str, payload=None, gen: int | None = None, flush: bool = True) -> None:
         """Send ``event`` to the views; a run's events (``gen`` given) only while it is current.
 
         Events queue up in order and each dispatched callback drains the queue: the document's
         next-tick callbacks may run out of order, the queue keeps the chunks in time order.
+        ``flush=False`` only queues the event: the next flushed one takes it along, and all
+        reach the page in one message (``explorer._held``), drawn once.
         """
-        self._events.append((event, payload, gen))
+        with self._pending_lock:
+            self._events.append((event, payload, gen))
+            if self._drain_pending or not flush:
+                return  # the drain on its way (or the next flush) takes this event too
+            self._drain_pending = True
+            self._flushed = time.monotonic()
         self.dispatch(self._drain)
 
+    def emit_chunk(self, event: str, payload, gen: int, first: bool) -> None:
+        """A streamed run's chunk: the first at once; later ones at most every
+        ``CHUNK_INTERVAL_S`` (the chunks between are held and sent together, so thirty pages
+        redraw a few times per run, not once per tap). Then, backpressure: while the event loop
+        has not yet delivered this page's last drain, the run waits (without a compute slot)
+        instead of piling up chunks the loop cannot send."""
+        due = first or time.monotonic() - self._flushed >= CHUNK_INTERVAL_S
+        self.emit(event, payload, gen, flush=due)
+        deadline = time.monotonic() + 10.0
+        while self._drain_pending and gen == self.runner.generation and \
+                time.monotonic() < deadline:
+            time.sleep(0.005)
+
     def _drain(self) -> None:
+        """Deliver every queued event: one event-loop callback per burst of events, not one per
+        event (thirty sessions' chunks would otherwise queue hundreds of callbacks)."""
         with self._drain_lock:  # headless, the worker and the caller may both drain
+            with self._pending_lock:
+                self._drain_pending = False  # an event queued from now on schedules a drain
             self._drain_events()
 
     def _drain_events(self) -> None:
@@ -252,6 +287,9 @@ class ExplorerState(param.Parameterized):
                 return
             if gen is not None and gen != self.runner.generation:
                 continue  # a newer run superseded this one
+            if event == "dem_chunk" and self._requested and self._requested[0] == gen:
+                self.first_tap_s.append(time.monotonic() - self._requested[1])
+                self._requested = None
             for fn in list(self.listeners):
                 try:
                     fn(event, payload)
@@ -273,6 +311,7 @@ class ExplorerState(param.Parameterized):
         """Recompute what the scene's panels show: the map at once, the simulations in a worker."""
         if not self._started or self.runner.closed:
             return
+        self._t_refresh = time.monotonic()
         try:
             self._refresh()
         except Exception as exc:  # noqa: BLE001 -- shown in the page; the server lives on
@@ -289,19 +328,24 @@ class ExplorerState(param.Parameterized):
             self.fail(problem)
             return
         self.message = self.sticky
-        wanted = self.needs()
-        self.start_run(p, wanted)  # first, so the worker runs while the map is computed here
-        if "map" in wanted:
-            self.compute_map(p)
-            if "bifurcation" in self.scene_obj.panels:
-                self.compute_bifurcation(p)
+        self.start_run(p, self.needs())
 
     def start(self) -> None:
         """The first computation of a new session (changes before it only set values)."""
         self._started = True
         self.refresh()
 
-    def compute_map(self, p: ColumnParams) -> None:
+    def compute_maps(self, alive, gen, p: ColumnParams) -> None:
+        """The impact-map orbit and, if shown, the diagram: in the run's worker (they take tens
+        of ms, which the event loop that serves every session must not spend), one at a time
+        (their kernels are numba-parallel, and not every threading layer takes concurrent
+        launches)."""
+        with server.PARALLEL:
+            server.call_gated(alive, self.compute_map, p, gen)
+            if "bifurcation" in self.scene_obj.panels and alive():
+                server.call_gated(alive, self.compute_bifurcation, p, gen)
+
+    def compute_map(self, p: ColumnParams, gen: int | None = None) -> None:
         orbit, lyap, classify = compute.model("map"), compute.model("lyapunov"), \
             compute.model("classify")
         if orbit is None:
@@ -317,7 +361,7 @@ class ExplorerState(param.Parameterized):
             if classify is not None:
                 data["period"] = classify(v[-MAP_KEEP:])
             self.map_data = data
-        self.emit("map", self.map_data)
+        self.emit("map", self.map_data, gen)
 
     # The bifurcation diagram depends on everything but its own axis parameter.
     _AXIS_REFERENCE: ClassVar[dict] = {"gamma": {"a_over_d": 1.0}, "a_over_d": {"a_over_d": 1.0},
@@ -359,15 +403,16 @@ class ExplorerState(param.Parameterized):
             self._bif_zoom = (self.bif_axis, self.gamma_mode, max(lo, floor), max(hi, floor * 2))
         self._bif_key = None
         try:
-            self.compute_bifurcation(self.column_params())
+            with server.PARALLEL:
+                self.compute_bifurcation(self.column_params())
         except ValueError as exc:
             self.fail(str(exc))
 
-    def compute_bifurcation(self, p: ColumnParams) -> None:
+    def compute_bifurcation(self, p: ColumnParams, gen: int | None = None) -> None:
         orbit = compute.model("map")
         if orbit is None:
             self.bif_data = None
-            self.emit("bifurcation", None)
+            self.emit("bifurcation", None, gen)
             return
         base = p.copy(**self._AXIS_REFERENCE[self.bif_axis])
         key = (self.bif_axis, self.gamma_mode, tuple(sorted(base.values().items())),
@@ -376,8 +421,8 @@ class ExplorerState(param.Parameterized):
             self._bif_key = key
             self.calls["bifurcation"] += 1
             self.bif_data = self._orbit_diagram(orbit, p)
-        self.bif_data["marker"] = self.bifurcation_x(p)
-        self.emit("bifurcation", self.bif_data)
+        self.bif_data = {**self.bif_data, "marker": self.bifurcation_x(p)}  # a new dict: the
+        self.emit("bifurcation", self.bif_data, gen)  # views may hold the last one meanwhile
 
     def _orbit_diagram(self, orbit, p: ColumnParams) -> dict:
         lo, hi = self.bifurcation_range(p)
@@ -401,14 +446,14 @@ class ExplorerState(param.Parameterized):
 
     # -- simulations -----------------------------------------------------------------------------
     def start_run(self, p: ColumnParams, wanted: set[str]) -> None:
-        sims = wanted & {"dem", "reduced", "hard_ball"}
-        if not sims:
+        if not wanted & {"dem", "reduced", "hard_ball", "map"}:
             self.runner.cancel()
             self._idle.set()
             return
         self._idle.clear()
-        self.runner.submit(lambda alive, gen: self._run(alive, gen, p, wanted),
+        gen = self.runner.submit(lambda alive, gen: self._run(alive, gen, p, wanted),
                            on_error=self._on_run_error)
+        self._requested = (gen, self._t_refresh)
 
     def _on_run_error(self, exc) -> None:
         self.emit("message", f"{type(exc).__name__}: {exc}")
@@ -429,15 +474,21 @@ class ExplorerState(param.Parameterized):
         self.run = {"params": p, "dem": [], "fig5": {"f": [], "f2": []}}
         lacking = compute.missing(sorted(wanted & set(compute.MODEL_PATHS)))
         self.emit("run_start", {"params": p, "taps": self.taps, "missing": lacking,
-                                "positions": "dem_positions" in wanted}, gen)
+                                "positions": "dem_positions" in wanted}, gen, flush=False)
         if "fig5" in self.scene_obj.panels:
             self._run_fig5(alive, gen, p, record_dt)
             return
-        after_first = [k for k in ("reduced", "hard_ball") if k in wanted]
+        light = [k for k in ("reduced", "hard_ball") if k in wanted]
+
+        def after_first():  # the map and the cheap models, once the first tap is shown
+            if "map" in wanted:
+                self.compute_maps(alive, gen, p)
+            self._run_light(alive, gen, p, record_dt, light)
+
         if "dem" in wanted and compute.model("dem") is not None:
             self._stream_dem(alive, gen, p, record_dt, "dem_positions" in wanted, after_first)
         else:
-            self._run_light(alive, gen, p, record_dt, after_first)
+            after_first()
         if alive():
             self.emit("run_done", {"calls": dict(self.calls)}, gen)
 
@@ -453,9 +504,9 @@ class ExplorerState(param.Parameterized):
                     return
                 self.calls["dem_taps"] += 1
                 self.run["dem"].append(chunk)
-                self.emit("dem_chunk", chunk, gen)
-                if k == 0:  # the cheap models after the first tap, so that tap shows at once
-                    self._run_light(alive, gen, p, record_dt, after_first)
+                self.emit_chunk("dem_chunk", chunk, gen, first=k == 0)
+                if k == 0:  # the rest after the first tap, so that tap shows at once
+                    after_first()
         finally:
             chunks.close()
 
@@ -483,13 +534,13 @@ class ExplorerState(param.Parameterized):
             runs[label] = iter_dem(q, self.taps, dt=self.dt(q), record=("ybar",),
                                    record_dt=q.T / SAMPLES_PER_TAP)
         try:
-            for pair in server.gated(zip(*runs.values()), alive, self.runner):
+            for k, pair in enumerate(server.gated(zip(*runs.values()), alive, self.runner)):
                 if not alive():
                     return
                 self.calls["dem_taps"] += 2
                 for label, chunk in zip(runs, pair):
                     self.run["fig5"][label].append(chunk)
-                self.emit("fig5_chunk", dict(zip(runs, pair)), gen)
+                self.emit_chunk("fig5_chunk", dict(zip(runs, pair)), gen, first=k == 0)
         finally:
             for it in runs.values():
                 it.close()

@@ -23,7 +23,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT))
 from conftest import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, wait_for_http
+
+from app.state import SAMPLES_PER_TAP
 
 MODEL = "Bokeh.documents[0].get_model_by_name"
 READY = "window.Bokeh && Bokeh.documents.length > 0"
@@ -71,7 +74,8 @@ def slider_to_tap(page, repeats: int) -> list[float]:
                return s.data.t.length > 0 && s.data.t.length < window._old }}"""
     out = []
     for _ in range(repeats):
-        page.wait_for_function(f"() => {MODEL}('column-lines').data.t.length >= 4000",
+        n = 10 * SAMPLES_PER_TAP
+        page.wait_for_function(f"() => {MODEL}('column-lines').data.t.length >= {n}",
                                timeout=60000)  # the previous run (10 taps) has finished
         time.sleep(0.5)
         out.append(press_and_time(page, ".slider-a_over_d", arm, done))

@@ -20,7 +20,6 @@ import argparse
 import json
 import os
 import sys
-import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -43,19 +42,6 @@ def proc_status(pid: int) -> dict:
         if key in ("VmRSS", "Threads"):
             out[key] = int(value.split()[0])
     return {"rss_mb": out["VmRSS"] / 1024, "threads": out["Threads"]}
-
-
-def drain(proc) -> list[str]:
-    """Read the server's output as it comes: the pipe holds 64 kB, and a server whose log
-    (Bokeh warns once per message to a closed tab) fills it blocks in ``write``, hanging."""
-    lines: list[str] = []
-
-    def pump():
-        for line in iter(proc.stdout.readline, b""):
-            lines.append(line.decode(errors="replace"))
-
-    threading.Thread(target=pump, daemon=True).start()
-    return lines
 
 
 def cpu_seconds(pid: int) -> float:
@@ -107,7 +93,6 @@ def main(argv=None) -> list[dict]:
 
     port = free_port()
     proc = start_server(port, extra=["--plugins", "app.server"])
-    drain(proc)
     root = f"http://127.0.0.1:{port}"
     rows = []
     try:

@@ -19,19 +19,22 @@ import argparse
 import json
 import os
 import sys
-import threading
 import time
+import urllib.request
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT))
 from conftest import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, wait_for_http
+
+from app.state import SAMPLES_PER_TAP
 
 MODEL = "Bokeh.documents[0].get_model_by_name"
 LINES = f"{MODEL}('column-lines')"
-TAPS, SAMPLES_PER_TAP = 10, 400
+TAPS = 10
 QUERY = f"?scene=Explore&taps={TAPS}"
 DONE = f"() => window.Bokeh && Bokeh.documents.length > 0 && {LINES} && " \
        f"{LINES}.data.t.length >= {TAPS * SAMPLES_PER_TAP}"
@@ -55,22 +58,17 @@ ARM = f"""() => {{
 }}"""
 
 
-def drain(proc) -> list[str]:
-    """Read the server's output as it comes: the pipe holds 64 kB, and a server whose log
-    (Bokeh warns once per message to a closed tab) fills it blocks in ``write``, hanging."""
-    lines: list[str] = []
-
-    def pump():
-        for line in iter(proc.stdout.readline, b""):
-            lines.append(line.decode(errors="replace"))
-
-    threading.Thread(target=pump, daemon=True).start()
-    return lines
-
-
 def cpu_seconds(pid: int) -> float:
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def server_first_taps(root: str, rounds: int) -> list[float]:
+    """The server's own timing of each session's last ``rounds`` runs: from the refresh (the
+    release's message handled) to the first tap handed to the views (``/tapcolumn-stats``)."""
+    with urllib.request.urlopen(root + "/tapcolumn-stats", timeout=60) as r:
+        sessions = json.load(r)["sessions"]
+    return [x for s in sessions if not s["closed"] for x in s["first_tap_s"][-rounds:]]
 
 
 def open_sessions(browser, url: str, k: int):
@@ -105,8 +103,7 @@ def one_round(pages) -> list[float]:
 
 def measure(pw, k: int, rounds: int) -> dict:
     port = free_port()
-    proc = start_server(port)
-    drain(proc)
+    proc = start_server(port, extra=["--plugins", "app.server"])
     url = f"http://127.0.0.1:{port}/explorer"
     browser = None
     try:
@@ -120,14 +117,16 @@ def measure(pw, k: int, rounds: int) -> dict:
             latencies += one_round(pages)
         wall = time.perf_counter() - t0
         cpu = cpu_seconds(proc.pid) - cpu0
+        server_side = server_first_taps(f"http://127.0.0.1:{port}", rounds)
         for context, _ in pages:
             context.close()
     finally:
         if browser is not None:
             browser.close()
         stop_server(proc)
-    xs = np.array(latencies)
-    return {"k": k, "n": len(xs), "p50_s": float(np.percentile(xs, 50)),
+    xs, ss = np.array(latencies), np.array(server_side)
+    return {"server_p50_s": float(np.percentile(ss, 50)),
+            "server_p95_s": float(np.percentile(ss, 95)), "k": k, "n": len(xs), "p50_s": float(np.percentile(xs, 50)),
             "p95_s": float(np.percentile(xs, 95)), "max_s": float(xs.max()),
             "server_cpu_s_per_round": cpu / rounds, "wall_s_per_round": wall / rounds,
             "loadavg_1min": os.getloadavg()[0], "latencies_s": latencies}
@@ -147,10 +146,11 @@ def main(argv=None) -> list[dict]:
             rows.append(measure(pw, k, args.rounds))
             r = rows[-1]
             print(f"k={k}: p50 {r['p50_s']:.3f} s, p95 {r['p95_s']:.3f} s", file=sys.stderr)
-    print(f"{'k':>4}{'n':>5}{'p50 s':>9}{'p95 s':>9}{'max s':>9}{'srv cpu/rnd':>13}"
-          f"{'wall/rnd':>10}{'load1':>7}")
+    print(f"{'k':>4}{'n':>5}{'p50 s':>9}{'p95 s':>9}{'max s':>9}{'srv p50':>9}{'srv p95':>9}"
+          f"{'srv cpu/rnd':>13}{'wall/rnd':>10}{'load1':>7}")
     for r in rows:
         print(f"{r['k']:>4}{r['n']:>5}{r['p50_s']:>9.3f}{r['p95_s']:>9.3f}{r['max_s']:>9.3f}"
+              f"{r['server_p50_s']:>9.3f}{r['server_p95_s']:>9.3f}"
               f"{r['server_cpu_s_per_round']:>13.2f}{r['wall_s_per_round']:>10.2f}"
               f"{r['loadavg_1min']:>7.2f}")
     print("target: p95 < 2 s at k = 10 (interactive preset, Explore scene)")

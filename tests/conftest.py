@@ -11,6 +11,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -48,29 +49,49 @@ def wait_for_http(url: str, proc, timeout=60.0) -> None:
     raise RuntimeError(f"panel serve did not answer at {url} within {timeout} s")
 
 
-def start_server(port: int, extra=()):
-    """``panel serve app/explorer.py`` on localhost; closed sessions are reaped within ~6 s.
+def start_server(port: int, extra=(), cmd=None):
+    """``panel serve app/explorer.py`` on localhost (or ``cmd``); closed sessions are reaped
+    within ~6 s. Its output is read as it comes (``drain``) and returned by ``stop_server``.
 
     The unused-session lifetime must exceed the page's load time: a session reaped before its
     websocket connects is rebuilt without the page's resource settings.
     """
-    cmd = [sys.executable, "-m", "panel", "serve", "app/explorer.py", "--port", str(port),
-           "--address", "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}",
-           "--check-unused-sessions", "1000", "--unused-session-lifetime", "5000", *extra]
+    if cmd is None:
+        cmd = [sys.executable, "-m", "panel", "serve", "app/explorer.py", "--port", str(port),
+               "--address", "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}",
+               "--check-unused-sessions", "1000", "--unused-session-lifetime", "5000", *extra]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True)
+    drain(proc)
     return proc
 
 
+def drain(proc) -> list[str]:
+    """Read the server's output as it comes into ``proc.log_lines``: the pipe holds 64 kB, and
+    a server whose log fills it (Bokeh warns once per message to a closed tab) blocks in
+    ``write``, hanging."""
+    proc.log_lines = lines = []
+
+    def pump():
+        for line in iter(proc.stdout.readline, b""):
+            lines.append(line.decode(errors="replace"))
+
+    proc.log_pump = threading.Thread(target=pump, daemon=True)
+    proc.log_pump.start()
+    return lines
+
+
 def stop_server(proc) -> str:
+    """Stop the server (its process group: only what we started); its whole output."""
     if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGTERM)  # its own process group: only what we started
+        os.killpg(proc.pid, signal.SIGTERM)
         try:
             proc.wait(10)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(10)
-    return proc.stdout.read().decode(errors="replace") if proc.stdout else ""
+    proc.log_pump.join(10)
+    return "".join(proc.log_lines)
 
 
 @pytest.fixture(scope="session")

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from app.scenes import SCENES
+from app.state import SAMPLES_PER_TAP
 from tapcore import ColumnParams
 
 pytestmark = pytest.mark.browser
@@ -143,8 +144,8 @@ def test_screenshots_of_every_scene(app_server, page, tmp_path_factory):
     out.mkdir(parents=True, exist_ok=True)
     for name, scene in SCENES.items():
         first = scene.panels[0]
-        wait = {"column": f"{MODEL}('column-lines').data.t.length >= 4000",  # all 10 taps
-                "fig5": f"{MODEL}('fig5-f2').data.t.length >= 20000",  # all 50 taps
+        wait = {"column": f"{MODEL}('column-lines').data.t.length >= {10 * SAMPLES_PER_TAP}",
+                "fig5": f"{MODEL}('fig5-f2').data.t.length >= {50 * SAMPLES_PER_TAP}",
                 "map": f"{MODEL}('map-orbit').data.v.length > 0"}.get(first, "true")
         open_page(page, url, "?scene=" + urllib.parse.quote_plus(name), wait=wait)
         page.locator(f".panel-{first}").wait_for(state="visible", timeout=30000)

@@ -27,7 +27,7 @@ from conftest import free_port, start_server, stop_server, wait_for_http
 from app import compute, server
 from app import state as state_module
 from app.controls_view import SLIDERS, ControlsView
-from app.state import ExplorerState
+from app.state import SAMPLES_PER_TAP, ExplorerState
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = "Bokeh.documents[0].get_model_by_name"
@@ -75,6 +75,34 @@ def test_slots_go_to_waiters_in_arrival_order_without_barging():
     for t in threads:
         t.join(5)
     assert order == ["a", "b", "c", "holder"]
+    assert gate.busy == 0 and gate.waiting == 0
+
+
+def test_a_first_chunk_goes_before_later_chunks_already_waiting():
+    gate = server.FairGate(1)
+    order, release = [], threading.Event()
+
+    def holder():
+        with gate.slot():
+            release.wait()
+
+    def waiter(name, first):
+        with gate.slot(first):
+            order.append(name)
+
+    threads = [threading.Thread(target=holder)]
+    threads[0].start()
+    assert wait_for(lambda: gate.busy == 1)
+    for name, first in (("later-a", False), ("later-b", False), ("first-c", True),
+                        ("first-d", True)):
+        threads.append(threading.Thread(target=waiter, args=(name, first)))
+        threads[-1].start()
+        queued = len(threads) - 1
+        assert wait_for(lambda: gate.waiting == queued)  # noqa: B023 (called right here)
+    release.set()
+    for t in threads:
+        t.join(5)
+    assert order == ["first-c", "first-d", "later-a", "later-b"]  # each kind in arrival order
     assert gate.busy == 0 and gate.waiting == 0
 
 
@@ -221,29 +249,15 @@ def classroom_server():
     """``panel serve`` with the stats route; yields (explorer URL, root URL, process)."""
     port = free_port()
     proc = start_server(port, extra=["--plugins", "app.server"])
-    lines = drain(proc)
     root = f"http://127.0.0.1:{port}"
     try:
         wait_for_http(root + "/tapcolumn-stats", proc)
         yield root + "/explorer", root, proc
     finally:
-        log = "".join(lines) + stop_server(proc)
+        log = stop_server(proc)
         # Bokeh logs tracebacks of its own for messages in flight when a tab closes; ours not
         ours = re.findall(r'File "[^"]*/(?:app|tapcore)/[^"]*"', log)
         assert ours == [], log[-3000:]
-
-
-def drain(proc) -> list[str]:
-    """Read the server's output as it comes: the pipe holds 64 kB, and a server whose log
-    (Bokeh warns once per message to a closed tab) fills it blocks in ``write``, hanging."""
-    lines: list[str] = []
-
-    def pump():
-        for line in iter(proc.stdout.readline, b""):
-            lines.append(line.decode(errors="replace"))
-
-    threading.Thread(target=pump, daemon=True).start()
-    return lines
 
 
 def get_stats(root: str) -> dict:
@@ -303,7 +317,8 @@ def slider_value(page, label: str) -> float:
 
 def settled(page, taps: int):
     """Wait until the column plot holds ``taps`` taps' samples (the run finished)."""
-    page.wait_for_function(f"() => {MODEL}('column-lines').data.t.length >= {taps} * 400",
+    n = taps * SAMPLES_PER_TAP
+    page.wait_for_function(f"() => {MODEL}('column-lines').data.t.length >= {n}",
                            polling=100, timeout=120000)
 
 
@@ -502,11 +517,7 @@ def test_the_launcher_listens_on_localhost_and_passes_the_limits(browser):
     port = free_port()
     cmd = [sys.executable, "-m", "app.server", "--port", str(port), "--stats",
            "--max-sphere-taps", "100"]
-    import subprocess
-
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            start_new_session=True)
-    drain(proc)
+    proc = start_server(port, cmd=cmd)
     try:
         wait_for_http(f"http://127.0.0.1:{port}/tapcolumn-stats", proc)
         assert listening_addresses(port) == {"0100007F"}  # 127.0.0.1, nothing else

@@ -102,10 +102,12 @@ def test_budget_on_spheres_times_taps():
 def test_click_on_the_diagram_sets_the_parameter_and_the_marker_follows():
     s = run(ExplorerState(scene="Period-doubling route"))
     s.set_from_bifurcation(3.0)  # gamma axis: a/d follows from gamma's definition (eq. 13)
+    assert s.wait_idle(60)  # the diagram is updated by the run's worker
     assert s.column_params().gamma == pytest.approx(3.0, rel=1e-3)
     assert s.bif_data["marker"] == pytest.approx(s.column_params().gamma)
     s.bif_axis = "f"
     s.set_from_bifurcation(12.5)
+    assert s.wait_idle(60)
     assert s.f == 12.5 and s.bif_data["marker"] == 12.5
 
 
@@ -113,11 +115,11 @@ def test_bifurcation_recomputed_on_e_and_tau_r_not_on_its_own_axis():
     s = run(ExplorerState(scene="Period-doubling route"))
     n = s.calls["bifurcation"]
     s.a_over_d = 0.15  # only the marker moves
-    assert s.calls["bifurcation"] == n
+    assert s.wait_idle(60) and s.calls["bifurcation"] == n
     s.e = 0.9
-    assert s.calls["bifurcation"] == n + 1
+    assert s.wait_idle(60) and s.calls["bifurcation"] == n + 1
     s.tau_r = 0.3
-    assert s.calls["bifurcation"] == n + 2
+    assert s.wait_idle(60) and s.calls["bifurcation"] == n + 2
 
 
 def test_impacts_in_map_coordinates_follow_the_gamma_toggle():

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import threading
+import time
+
 import numpy as np
 import pytest
 
 from app.explorer import Explorer
-from app.state import ExplorerState
+from app.state import SAMPLES_PER_TAP, ExplorerState
 
 
 @pytest.fixture
@@ -79,6 +82,7 @@ def test_bifurcation_marker_follows_a_over_d_and_the_raster_counts_every_point(e
     image = view.sources["raster"].data["image"][0]
     assert np.nansum(image) == pytest.approx(len(state.bif_data["v"]), rel=2e-3)
     state.a_over_d = 0.8
+    settle(state)  # the map and the diagram are computed in the run's worker
     assert view.marker.location == pytest.approx(state.column_params().gamma)
     state.bif_axis = "f"
     settle(state)
@@ -104,19 +108,46 @@ def test_standalone_html_has_the_shown_figures(explorer_page):
     assert "fig5-figure" not in html
 
 
-def test_chunks_stay_in_time_order_when_callbacks_run_out_of_order():
-    """The server's next-tick callbacks may run in any order; the plotted run must not."""
-    state = ExplorerState(scene="Fig. 1", taps=4, N=4)
+def test_chunks_stay_in_time_order_and_share_event_loop_callbacks():
+    """A served page's drains run later, on the event loop (here: a slow loop thread that runs
+    what is queued newest first). The plotted run stays in time order, and the run's events
+    share a few callbacks instead of one each."""
+    state = ExplorerState(scene="Fig. 1", taps=6, N=4)
     ex = Explorer(state)
-    pending = []
+    pending, stop, ran = [], threading.Event(), [0]
+
+    def slow_loop():
+        while not stop.is_set():
+            time.sleep(0.05)
+            batch = [pending.pop() for _ in range(len(pending))]  # newest first
+            for fn in batch:
+                fn()
+                ran[0] += 1
+
     state.dispatch = pending.append
-    state.start()
-    assert state.wait_idle(120)
-    for fn in reversed(pending):  # the worst order
-        fn()
+    loop = threading.Thread(target=slow_loop)
+    loop.start()
+    try:
+        state.start()
+        assert state.wait_idle(120)
+        assert wait_until(lambda: not pending and not state._events)
+    finally:
+        stop.set()
+        loop.join()
     t = np.array(ex.views["column"].sources["lines"].data["t"])
-    assert len(t) > 4 * 300 and np.all(np.diff(t) > 0)
+    assert len(t) >= 6 * SAMPLES_PER_TAP and np.all(np.diff(t) > 0)
+    events = 1 + 6 + 1  # run_start, 6 chunks, run_done (Fig. 1 shows the column only)
+    assert 1 <= ran[0] < events, ran[0]
     state.close()
+
+
+def wait_until(cond, timeout=30.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if cond():
+            return True
+        time.sleep(0.02)
+    return False
 
 
 def test_zooming_the_diagram_recomputes_the_box_at_full_resolution(explorer_page):
