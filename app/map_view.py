@@ -33,14 +33,15 @@ def describe(data: dict, mode: str) -> str:
     name = "γ" if mode == "gamma" else "γ_N = N γ (gravity g/N)"
     parts = [f"{name} = **{data['gamma']:.4g}**", f"ωT = {data['omega_T']:.4g}",
              f"e = {data['e']:.3g}"]
-    c = data["period"]
+    c, lam = data["period"], data["lyapunov"]
     if c is None:
         parts.append("period: *classify not available yet*")
     elif c.kind == "periodic":
         parts.append(f"period **{c.period}**")
+    elif lam == -math.inf:  # periodic from the relaunch on: the window holds under two periods
+        parts.append(f"period **> {len(data['v']) // 2}**")
     else:
         parts.append(f"**{c.kind}**")
-    lam = data["lyapunov"]
     if lam is None:
         parts.append("λ: *not available yet*")
     elif lam == -math.inf:

@@ -358,8 +358,11 @@ class ExplorerState(param.Parameterized):
                     "omega_T": p.omega_T, "e": p.e_f, "period": None, "lyapunov": None}
             if lyap is not None:
                 data["lyapunov"] = float(lyap(gamma, p.e_f, p.omega_T, MAP_ITERATES)[0])
-            if classify is not None:
-                data["period"] = classify(v[-MAP_KEEP:])
+            if classify is not None:  # a locked orbit (relaunched from rest, lambda = -inf) is
+                # periodic from its relaunch on, often beyond the usual 32: look up to the window
+                locked = data["lyapunov"] == -math.inf
+                data["period"] = classify(v[-MAP_KEEP:],
+                                          max_period=MAP_KEEP // 2 if locked else 32)
             self.map_data = data
         self.emit("map", self.map_data, gen)
 

@@ -164,3 +164,20 @@ def test_zooming_the_diagram_recomputes_the_box_at_full_resolution(explorer_page
     assert (fig.x_range.start, fig.x_range.end) == (10.0, 12.0)
     state.zoom_bifurcation(None)  # reset: the default range again
     assert state.bif_data["range"][0] == 0.0 and state.calls["bifurcation"] == n + 2
+
+
+@pytest.mark.parametrize("e, a_over_d", [(0.95, 0.3), (0.97, 0.5)])
+def test_a_locked_map_orbit_reads_periodic_not_chaotic(e, a_over_d):
+    """Relaunched from rest (lambda = -inf), the map's orbit repeats exactly from then on; at
+    these parameters its period (133, 39) is beyond classify's usual 32."""
+    state = ExplorerState(scene="Period-doubling route", e=e, a_over_d=a_over_d)
+    ex = Explorer(state)
+    state.start()
+    assert state.wait_idle(60)
+    data, header = state.map_data, ex.views["map"].header.object
+    assert data["lyapunov"] == -np.inf and data["period"].kind == "periodic"
+    p = data["period"].period
+    assert p > 32
+    np.testing.assert_allclose(data["v"][-p:], data["v"][-2 * p:-p], rtol=1e-9)  # it repeats
+    assert f"period **{p}**" in header and "chaotic" not in header
+    state.close()
