@@ -115,6 +115,33 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def test_the_downloads_hold_the_run_and_the_shown_figures(app_server, page):
+    """Click both download buttons: the CSV holds the plotted run (every sample, every sphere,
+    the parameters in its comment line), the HTML the shown scene's figures with their data."""
+    url, _ = app_server
+    taps, n = 2, 5
+    open_page(page, url, f"?scene=Fig.+1&taps={taps}&N={n}",
+              wait=f"{MODEL}('column-lines').data.t.length >= {taps * SAMPLES_PER_TAP}")
+    samples = page.evaluate(f"() => {MODEL}('column-lines').data.t.length")
+    y_last = page.evaluate(f"() => {{ const y = {MODEL}('column-lines').data.y{n - 1};"
+                           " return y[y.length - 1] }")
+    with page.expect_download(timeout=60000) as info:
+        page.get_by_text("Download run (CSV)").click()
+    assert info.value.suggested_filename == "tapcolumn_run.csv"
+    lines = Path(info.value.path()).read_text().splitlines()
+    assert lines[0].startswith("# tapcolumn Fig. 1:") and f"N={n}" in lines[0]
+    assert lines[1].split(",") == ["t_s", "ybar_over_d"] + [f"y{i}_over_d" for i in
+                                                            range(1, n + 1)]
+    assert len(lines) - 2 == samples  # the rows are the plotted samples
+    assert float(lines[-1].split(",")[-1]) == pytest.approx(y_last, rel=1e-8)
+    with page.expect_download(timeout=60000) as info:
+        page.get_by_text("Download figures (HTML)").click()
+    assert info.value.suggested_filename == "tapcolumn_figures.html"
+    html = Path(info.value.path()).read_text()
+    assert "<html" in html and "column-figure" in html and "Bokeh" in html
+    assert "map-figure" not in html  # Fig. 1 shows the column only
+
+
 def test_no_work_continues_after_the_tab_closes(app_server, browser):
     url, proc = app_server
     context = browser.new_context()
