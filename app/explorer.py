@@ -42,6 +42,10 @@ VIEWS = {"column": ColumnView, "overlay": OverlayView, "map": MapView,
          "bifurcation": BifurcationView, "fig5": Fig5View, "accuracy": AccuracyView,
          "atlas": AtlasView}
 
+#: Views built only when a scene first shows them (most sessions never open them; they need
+#: no run events, reading the state's parameters and files when built).
+LAZY = ("accuracy", "atlas")
+
 pn.extension(raw_css=[(ASSETS / "style.css").read_text()])
 
 
@@ -50,10 +54,11 @@ class Explorer:
 
     def __init__(self, state: ExplorerState):
         self.state = state
-        self.views = {k: cls(state) for k, cls in VIEWS.items()}
-        self.cards = {k: pn.Card(v, title=TITLES[k], collapsible=False,
+        self.views = {k: cls(state) for k, cls in VIEWS.items() if k not in LAZY}
+        self.cards = {k: pn.Card(*([self.views[k]] if k in self.views else []),
+                                 title=TITLES[k], collapsible=False,
                                  css_classes=[f"panel-{k}"], sizing_mode="stretch_width")
-                      for k, v in self.views.items()}
+                      for k in VIEWS}
         self.scene_text = pn.pane.Markdown("", css_classes=["scene-text"])
         self.alert = pn.pane.Alert("", alert_type="danger", visible=False,
                                    css_classes=["app-message"])
@@ -69,6 +74,9 @@ class Explorer:
         self.scene_text.object = f"**{scene.name}.** {scene.text}"
         for key, card in self.cards.items():
             card.visible = key in scene.panels
+            if card.visible and key not in self.views:  # first shown: built now
+                self.views[key] = VIEWS[key](self.state)
+                card.append(self.views[key])
 
     def _show_message(self, *_):
         self.alert.object = self.state.message

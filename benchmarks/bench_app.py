@@ -38,10 +38,15 @@ def press_and_time(page, key_target: str, arm_js: str, done_js: str) -> float:
     page.evaluate(arm_js)
     handle = page.locator(f"{key_target} .noUi-handle").first
     handle.focus()
-    page.evaluate("() => { window._t0 = performance.now() }")
+    page.evaluate("() => { window._t0 = performance.now(); window._t1 = null }")
     handle.press("ArrowRight")
-    page.wait_for_function(done_js, polling="raf", timeout=30000)
-    return page.evaluate("() => (performance.now() - window._t0) / 1000")
+    # timed in the page, at the first animation frame that sees it done (not after the
+    # round trips back to this script)
+    page.wait_for_function(f"""() => {{ if (window._t1 === null && ({done_js})())
+                                           window._t1 = performance.now();
+                                       return window._t1 !== null }}""",
+                           polling="raf", timeout=30000)
+    return page.evaluate("() => (window._t1 - window._t0) / 1000")
 
 
 def first_render(pw, repeats: int) -> dict:

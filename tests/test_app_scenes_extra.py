@@ -248,9 +248,13 @@ def test_neither_scene_runs_a_model(scene, counted_models):
     explorer = Explorer(state)
     state.start()
     state.a_over_d, state.f, state.preset, state.contact_law = 1.0, 20.0, "paper", "bilinear"
-    explorer.views["accuracy"].axis_toggle.value = "wall"
-    explorer.views["atlas"].color_toggle.value = "lyapunov"
-    explorer.views["atlas"].browser.store = REDUCED_STORE
+    if scene == "Accuracy":
+        explorer.views["accuracy"].axis_toggle.value = "wall"
+    else:
+        explorer.views["atlas"].color_toggle.value = "lyapunov"
+        explorer.views["atlas"].browser.store = REDUCED_STORE
+    other = "atlas" if scene == "Accuracy" else "accuracy"
+    assert other not in explorer.views  # a view no scene has shown yet is not even built
     assert state.wait_idle(10)
     assert sum(state.calls.values()) == 0 and counted_models == []
     assert state.runner.active == 0
