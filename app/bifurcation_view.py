@@ -41,6 +41,18 @@ def bifurcation_figure(sources: dict, axis: str, marker: float):
     return fig
 
 
+def describe(payload: dict, axis: str) -> str:
+    """The header: which diagram, how far it has filled in, and the marker."""
+    marker = f"marker at {AXIS_LABELS[axis]} = **{payload['marker']:.4g}**"
+    which = "γ_N = N γ" if payload["mode"] == "gamma_N" else "γ"
+    if payload["model"] == "map":
+        return f"Map (eq. 13) with {which}, from rest at a tap start; {marker}"
+    done, n = payload["filled"]
+    state = "done" if done == n else "filling in"
+    return (f"{payload['model']}: ybar/d at the tap starts (the map S, eq. 15), continued from "
+            f"value to value; {done} of {n} values ({state}); {marker}")
+
+
 class BifurcationView(pn.viewable.Viewer):
     def __init__(self, state, **params):
         super().__init__(**params)
@@ -55,6 +67,8 @@ class BifurcationView(pn.viewable.Viewer):
         self._build(0.0)
         self.axis_select = pn.widgets.RadioButtonGroup.from_param(
             state.param.bif_axis, name="axis", width=240)
+        self.model_select = pn.widgets.RadioButtonGroup.from_param(
+            state.param.bif_model, name="diagram of", width=220, css_classes=["bif-model"])
         state.listeners.append(self.on_event)
 
     def _build(self, marker):
@@ -100,15 +114,14 @@ class BifurcationView(pn.viewable.Viewer):
             fig.x_range.start, fig.x_range.end = payload["range"]
             fig.y_range.start, fig.y_range.end = 0.0, payload["raster"]["dh"][0]
         self.marker.location = payload["marker"]
-        which = "γ_N = N γ" if payload["mode"] == "gamma_N" else "γ"
-        self.header.object = (f"Map (eq. 13) with {which}, from rest at a tap start; "
-                              f"marker at {AXIS_LABELS[self.axis]} = "
-                              f"**{payload['marker']:.4g}**")
+        self.header.object = describe(payload, self.axis)
+        self.pane.object.yaxis.axis_label = ("v (last iterates)" if payload["model"] == "map"
+                                             else "ybar/d at the tap starts (last taps)")
 
     def export_figure(self):
         return bifurcation_figure({k: clone_source(s) for k, s in self.sources.items()},
                                   self.axis, self.marker.location)
 
     def __panel__(self):
-        return pn.Column(pn.Row(self.header, self.axis_select), self.pane,
+        return pn.Column(pn.Row(self.header, self.model_select, self.axis_select), self.pane,
                          sizing_mode="stretch_width")

@@ -20,6 +20,7 @@ import panel as pn
 from bokeh.embed import file_html
 from bokeh.layouts import column as bokeh_column
 from bokeh.resources import CDN
+from panel.io.state import set_curdoc
 
 from app import server
 from app.accuracy_view import AccuracyView
@@ -31,7 +32,7 @@ from app.fig5_view import Fig5View
 from app.map_view import MapView
 from app.overlay_view import OverlayView
 from app.scenes import SCENES
-from app.state import ExplorerState
+from app.state import URL_KEYS, ExplorerState
 
 ASSETS = ROOT / "assets"
 TITLES = {"column": "Column trajectories", "overlay": "Mass-centre overlay",
@@ -111,8 +112,8 @@ def _held(doc, fn) -> None:
     """Run a drain of the state's events on the document's loop (``add_next_tick_callback`` is
     thread-safe and runs it under the document lock) with the document's events held: the
     drain's changes reach the page in one message, drawn once, not one message per change."""
-    with pn.io.hold(doc):
-        fn()
+    with set_curdoc(doc), pn.io.hold(doc):  # Panel's own idea of the current document may be
+        fn()  # another session's here (seen: a page that stopped receiving mid-run at k = 10)
 
 
 def url_query() -> dict:
@@ -139,9 +140,8 @@ def serve_session():
         if pn.state.location is not None:
             pn.state.location.update_query(**state.query())
 
-    state.param.watch(sync_url, ["scene", "a_over_d", "f", "e", "e_f", "N", "tau_r", "taps",
-                                 "contact_law", "preset", "d", "K1", "gamma_mode", "bif_axis",
-                                 "f2"])
+    state.param.watch(sync_url, [k for k in URL_KEYS if k != "e_p"])  # e_p is e
+
     def start():
         state.start()
         sync_url()

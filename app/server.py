@@ -202,6 +202,16 @@ def check_cost(state, p) -> str | None:
     return None
 
 
+def check_diagram_cost(p, taps: int, dt: float) -> str | None:
+    """What is wrong with a DEM orbit diagram of ``taps`` taps in all, or ``None``."""
+    cost, budget = run_cost(p, taps, dt), LIMITS["max_sphere_steps"]
+    if cost > budget:
+        return (f"the DEM diagram needs {taps} taps of N = {p.N}: {cost:.3g} sphere-steps, over "
+                f"this server's budget of {budget:.3g} (TAPCOLUMN_MAX_SPHERE_STEPS): lower N, "
+                "or use the reduced model's diagram")
+    return None
+
+
 def open_session(state) -> None:
     """A new session: apply the server's limits to the state module and count the session."""
     from . import state as state_module  # state imports compute, which imports this module

@@ -31,7 +31,7 @@ log = logging.getLogger(__name__)
 PHYSICAL = ("a_over_d", "f", "e", "N", "tau_r", "e_f", "contact_law", "d", "K1")
 #: URL keys (``ColumnParams`` names, plus ``e``, ``taps`` and the view settings).
 URL_KEYS = ("scene", "a_over_d", "f", "e", "e_p", "e_f", "N", "tau_r", "taps", "contact_law",
-            "preset", "d", "K1", "gamma_mode", "bif_axis", "f2")
+            "preset", "d", "K1", "gamma_mode", "bif_axis", "bif_model", "f2")
 
 #: Server protection (issue 7): the largest ``N x taps`` one run may ask for.
 MAX_SPHERE_TAPS = int(os.environ.get("TAPCOLUMN_MAX_SPHERE_TAPS", "40000"))
@@ -39,12 +39,18 @@ MAX_TAPS = 500
 
 #: A streamed run's later chunks reach the page at most this often (held chunks go together).
 CHUNK_INTERVAL_S = 0.15
+#: A drain dispatched this long ago and not yet run is sent again (a second drain is harmless:
+#: it finds the queue empty), so a callback the event loop lost cannot stall a page for good.
+DRAIN_LOST_S = 5.0
 #: Samples recorded per tap for the plots (the kernel's own step is much finer).
 SAMPLES_PER_TAP = 400
 #: Map orbit: iterates computed, and the last ones kept as the attractor.
 MAP_ITERATES, MAP_KEEP = 1200, 400
 #: Bifurcation diagram: parameter values, iterates, kept iterates.
 BIF_VALUES, BIF_ITERATES, BIF_KEEP = 300, 700, 200
+#: The simulated diagrams (``tapcore.analysis.iter_orbit_diagram``, continued from value to
+#: value): model -> (values, transient taps, kept taps). They fill in column by column.
+BIF_MODELS = {"map": None, "reduced": (80, 40, 30), "DEM": (30, 10, 10)}
 
 
 class ExplorerState(param.Parameterized):
@@ -70,6 +76,8 @@ class ExplorerState(param.Parameterized):
     scene = param.Selector(default=DEFAULT_SCENE, objects=list(SCENES))
     gamma_mode = param.Selector(default="gamma", objects=["gamma", "gamma_N"])
     bif_axis = param.Selector(default="gamma", objects=["gamma", "a_over_d", "f"])
+    bif_model = param.Selector(default="map", objects=list(BIF_MODELS), label="diagram of",
+                               doc="the impact map, or the reduced model or DEM filling in")
     f2 = param.Number(20.0, softbounds=(1.0, 60.0), label="second f (Hz)",
                       doc="Fig. 5 scene: the dotted run's frequency")
     # Output
@@ -252,7 +260,8 @@ class ExplorerState(param.Parameterized):
         """
         with self._pending_lock:
             self._events.append((event, payload, gen))
-            if self._drain_pending or not flush:
+            lost = self._drain_pending and time.monotonic() - self._flushed > DRAIN_LOST_S
+            if (self._drain_pending and not lost) or not flush:
                 return  # the drain on its way (or the next flush) takes this event too
             self._drain_pending = True
             self._flushed = time.monotonic()
@@ -305,8 +314,8 @@ class ExplorerState(param.Parameterized):
         self.message = text
 
     # -- computation -----------------------------------------------------------------------------
-    @param.depends(*PHYSICAL, "taps", "preset", "scene", "gamma_mode", "bif_axis", "f2",
-                   watch=True)
+    @param.depends(*PHYSICAL, "taps", "preset", "scene", "gamma_mode", "bif_axis", "bif_model",
+                   "f2", watch=True)
     def refresh(self) -> None:
         """Recompute what the scene's panels show: the map at once, the simulations in a worker."""
         if not self._started or self.runner.closed:
@@ -342,8 +351,54 @@ class ExplorerState(param.Parameterized):
         launches)."""
         with server.PARALLEL:
             server.call_gated(alive, self.compute_map, p, gen)
-            if "bifurcation" in self.scene_obj.panels and alive():
+            if "bifurcation" in self.scene_obj.panels and self.bif_model == "map":
                 server.call_gated(alive, self.compute_bifurcation, p, gen)
+
+    def stream_bifurcation(self, alive, gen, p: ColumnParams) -> None:
+        """The reduced model's or the DEM's orbit diagram (``ybar/d`` at the tap starts, the map
+        S of eq. 15) over the diagram's axis, one value per compute slot, sent as it fills in."""
+        from tapcore.analysis import iter_orbit_diagram
+
+        model = "dem" if self.bif_model == "DEM" else "reduced"
+        n, transient, keep = BIF_MODELS[self.bif_model]
+        key = (self.bif_model, self.bif_axis, self.gamma_mode,
+               tuple(sorted(p.copy(**self._AXIS_REFERENCE[self.bif_axis]).values().items())),
+               self._bif_zoom)
+        if key == self._bif_key:  # the same diagram: only the marker moves
+            self.bif_data = {**self.bif_data, "marker": self.bifurcation_x(p)}
+            self.emit("bifurcation", self.bif_data, gen)
+            return
+        lo, hi = self.bifurcation_range(p)
+        x = np.linspace(lo, hi, n + 1)[1:] if lo == 0.0 else np.linspace(lo, hi, n)
+        param_name, values = self._sim_axis(p, x)
+        dt = self.dt(p) if model == "dem" else None
+        problem = server.check_diagram_cost(p, n * (transient + keep), dt) if dt else None
+        if problem:
+            self.emit("message", problem, gen)
+            return
+        self.calls[f"bifurcation_{model}"] += 1
+        columns = iter_orbit_diagram(model, param_name, values, base=p, transient=transient,
+                                     keep=keep, continuation=True, workers=1, dt=dt)
+        xs, ys = [], []
+        try:
+            for k, (i, _value, samples) in enumerate(server.gated(columns, alive)):
+                xs.append(np.full(samples.shape[0], x[i]))
+                ys.append(samples[:, 0])
+                self.bif_data = {"x": np.concatenate(xs), "v": np.concatenate(ys),
+                                 "range": (lo, hi), "axis": self.bif_axis,
+                                 "mode": self.gamma_mode, "marker": self.bifurcation_x(p),
+                                 "model": self.bif_model, "filled": (k + 1, n)}
+                self.emit_chunk("bifurcation", self.bif_data, gen, first=k == 0)
+        finally:
+            columns.close()
+        if alive():
+            self._bif_key = key
+
+    def _sim_axis(self, p: ColumnParams, x: np.ndarray):
+        """The ``ColumnParams`` name and values behind the diagram's axis values ``x``."""
+        if self.bif_axis == "gamma":  # gamma is linear in a (eq. 13)
+            return "a_over_d", x / self.map_gamma(p.copy(a_over_d=1.0))
+        return self.bif_axis, x
 
     def compute_map(self, p: ColumnParams, gen: int | None = None) -> None:
         orbit, lyap, classify = compute.model("map"), compute.model("lyapunov"), \
@@ -405,6 +460,9 @@ class ExplorerState(param.Parameterized):
             floor = 1e-6 if self.bif_axis == "f" else 0.0  # f > 0; a and gamma >= 0
             self._bif_zoom = (self.bif_axis, self.gamma_mode, max(lo, floor), max(hi, floor * 2))
         self._bif_key = None
+        if self.bif_model != "map":  # a simulated diagram is computed by a run
+            self.refresh()
+            return
         try:
             with server.PARALLEL:
                 self.compute_bifurcation(self.column_params())
@@ -418,7 +476,7 @@ class ExplorerState(param.Parameterized):
             self.emit("bifurcation", None, gen)
             return
         base = p.copy(**self._AXIS_REFERENCE[self.bif_axis])
-        key = (self.bif_axis, self.gamma_mode, tuple(sorted(base.values().items())),
+        key = ("map", self.bif_axis, self.gamma_mode, tuple(sorted(base.values().items())),
                self._bif_zoom)
         if key != self._bif_key:
             self._bif_key = key
@@ -435,7 +493,7 @@ class ExplorerState(param.Parameterized):
         v = v[:, -BIF_KEEP:]
         xs = np.repeat(x, BIF_KEEP)
         return {"x": xs, "v": v.ravel(), "range": (lo, hi), "axis": self.bif_axis,
-                "mode": self.gamma_mode, "marker": None}
+                "mode": self.gamma_mode, "marker": None, "model": "map", "filled": None}
 
     def _map_parameters(self, p: ColumnParams, x: np.ndarray):
         """Map parameters (gamma, omega T) along the diagram's axis, from ``ColumnParams``."""
@@ -492,6 +550,8 @@ class ExplorerState(param.Parameterized):
             self._stream_dem(alive, gen, p, record_dt, "dem_positions" in wanted, after_first)
         else:
             after_first()
+        if "bifurcation" in self.scene_obj.panels and self.bif_model != "map" and alive():
+            self.stream_bifurcation(alive, gen, p)  # last: it may take long, and fills in
         if alive():
             self.emit("run_done", {"calls": dict(self.calls)}, gen)
 

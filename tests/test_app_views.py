@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from app.explorer import Explorer
-from app.state import SAMPLES_PER_TAP, ExplorerState
+from app.state import BIF_MODELS, SAMPLES_PER_TAP, ExplorerState
 
 
 @pytest.fixture
@@ -180,4 +180,59 @@ def test_a_locked_map_orbit_reads_periodic_not_chaotic(e, a_over_d):
     assert p > 32
     np.testing.assert_allclose(data["v"][-p:], data["v"][-2 * p:-p], rtol=1e-9)  # it repeats
     assert f"period **{p}**" in header and "chaotic" not in header
+    state.close()
+
+
+def test_the_reduced_models_diagram_fills_in_and_is_tapcores_orbit_diagram():
+    """The diagram of the reduced model arrives column by column, and its points are those of
+    ``tapcore.analysis.orbit_diagram`` (continued from value to value) at the same values."""
+    from tapcore.analysis import orbit_diagram
+
+    state = ExplorerState(scene="Period-doubling route", bif_model="reduced")
+    ex = Explorer(state)
+    seen = []
+    state.listeners.append(lambda ev, payload: seen.append(payload["filled"])
+                           if ev == "bifurcation" else None)
+    state.start()
+    assert state.wait_idle(120)
+    n, transient, keep = BIF_MODELS["reduced"]
+    data = state.bif_data
+    assert data["model"] == "reduced" and data["filled"] == (n, n)
+    assert 1 < len(seen) <= n and seen == sorted(seen)  # it filled in, in several messages
+    x = np.unique(data["x"])
+    assert len(x) == n and len(data["v"]) == n * keep
+    p = state.column_params()
+    a = x / state.map_gamma(p.copy(a_over_d=1.0))  # the gamma axis is a/d scaled (eq. 13)
+    ref = orbit_diagram("reduced", "a_over_d", a, base=p, transient=transient, keep=keep,
+                        continuation=True)
+    np.testing.assert_allclose(data["v"], ref.samples[:, :, 0].ravel(), rtol=1e-12)
+    assert state.calls["bifurcation_reduced"] == 1 and state.calls["dem"] == 0
+    assert "reduced" in ex.views["bifurcation"].header.object
+    state.a_over_d = 0.2  # only the marker moves: not recomputed
+    assert state.wait_idle(60) and state.calls["bifurcation_reduced"] == 1
+    assert state.bif_data["marker"] == pytest.approx(state.column_params().gamma)
+    state.close()
+
+
+def test_a_lost_event_loop_callback_does_not_stall_the_page(monkeypatch):
+    """The event loop drops the first drain it is handed: the run's events still arrive (the
+    drain is sent again once ``DRAIN_LOST_S`` has passed)."""
+    from app import state as state_module
+
+    monkeypatch.setattr(state_module, "DRAIN_LOST_S", 0.2)
+    state = ExplorerState(scene="Fig. 1", taps=3, N=4)
+    ex = Explorer(state)
+    handed = []
+
+    def lossy(fn):
+        handed.append(fn)
+        if len(handed) > 1:
+            fn()
+
+    state.dispatch = lossy
+    state.start()
+    assert state.wait_idle(120)
+    assert wait_until(lambda: len(ex.views["column"].sources["lines"].data["t"])
+                      >= 3 * SAMPLES_PER_TAP, 30)
+    assert len(handed) >= 2
     state.close()
