@@ -115,8 +115,11 @@ class BifurcationView(pn.viewable.Viewer):
             fig.y_range.start, fig.y_range.end = 0.0, payload["raster"]["dh"][0]
         self.marker.location = payload["marker"]
         self.header.object = describe(payload, self.axis)
-        self.pane.object.yaxis.axis_label = ("v (last iterates)" if payload["model"] == "map"
-                                             else "ybar/d at the tap starts (last taps)")
+        fig, sim = self.pane.object, payload["model"] != "map"
+        fig.yaxis.axis_label = "ybar/d at the tap starts (last taps)" if sim else \
+            "v (last iterates)"
+        fig.title.text = (f"{payload['model']} orbit diagram" if sim else
+                          "Impact-map orbit diagram") + " (click to set, zoom to refine)"
 
     def export_figure(self):
         return bifurcation_figure({k: clone_source(s) for k, s in self.sources.items()},

@@ -57,7 +57,8 @@ SCENES = {s.name: s for s in [
     Scene("Period-doubling route", ("map", "bifurcation"),
           "The impact map (eq. 13) at e = 0.95, f = 10 Hz. Raise a/d: the period-1 orbit loses "
           "stability at gamma = sqrt(c^2 + 4(1+e)^2), c = omega T (1 - e), and doubles; further "
-          "doublings lead to chaos. Only the map is computed in this scene.",
+          "doublings lead to chaos. Only the map is computed in this scene (unless the diagram "
+          "is switched to the reduced model or the DEM).",
           {"N": 20, "tau_r": 0.4, "e": 0.95, "e_f": None, "f": 10.0, "a_over_d": 0.1}),
     Scene("gamma vs gamma_N", ("map", "bifurcation"),
           "The reduced model's ball feels gravity g/N, so its own map parameter is "
