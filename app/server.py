@@ -34,7 +34,7 @@ import sys
 import threading
 import time
 import weakref
-from collections import deque
+from collections import Counter, deque
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
@@ -256,6 +256,19 @@ def _holders(obj, ignore) -> list[str]:
     return sorted({type(r).__qualname__ for r in gc.get_referrers(obj) if r is not ignore})
 
 
+def _malloc_trim() -> None:
+    """glibc's ``malloc_trim(0)``: freed heap pages go back to the OS (elsewhere: nothing)."""
+    import ctypes
+    import ctypes.util
+
+    gc.collect()
+    name = ctypes.util.find_library("c")
+    if name:
+        libc = ctypes.CDLL(name)
+        if hasattr(libc, "malloc_trim"):
+            libc.malloc_trim(0)
+
+
 def _rss_kb() -> int:
     with open("/proc/self/status") as fh:
         return next(int(line.split()[1]) for line in fh if line.startswith("VmRSS:"))
@@ -267,7 +280,13 @@ def _routes():
     class StatsHandler(RequestHandler):
         def get(self):
             self.set_header("Content-Type", "application/json")
-            self.write(json.dumps(stats(self.application)))
+            if self.get_argument("trim", None):  # ?trim=1: hand freed heap back to the OS
+                _malloc_trim()  # first, so that RSS counts live memory, not the allocator's
+            out = stats(self.application)
+            if self.get_argument("types", None):  # ?types=1: live objects by type (leak hunts)
+                counts = Counter(type(o).__qualname__ for o in gc.get_objects())
+                out["top_types"] = counts.most_common(40)
+            self.write(json.dumps(out))
 
     return [("/tapcolumn-stats", StatsHandler)]
 

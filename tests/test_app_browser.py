@@ -97,6 +97,23 @@ def test_bifurcation_marker_follows_the_slider(app_server, page):
                            timeout=30000)
 
 
+def test_the_diagram_switches_to_the_reduced_model_and_fills_in(app_server, page):
+    url, _ = app_server
+    open_page(page, url, "?scene=Period-doubling+route",
+              wait=f"{MODEL}('bif-raster') && {MODEL}('bif-raster').data.image.length > 0")
+    fig = f"{MODEL}('bifurcation-figure')"
+    assert "Impact-map" in page.evaluate(f"() => {fig}.title.text")
+    page.locator(".bif-model button", has_text="reduced").click()
+    page.wait_for_function(f"() => {fig}.title.text.startsWith('reduced')", timeout=60000)
+    label = page.evaluate(f"() => {fig}.left[0].axis_label")
+    assert label.startswith("ybar/d")
+    page.wait_for_function("() => window.location.search.includes('bif_model=reduced')",
+                           timeout=30000)  # the link reopens the reduced diagram
+    raster = f"{MODEL}('bif-raster').data"
+    counts = page.evaluate(f"() => {raster}.image[0].reduce((s, v) => s + (v > 0 ? v : 0), 0)")
+    assert counts > 0  # points of the reduced model's diagram are drawn
+
+
 def test_bad_url_values_show_a_message_and_the_server_keeps_serving(app_server, page):
     url, _ = app_server
     open_page(page, url, "?N=-5&e=2&a_over_d=nan&taps=99999",
