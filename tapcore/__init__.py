@@ -21,7 +21,11 @@ _WHERE = {
     "iter_hard_ball": "hard_ball", "iter_reduced": "reduced", "simulate_dem": "dem",
     "simulate_hard_ball": "hard_ball", "simulate_reduced": "reduced",
 }
-__all__ = sorted(_WHERE)
+__all__ = [
+    "ColumnParams", "DEMState", "HardBallState", "Result", "SimulationError", "equilibrium",
+    "impact_map_jacobian", "impact_map_lyapunov", "impact_map_orbit", "iter_dem",
+    "iter_hard_ball", "iter_reduced", "simulate_dem", "simulate_hard_ball", "simulate_reduced",
+]
 __version__ = "0.1.0"
 
 

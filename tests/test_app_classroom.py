@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import param
 import pytest
-from conftest import free_port, start_server, stop_server, wait_for_http
+from conftest import free_port, start_server, stop_server, wait_for, wait_for_http
 
 from app import compute, server
 from app import state as state_module
@@ -34,15 +34,6 @@ MODEL = "Bokeh.documents[0].get_model_by_name"
 READY = "window.Bokeh && Bokeh.documents.length > 0"
 FIRST_TAP = (f"() => {READY} && {MODEL}('column-lines') && "
              f"{MODEL}('column-lines').data.t.length > 0")
-
-
-def wait_for(cond, timeout=10.0, step=0.02):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(step)
-    return False
 
 
 # -- compute slots ------------------------------------------------------------------------------
@@ -506,8 +497,6 @@ def listening_addresses(port: int) -> set[str]:
 
 
 @pytest.mark.browser
-@pytest.mark.xfail(strict=False, reason="issue 7, open: under load the budget message sometimes "
-                   "does not show within 60 s (passed in one full run, timed out in the next)")
 def test_the_launcher_listens_on_localhost_and_passes_the_limits(browser):
     assert "0.0.0.0" not in server.serve_command([])
     lan = server.serve_command(["--lan", "192.168.1.20", "--port", "5100"])

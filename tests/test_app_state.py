@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import wait_for
 
 from app import compute
 from app.scenes import SCENES
@@ -189,15 +190,6 @@ def slow_dem(monkeypatch):
     return fake
 
 
-def wait_for(cond, timeout=5.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(0.01)
-    return False
-
-
 @pytest.fixture
 def session():
     states = []
@@ -209,11 +201,11 @@ def session():
 def test_moving_a_slider_cancels_the_run_within_one_chunk(slow_dem, session):
     s = session(scene="Fig. 1")
     s.start()
-    assert wait_for(lambda: len(slow_dem.yielded) >= 3)
+    assert wait_for(lambda: len(slow_dem.yielded) >= 3, 5.0)
     s.a_over_d = 0.6  # supersedes run 0
-    assert wait_for(lambda: 0 in slow_dem.closed)
+    assert wait_for(lambda: 0 in slow_dem.closed, 5.0)
     old = [k for r, k in slow_dem.yielded if r == 0]
-    assert wait_for(lambda: any(r == 1 for r, _ in slow_dem.yielded))
+    assert wait_for(lambda: any(r == 1 for r, _ in slow_dem.yielded), 5.0)
     time.sleep(0.2)
     assert [k for r, k in slow_dem.yielded if r == 0] == old  # nothing after the cancel
 
@@ -221,7 +213,7 @@ def test_moving_a_slider_cancels_the_run_within_one_chunk(slow_dem, session):
 def test_no_work_continues_after_the_session_closes(slow_dem, session):
     s = session(scene="Fig. 1")
     s.start()
-    assert wait_for(lambda: len(slow_dem.yielded) >= 2)
+    assert wait_for(lambda: len(slow_dem.yielded) >= 2, 5.0)
     s.close()
     assert wait_for(lambda: s.runner.active == 0, timeout=2.0)
     count = len(slow_dem.yielded)

@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import wait_for
 
 from app.explorer import Explorer
 from app.state import BIF_MODELS, SAMPLES_PER_TAP, ExplorerState
@@ -130,7 +131,7 @@ def test_chunks_stay_in_time_order_and_share_event_loop_callbacks():
     try:
         state.start()
         assert state.wait_idle(120)
-        assert wait_until(lambda: not pending and not state._events)
+        assert wait_for(lambda: not pending and not state._events, 30.0)
     finally:
         stop.set()
         loop.join()
@@ -139,15 +140,6 @@ def test_chunks_stay_in_time_order_and_share_event_loop_callbacks():
     events = 1 + 6 + 1  # run_start, 6 chunks, run_done (Fig. 1 shows the column only)
     assert 1 <= ran[0] < events, ran[0]
     state.close()
-
-
-def wait_until(cond, timeout=30.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(0.02)
-    return False
 
 
 def test_zooming_the_diagram_recomputes_the_box_at_full_resolution(explorer_page):
@@ -232,7 +224,7 @@ def test_a_lost_event_loop_callback_does_not_stall_the_page(monkeypatch):
     state.dispatch = lossy
     state.start()
     assert state.wait_idle(120)
-    assert wait_until(lambda: len(ex.views["column"].sources["lines"].data["t"])
-                      >= 3 * SAMPLES_PER_TAP, 30)
+    assert wait_for(lambda: len(ex.views["column"].sources["lines"].data["t"])
+                    >= 3 * SAMPLES_PER_TAP, 30)
     assert len(handed) >= 2
     state.close()
