@@ -361,9 +361,7 @@ class ExplorerState(param.Parameterized):
 
         model = "dem" if self.bif_model == "DEM" else "reduced"
         n, transient, keep = BIF_MODELS[self.bif_model]
-        key = (self.bif_model, self.bif_axis, self.gamma_mode,
-               tuple(sorted(p.copy(**self._AXIS_REFERENCE[self.bif_axis]).values().items())),
-               self._bif_zoom)
+        key = self._diagram_key(p)
         if key == self._bif_key:  # the same diagram: only the marker moves
             self.bif_data = {**self.bif_data, "marker": self.bifurcation_x(p)}
             self.emit("bifurcation", self.bif_data, gen)
@@ -393,6 +391,12 @@ class ExplorerState(param.Parameterized):
             columns.close()
         if alive():
             self._bif_key = key
+
+    def _diagram_key(self, p: ColumnParams) -> tuple:
+        """What the diagram depends on: everything but its own axis parameter."""
+        base = p.copy(**self._AXIS_REFERENCE[self.bif_axis])
+        return (self.bif_model, self.bif_axis, self.gamma_mode,
+                tuple(sorted(base.values().items())), self._bif_zoom)
 
     def _sim_axis(self, p: ColumnParams, x: np.ndarray):
         """The ``ColumnParams`` name and values behind the diagram's axis values ``x``."""
@@ -475,9 +479,7 @@ class ExplorerState(param.Parameterized):
             self.bif_data = None
             self.emit("bifurcation", None, gen)
             return
-        base = p.copy(**self._AXIS_REFERENCE[self.bif_axis])
-        key = ("map", self.bif_axis, self.gamma_mode, tuple(sorted(base.values().items())),
-               self._bif_zoom)
+        key = self._diagram_key(p)
         if key != self._bif_key:
             self._bif_key = key
             self.calls["bifurcation"] += 1
