@@ -110,7 +110,8 @@ class FairGate:
 
 GATE = FairGate(WORKERS)
 #: numba-parallel kernels (the impact map's) run one at a time: the workqueue threading layer
-#: does not take concurrent launches from several threads.
+#: does not take concurrent launches from several threads. Held only around a kernel call
+#: (never while waiting for a compute slot), as the event loop takes it for a zoom.
 PARALLEL = threading.Lock()
 
 

@@ -346,13 +346,10 @@ class ExplorerState(param.Parameterized):
 
     def compute_maps(self, alive, gen, p: ColumnParams) -> None:
         """The impact-map orbit and, if shown, the diagram: in the run's worker (they take tens
-        of ms, which the event loop that serves every session must not spend), one at a time
-        (their kernels are numba-parallel, and not every threading layer takes concurrent
-        launches)."""
-        with server.PARALLEL:
-            server.call_gated(alive, self.compute_map, p, gen)
-            if "bifurcation" in self.scene_obj.panels and self.bif_model == "map":
-                server.call_gated(alive, self.compute_bifurcation, p, gen)
+        of ms, which the event loop that serves every session must not spend)."""
+        server.call_gated(alive, self.compute_map, p, gen)
+        if "bifurcation" in self.scene_obj.panels and self.bif_model == "map":
+            server.call_gated(alive, self.compute_bifurcation, p, gen)
 
     def stream_bifurcation(self, alive, gen, p: ColumnParams) -> None:
         """The reduced model's or the DEM's orbit diagram (``ybar/d`` at the tap starts, the map
@@ -412,11 +409,12 @@ class ExplorerState(param.Parameterized):
         else:
             self.calls["map"] += 1
             gamma = self.map_gamma(p)
-            theta, v = orbit(gamma, p.e_f, p.omega_T, MAP_ITERATES)
+            with server.PARALLEL:  # held only while a kernel runs: the event loop may wait
+                theta, v = orbit(gamma, p.e_f, p.omega_T, MAP_ITERATES)
+                lam = None if lyap is None else lyap(gamma, p.e_f, p.omega_T, MAP_ITERATES)[0]
             data = {"theta": theta[-MAP_KEEP:], "v": v[-MAP_KEEP:], "gamma": gamma,
-                    "omega_T": p.omega_T, "e": p.e_f, "period": None, "lyapunov": None}
-            if lyap is not None:
-                data["lyapunov"] = float(lyap(gamma, p.e_f, p.omega_T, MAP_ITERATES)[0])
+                    "omega_T": p.omega_T, "e": p.e_f, "period": None,
+                    "lyapunov": None if lam is None else float(lam)}
             if classify is not None:  # a locked orbit (relaunched from rest, lambda = -inf) is
                 # periodic from its relaunch on, often beyond the usual 32: look up to the window
                 locked = data["lyapunov"] == -math.inf
@@ -468,8 +466,7 @@ class ExplorerState(param.Parameterized):
             self.refresh()
             return
         try:
-            with server.PARALLEL:
-                self.compute_bifurcation(self.column_params())
+            self.compute_bifurcation(self.column_params())
         except ValueError as exc:
             self.fail(str(exc))
 
@@ -491,7 +488,8 @@ class ExplorerState(param.Parameterized):
         lo, hi = self.bifurcation_range(p)
         x = np.linspace(lo, hi, BIF_VALUES)
         gamma, omega_T = self._map_parameters(p, x)
-        _, v = orbit(gamma, p.e_f, omega_T, BIF_ITERATES)
+        with server.PARALLEL:
+            _, v = orbit(gamma, p.e_f, omega_T, BIF_ITERATES)
         v = v[:, -BIF_KEEP:]
         xs = np.repeat(x, BIF_KEEP)
         return {"x": xs, "v": v.ravel(), "range": (lo, hi), "axis": self.bif_axis,
