@@ -372,7 +372,7 @@ def test_bad_url_values_show_a_message_and_the_server_serves_on(classroom_server
 
 
 @pytest.mark.browser
-def test_a_spammed_slider_in_the_page_computes_a_few_runs(classroom_server, browser):
+def test_a_spammed_slider_computes_a_few_runs_and_ends_at_its_last_value(classroom_server, browser):
     url, root, _ = classroom_server
     context, page = open_page(browser, f"{url}?scene=Fig.+1&taps=4&N=7")
     try:
@@ -393,21 +393,7 @@ def test_a_spammed_slider_in_the_page_computes_a_few_runs(classroom_server, brow
         # at most three runs' work (the last value's, and the few jobs that began before the
         # burst was seen), against 50 x 4 taps uncancelled and ~25 taps measured unsettled
         assert 4 <= computed <= 3 * 4, computed
-    finally:
-        context.close()
-
-
-@pytest.mark.browser
-def test_a_burst_of_releases_leaves_the_slider_at_its_last_value(classroom_server, browser):
-    url, _, _ = classroom_server
-    context, page = open_page(browser, f"{url}?scene=Fig.+1&taps=4&N=7")
-    try:
-        wait_first_tap(page)
-        settled(page, 4)
-        burst(page, "a_over_d", 50)
-        time.sleep(2.0)
-        settled(page, 4)
-        time.sleep(1.0)
+        # and no echo of a mid-burst value from the server overwrote the slider (seen at 0.72-0.88)
         assert slider_value(page, "a/d") == pytest.approx(1.0)  # 50 steps: 0.5 -> 1.0
     finally:
         context.close()
