@@ -194,22 +194,22 @@ def check_cost(state, p) -> str | None:
     if "dem" not in state.needs():
         return None
     runs = 2 if "fig5" in state.scene_obj.panels else 1  # Fig. 5 runs two columns
-    cost = runs * run_cost(p, state.taps, state.dt(p))
-    budget = LIMITS["max_sphere_steps"]
-    if cost > budget:
-        return (f"this run needs N x taps x steps per tap = {cost:.3g} sphere-steps, over this "
-                f"server's budget of {budget:.3g} (TAPCOLUMN_MAX_SPHERE_STEPS): lower N or "
-                "taps, or raise d, K1 or f")
-    return None
+    return _over_budget(runs * run_cost(p, state.taps, state.dt(p)),
+                        "this run needs N x taps x steps per tap", "lower N or taps, or raise "
+                        "d, K1 or f")
 
 
 def check_diagram_cost(p, taps: int, dt: float) -> str | None:
     """What is wrong with a DEM orbit diagram of ``taps`` taps in all, or ``None``."""
-    cost, budget = run_cost(p, taps, dt), LIMITS["max_sphere_steps"]
+    return _over_budget(run_cost(p, taps, dt), f"the DEM diagram needs {taps} taps of N = {p.N}",
+                        "lower N, or use the reduced model's diagram")
+
+
+def _over_budget(cost: float, what: str, advice: str) -> str | None:
+    budget = LIMITS["max_sphere_steps"]
     if cost > budget:
-        return (f"the DEM diagram needs {taps} taps of N = {p.N}: {cost:.3g} sphere-steps, over "
-                f"this server's budget of {budget:.3g} (TAPCOLUMN_MAX_SPHERE_STEPS): lower N, "
-                "or use the reduced model's diagram")
+        return (f"{what} = {cost:.3g} sphere-steps, over this server's budget of {budget:.3g} "
+                f"(TAPCOLUMN_MAX_SPHERE_STEPS): {advice}")
     return None
 
 

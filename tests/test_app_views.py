@@ -228,3 +228,15 @@ def test_a_lost_event_loop_callback_does_not_stall_the_page(monkeypatch):
                     >= 3 * SAMPLES_PER_TAP, 30)
     assert len(handed) >= 2
     state.close()
+
+
+def test_a_dem_diagram_over_the_step_budget_is_refused_with_a_message(monkeypatch):
+    from app import server
+
+    monkeypatch.setitem(server.LIMITS, "max_sphere_steps", 1e6)
+    state = ExplorerState(scene="Period-doubling route", bif_model="DEM", N=5)
+    state.start()
+    assert state.wait_idle(60)
+    assert "DEM diagram needs" in state.message and "budget of 1e+06" in state.message
+    assert state.calls["bifurcation_dem"] == 0 and state.calls["map"] == 1  # the map still ran
+    state.close()
