@@ -1,16 +1,24 @@
-"""Classroom load: k concurrent browser sessions move a slider; time from release to first plot.
+"""Classroom load: k concurrent sessions move a slider; time from release to first plot.
 
-    python benchmarks/load_sessions.py [--k 1 5 10 30] [--rounds 5] [--json out.json]
+    python benchmarks/load_sessions.py [--driver client browser] [--k 1 5 10 30] [--rounds 5]
 
-For each k, one ``panel serve app/explorer.py`` on 127.0.0.1 (numba's cache warmed by a
-throw-away page first) and one chromium with k browser contexts, each on the Explore scene at
-the interactive preset (N = 20, 10 taps: DEM, reduced model, hard ball, map, diagram).  A round:
-every session presses ArrowRight on its a/d slider (k releases within a few ms of each other,
-the worst case of a class moving together), then each page reports, timed in the page, the
-seconds from just before its key press until its column plot holds the new run's first tap.
-The next round starts when every run has finished.  Prints p50 / p95 / max per k, the server's
-CPU seconds per round, and the load average (the browser shares the 2 cores with the server, so
-the figures are pessimistic for a real classroom, where each student's browser has its own).
+For each driver and k, one ``panel serve app/explorer.py`` on 127.0.0.1 (numba's cache warmed by
+a throw-away session first) and k sessions, each on the Explore scene at the interactive preset
+(N = 20, 10 taps: DEM, reduced model, hard ball, map, diagram).  A round: every session moves
+its a/d slider one step (k releases within a few ms of each other, the worst case of a class
+moving together), and each times, from just before its release, the seconds until its column
+plot's source holds the new run's first tap.  The next round starts when every run has
+finished.  Two drivers:
+
+- ``client``: Bokeh's client API (``bokeh.client.ClientSession``), one websocket and one copy of
+  the document per session, as a browser holds them but with no drawing: what a class sees when
+  each student's browser has its own machine.  It sends what a page sends: ``DocumentReady``
+  (Panel's onload, the first run) and the slider's ``value`` and ``value_throttled``.
+- ``browser``: one chromium with k contexts, timed in the page.  The k renderers share the
+  server's 2 cores, so this is pessimistic for a real classroom.
+
+Prints p50 / p95 / max per driver and k, the server's own timing (refresh to first tap, from
+``/tapcolumn-stats``), the CPU seconds per round of the server and of the driver, and the load.
 """
 
 from __future__ import annotations
@@ -19,6 +27,7 @@ import argparse
 import json
 import os
 import sys
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -71,88 +80,223 @@ def server_first_taps(root: str, rounds: int) -> list[float]:
     return [x for s in sessions if not s["closed"] for x in s["first_tap_s"][-rounds:]]
 
 
-def open_sessions(browser, url: str, k: int):
-    pages = []
-    for _ in range(k):
-        context = browser.new_context(viewport={"width": 1300, "height": 900})
-        page = context.new_page()
-        page.goto(url + QUERY, timeout=120000)
-        pages.append((context, page))
-    for _, page in pages:
-        page.wait_for_function(DONE, polling=200, timeout=300000)
-    return pages
+class Browser:
+    """k browser contexts on one chromium, timed in the page."""
+
+    name = "browser"
+
+    def __init__(self, pw):
+        self.browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+
+    def open(self, url: str, k: int) -> list:
+        pages = []
+        for _ in range(k):
+            context = self.browser.new_context(viewport={"width": 1300, "height": 900})
+            page = context.new_page()
+            page.goto(url + QUERY, timeout=120000)
+            pages.append((context, page))
+        for _, page in pages:
+            page.wait_for_function(DONE, polling=200, timeout=300000)
+        return pages
+
+    def one_round(self, pages) -> list[float]:
+        handles = []
+        for _, page in pages:
+            handle = page.locator(".slider-a_over_d .noUi-handle").first
+            handle.focus()
+            handles.append(handle)
+        for (_, page), handle in zip(pages, handles):  # every release as close together as we can
+            page.evaluate(ARM)
+            handle.press("ArrowRight")
+        out = []
+        for _, page in pages:
+            page.wait_for_function("() => window._latency !== null", polling=100, timeout=300000)
+            out.append(page.evaluate("() => window._latency"))
+        for _, page in pages:  # the runs finish before the next round
+            page.wait_for_function(DONE, polling=200, timeout=300000)
+        return out
+
+    def close(self, pages) -> None:
+        for context, _ in pages:
+            context.close()
+
+    def quit(self) -> None:
+        self.browser.close()
 
 
-def one_round(pages) -> list[float]:
-    handles = []
-    for _, page in pages:
-        handle = page.locator(".slider-a_over_d .noUi-handle").first
-        handle.focus()
-        handles.append(handle)
-    for (_, page), handle in zip(pages, handles):  # every release as close together as we can
-        page.evaluate(ARM)
-        handle.press("ArrowRight")
-    out = []
-    for _, page in pages:
-        page.wait_for_function("() => window._latency !== null", polling=100, timeout=300000)
-        out.append(page.evaluate("() => window._latency"))
-    for _, page in pages:  # the runs finish before the next round
-        page.wait_for_function(DONE, polling=200, timeout=300000)
-    return out
+class ClientPage:
+    """One session through Bokeh's client API: its websocket and its copy of the document, on
+    an IOLoop in a thread of its own; the document is only touched on that loop."""
+
+    def __init__(self, url: str):
+        from tornado.ioloop import IOLoop
+
+        self.url = url.replace("http://", "ws://") + "/ws"
+        self.loop = IOLoop()
+        self.ready, self.released = threading.Event(), threading.Event()
+        self.hit, self.done = threading.Event(), threading.Event()
+        self.error = None
+        self.old = self.t0 = self.latency = None
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    def _serve(self) -> None:
+        import panel.models  # noqa: F401  (registers Panel's model types for the document)
+        from bokeh.client import ClientSession
+        from bokeh.document.events import MessageSentEvent
+        from bokeh.events import DocumentReady
+        from bokeh.models import Slider
+
+        try:
+            self.session = ClientSession(websocket_url=self.url, io_loop=self.loop,
+                                         arguments={"scene": "Explore", "taps": str(TAPS)})
+            self.session.pull()
+            doc = self.doc = self.session.document
+            self.lines = doc.get_model_by_name("column-lines")
+            self.slider = next(m for m in doc.models if isinstance(m, Slider)
+                               and "slider-a_over_d" in m.css_classes)
+            doc.on_change(self._changed)
+            # What BokehJS sends once the page is shown; Panel runs its onload (the first run).
+            doc.callbacks.trigger_on_change(MessageSentEvent(doc, "bokeh_event", DocumentReady()))
+            self.ready.set()
+            self.session._loop_until_closed()  # Bokeh keeps the client's loop private
+        except BaseException as exc:  # noqa: BLE001  (reported by the waiting thread)
+            self.error = exc
+            for ev in (self.ready, self.released, self.hit, self.done):
+                ev.set()
+
+    def _changed(self, _event) -> None:
+        n = len(self.lines.data.get("t", ()))
+        if self.old is None:  # the first run
+            if n >= TAPS * SAMPLES_PER_TAP:
+                self.done.set()
+        elif self.latency is None:
+            if 0 < n < self.old:  # the new run's first tap
+                self.latency = time.perf_counter() - self.t0
+                self.hit.set()
+        elif n >= TAPS * SAMPLES_PER_TAP:
+            self.done.set()
+
+    def press(self) -> None:
+        """The slider's release, one step right, as a page sends it."""
+        from bokeh.document.events import ModelChangedEvent
+
+        def release():  # on the loop, as every change of the document: no event is missed
+            self.hit.clear()
+            self.done.clear()
+            self.old, self.latency = len(self.lines.data["t"]), None
+            self.t0 = time.perf_counter()
+            self.slider.value = value = round(self.slider.value + self.slider.step, 10)
+            # value_throttled is read-only in Python; the page sends it as a model change
+            self.doc.callbacks.trigger_on_change(
+                ModelChangedEvent(self.doc, self.slider, "value_throttled", value))
+            self.released.set()
+
+        self.released.clear()
+        self.loop.add_callback(release)
+
+    def wait(self, event: threading.Event, timeout=300.0) -> None:
+        if not event.wait(timeout) or self.error is not None:
+            raise RuntimeError(f"client session failed or timed out: {self.error!r}")
+
+    def close(self) -> None:
+        self.loop.add_callback(self.session.close)
+        self.thread.join(30)
 
 
-def measure(pw, k: int, rounds: int) -> dict:
+class Client:
+    """k sessions through Bokeh's client API, no browser."""
+
+    name = "client"
+
+    def open(self, url: str, k: int) -> list:
+        pages = []
+        for _ in range(k):  # one at a time, as a class arriving
+            pages.append(ClientPage(url))
+            pages[-1].wait(pages[-1].ready)
+        for page in pages:
+            page.wait(page.done)
+        return pages
+
+    def one_round(self, pages) -> list[float]:
+        for page in pages:
+            page.press()
+        for page in pages:
+            page.wait(page.released)
+            page.wait(page.hit)
+        for page in pages:  # the runs finish before the next round
+            page.wait(page.done)
+        return [page.latency for page in pages]
+
+    def close(self, pages) -> None:
+        for page in pages:
+            page.close()
+
+    def quit(self) -> None:
+        pass
+
+
+def measure(driver, k: int, rounds: int) -> dict:
     port = free_port()
     proc = start_server(port, extra=["--plugins", "app.server"])
     url = f"http://127.0.0.1:{port}/explorer"
-    browser = None
     try:
         wait_for_http(url, proc)
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        warm = open_sessions(browser, url, 1)  # numba cache and first-session imports
-        warm[0][0].close()
-        pages = open_sessions(browser, url, k)
-        latencies, cpu0, t0 = [], cpu_seconds(proc.pid), time.perf_counter()
+        driver.close(driver.open(url, 1))  # numba cache and first-session imports
+        pages = driver.open(url, k)
+        latencies, t0 = [], time.perf_counter()
+        cpu0, own0 = cpu_seconds(proc.pid), time.process_time()
         for _ in range(rounds):
-            latencies += one_round(pages)
+            latencies += driver.one_round(pages)
         wall = time.perf_counter() - t0
-        cpu = cpu_seconds(proc.pid) - cpu0
+        cpu, own = cpu_seconds(proc.pid) - cpu0, time.process_time() - own0
         server_side = server_first_taps(f"http://127.0.0.1:{port}", rounds)
-        for context, _ in pages:
-            context.close()
+        driver.close(pages)
     finally:
-        if browser is not None:
-            browser.close()
         stop_server(proc)
     xs, ss = np.array(latencies), np.array(server_side)
-    return {"server_p50_s": float(np.percentile(ss, 50)),
-            "server_p95_s": float(np.percentile(ss, 95)), "k": k, "n": len(xs), "p50_s": float(np.percentile(xs, 50)),
+    return {"driver": driver.name, "k": k, "n": len(xs), "p50_s": float(np.percentile(xs, 50)),
             "p95_s": float(np.percentile(xs, 95)), "max_s": float(xs.max()),
-            "server_cpu_s_per_round": cpu / rounds, "wall_s_per_round": wall / rounds,
-            "loadavg_1min": os.getloadavg()[0], "latencies_s": latencies}
+            "server_p50_s": float(np.percentile(ss, 50)),
+            "server_p95_s": float(np.percentile(ss, 95)),
+            "server_cpu_s_per_round": cpu / rounds, "driver_cpu_s_per_round": own / rounds,
+            "wall_s_per_round": wall / rounds, "loadavg_1min": os.getloadavg()[0],
+            "latencies_s": latencies}
+
+
+def run(names, ks, rounds) -> list[dict]:
+    rows = []
+    for name in names:
+        if name == "browser":
+            from playwright.sync_api import sync_playwright
+
+            with sync_playwright() as pw:
+                driver = Browser(pw)
+                try:
+                    rows += [measure(driver, k, rounds) for k in ks]
+                finally:
+                    driver.quit()
+        else:
+            rows += [measure(Client(), k, rounds) for k in ks]
+    return rows
 
 
 def main(argv=None) -> list[dict]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--driver", nargs="+", choices=["client", "browser"],
+                    default=["client", "browser"])
     ap.add_argument("--k", type=int, nargs="+", default=[1, 5, 10, 30])
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
-    from playwright.sync_api import sync_playwright
-
-    rows = []
-    with sync_playwright() as pw:
-        for k in args.k:
-            rows.append(measure(pw, k, args.rounds))
-            r = rows[-1]
-            print(f"k={k}: p50 {r['p50_s']:.3f} s, p95 {r['p95_s']:.3f} s", file=sys.stderr)
-    print(f"{'k':>4}{'n':>5}{'p50 s':>9}{'p95 s':>9}{'max s':>9}{'srv p50':>9}{'srv p95':>9}"
-          f"{'srv cpu/rnd':>13}{'wall/rnd':>10}{'load1':>7}")
+    rows = run(args.driver, args.k, args.rounds)
+    print(f"{'driver':>8}{'k':>4}{'n':>5}{'p50 s':>9}{'p95 s':>9}{'max s':>9}{'srv p50':>9}"
+          f"{'srv p95':>9}{'srv cpu/rnd':>13}{'drv cpu/rnd':>13}{'wall/rnd':>10}{'load1':>7}")
     for r in rows:
-        print(f"{r['k']:>4}{r['n']:>5}{r['p50_s']:>9.3f}{r['p95_s']:>9.3f}{r['max_s']:>9.3f}"
-              f"{r['server_p50_s']:>9.3f}{r['server_p95_s']:>9.3f}"
-              f"{r['server_cpu_s_per_round']:>13.2f}{r['wall_s_per_round']:>10.2f}"
-              f"{r['loadavg_1min']:>7.2f}")
+        print(f"{r['driver']:>8}{r['k']:>4}{r['n']:>5}{r['p50_s']:>9.3f}{r['p95_s']:>9.3f}"
+              f"{r['max_s']:>9.3f}{r['server_p50_s']:>9.3f}{r['server_p95_s']:>9.3f}"
+              f"{r['server_cpu_s_per_round']:>13.2f}{r['driver_cpu_s_per_round']:>13.2f}"
+              f"{r['wall_s_per_round']:>10.2f}{r['loadavg_1min']:>7.2f}")
     print("target: p95 < 2 s at k = 10 (interactive preset, Explore scene)")
     if args.json:
         args.json.write_text(json.dumps(rows, indent=2))
