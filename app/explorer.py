@@ -108,12 +108,14 @@ class Explorer:
                           sizing_mode="stretch_width")]
 
 
-def _held(doc, fn) -> None:
+def _held(doc, fn, sent) -> None:
     """Run a drain of the state's events on the document's loop (``add_next_tick_callback`` is
     thread-safe and runs it under the document lock) with the document's events held: the
-    drain's changes reach the page in one message, drawn once, not one message per change."""
+    drain's changes reach the page in one message, drawn once, not one message per change.
+    ``sent()`` follows, once the message is written to the socket."""
     with set_curdoc(doc), pn.io.hold(doc):  # Panel's own idea of the current document may be
         fn()  # another session's here (seen: a page that stopped receiving mid-run at k = 10)
+    sent()
 
 
 def url_query() -> dict:
@@ -126,7 +128,7 @@ def serve_session():
     server.open_session(state)  # the server's limits (--args / env); counted in the stats
     doc = pn.state.curdoc
     if doc is not None and doc.session_context is not None:
-        state.dispatch = lambda fn: doc.add_next_tick_callback(partial(_held, doc, fn))
+        state.dispatch = lambda fn: doc.add_next_tick_callback(partial(_held, doc, fn, state.sent))
         pn.state.on_session_destroyed(lambda _ctx: state.close())
     state.apply_query(url_query())
     explorer = Explorer(state)

@@ -241,6 +241,7 @@ def stats(tornado_app=None) -> dict:
         # per session: only what identifies it in a test (N) and what it ran, no parameters
         "sessions": [{"N": s.N, "closed": s.runner.closed, "calls": dict(s.calls),
                       "first_tap_s": list(s.first_tap_s),
+                      "first_tap_sent_s": list(s.first_tap_sent_s),
                       "held_by": _holders(s, states) if s.runner.closed else []}
                      for s in states],
     }

@@ -108,6 +108,8 @@ class ExplorerState(param.Parameterized):
         #: (the load script reports them beside the page's own timing).
         self.first_tap_s = collections.deque(maxlen=100)
         self._requested = None  # (generation, monotonic time) of the latest refresh
+        self.first_tap_sent_s = collections.deque(maxlen=100)
+        self._sending = None  # the refresh time of a first tap drained but not yet sent
         self._t_refresh = 0.0
 
     # -- parameters ---------------------------------------------------------------------------
@@ -298,13 +300,20 @@ class ExplorerState(param.Parameterized):
                 continue  # a newer run superseded this one
             if event == "dem_chunk" and self._requested and self._requested[0] == gen:
                 self.first_tap_s.append(time.monotonic() - self._requested[1])
-                self._requested = None
+                self._sending, self._requested = self._requested[1], None
             for fn in list(self.listeners):
                 try:
                     fn(event, payload)
                 except Exception as exc:  # one broken view must not silence the others
                     log.exception("view failed on %s", event)
                     self.message = f"display error on {event}: {type(exc).__name__}: {exc}"
+
+    def sent(self) -> None:
+        """A drain's changes were written to the page's socket (``explorer._held``): times a
+        run's first tap from its refresh to the wire (``first_tap_sent_s``)."""
+        if self._sending is not None:
+            self.first_tap_sent_s.append(time.monotonic() - self._sending)
+            self._sending = None
 
     def _own_events(self, event, payload) -> None:
         if event == "message":

@@ -17,8 +17,9 @@ finished.  Two drivers:
 - ``browser``: one chromium with k contexts, timed in the page.  The k renderers share the
   server's 2 cores, so this is pessimistic for a real classroom.
 
-Prints p50 / p95 / max per driver and k, the server's own timing (refresh to first tap, from
-``/tapcolumn-stats``), the CPU seconds per round of the server and of the driver, and the load.
+Prints p50 / p95 / max per driver and k; the server's own timing from its refresh to the first
+tap drained to the views ("drn") and written to the socket ("sent", ``/tapcolumn-stats``); the
+CPU seconds per round of the server and of the driver; and the load.
 """
 
 from __future__ import annotations
@@ -72,12 +73,13 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def server_first_taps(root: str, rounds: int) -> list[float]:
-    """The server's own timing of each session's last ``rounds`` runs: from the refresh (the
-    release's message handled) to the first tap handed to the views (``/tapcolumn-stats``)."""
+def server_first_taps(root: str, rounds: int, key: str) -> list[float]:
+    """The server's own timing of each session's last ``rounds`` runs (``/tapcolumn-stats``),
+    from the refresh (the release's message handled) to the first tap handed to the views
+    (``first_tap_s``) or written to the page's socket (``first_tap_sent_s``)."""
     with urllib.request.urlopen(root + "/tapcolumn-stats", timeout=60) as r:
         sessions = json.load(r)["sessions"]
-    return [x for s in sessions if not s["closed"] for x in s["first_tap_s"][-rounds:]]
+    return [x for s in sessions if not s["closed"] for x in s[key][-rounds:]]
 
 
 class Browser:
@@ -125,8 +127,10 @@ class Browser:
 
 
 class ClientPage:
-    """One session through Bokeh's client API: its websocket and its copy of the document, on
-    an IOLoop in a thread of its own; the document is only touched on that loop."""
+    """One session through Bokeh's client API: its websocket on an IOLoop in a thread of its
+    own.  It pulls the document once (to find the slider), then reads each patch the server
+    sends without applying it (no model updates, no drawing): it counts the column plot's
+    samples from the shapes of the arrays the patch carries."""
 
     def __init__(self, url: str):
         from tornado.ioloop import IOLoop
@@ -136,7 +140,7 @@ class ClientPage:
         self.ready, self.released = threading.Event(), threading.Event()
         self.hit, self.done = threading.Event(), threading.Event()
         self.error = None
-        self.old = self.t0 = self.latency = None
+        self.n, self.old, self.t0, self.latency = 0, None, None, None
         self.thread = threading.Thread(target=self._serve, daemon=True)
         self.thread.start()
 
@@ -152,10 +156,10 @@ class ClientPage:
                                          arguments={"scene": "Explore", "taps": str(TAPS)})
             self.session.pull()
             doc = self.doc = self.session.document
-            self.lines = doc.get_model_by_name("column-lines")
+            self.lines_id = doc.get_model_by_name("column-lines").id
             self.slider = next(m for m in doc.models if isinstance(m, Slider)
                                and "slider-a_over_d" in m.css_classes)
-            doc.on_change(self._changed)
+            self.session._handle_patch = self._patched  # read, not applied
             # What BokehJS sends once the page is shown; Panel runs its onload (the first run).
             doc.callbacks.trigger_on_change(MessageSentEvent(doc, "bokeh_event", DocumentReady()))
             self.ready.set()
@@ -165,16 +169,22 @@ class ClientPage:
             for ev in (self.ready, self.released, self.hit, self.done):
                 ev.set()
 
-    def _changed(self, _event) -> None:
-        n = len(self.lines.data.get("t", ()))
+    def _patched(self, message) -> None:
+        for ev in message.content.get("events", ()):
+            if not isinstance(ev.get("model"), dict) or ev["model"].get("id") != self.lines_id:
+                continue
+            if ev["kind"] == "ColumnsStreamed":
+                self.n += samples(ev["data"])
+            elif ev["kind"] == "ColumnDataChanged" or ev.get("attr") == "data":
+                self.n = samples(ev.get("data", ev.get("new")))
         if self.old is None:  # the first run
-            if n >= TAPS * SAMPLES_PER_TAP:
+            if self.n >= TAPS * SAMPLES_PER_TAP:
                 self.done.set()
         elif self.latency is None:
-            if 0 < n < self.old:  # the new run's first tap
+            if 0 < self.n < self.old:  # the new run's first tap
                 self.latency = time.perf_counter() - self.t0
                 self.hit.set()
-        elif n >= TAPS * SAMPLES_PER_TAP:
+        elif self.n >= TAPS * SAMPLES_PER_TAP:
             self.done.set()
 
     def press(self) -> None:
@@ -184,7 +194,7 @@ class ClientPage:
         def release():  # on the loop, as every change of the document: no event is missed
             self.hit.clear()
             self.done.clear()
-            self.old, self.latency = len(self.lines.data["t"]), None
+            self.old, self.latency = self.n, None
             self.t0 = time.perf_counter()
             self.slider.value = value = round(self.slider.value + self.slider.step, 10)
             # value_throttled is read-only in Python; the page sends it as a model change
@@ -202,6 +212,13 @@ class ClientPage:
     def close(self) -> None:
         self.loop.add_callback(self.session.close)
         self.thread.join(30)
+
+
+def samples(rep) -> int:
+    """The length of the ``t`` column in a serialized column-data dict (Bokeh's wire form)."""
+    entries = rep["entries"] if rep.get("type") == "map" else rep.items()
+    t = dict(entries)["t"]
+    return t["shape"][0] if isinstance(t, dict) else len(t)
 
 
 class Client:
@@ -250,15 +267,19 @@ def measure(driver, k: int, rounds: int) -> dict:
             latencies += driver.one_round(pages)
         wall = time.perf_counter() - t0
         cpu, own = cpu_seconds(proc.pid) - cpu0, time.process_time() - own0
-        server_side = server_first_taps(f"http://127.0.0.1:{port}", rounds)
+        root = f"http://127.0.0.1:{port}"
+        drained = server_first_taps(root, rounds, "first_tap_s")
+        sent = server_first_taps(root, rounds, "first_tap_sent_s")
         driver.close(pages)
     finally:
         stop_server(proc)
-    xs, ss = np.array(latencies), np.array(server_side)
+    xs = np.array(latencies)
     return {"driver": driver.name, "k": k, "n": len(xs), "p50_s": float(np.percentile(xs, 50)),
             "p95_s": float(np.percentile(xs, 95)), "max_s": float(xs.max()),
-            "server_p50_s": float(np.percentile(ss, 50)),
-            "server_p95_s": float(np.percentile(ss, 95)),
+            "drained_p50_s": float(np.percentile(drained, 50)),
+            "drained_p95_s": float(np.percentile(drained, 95)),
+            "sent_p50_s": float(np.percentile(sent, 50)),
+            "sent_p95_s": float(np.percentile(sent, 95)),
             "server_cpu_s_per_round": cpu / rounds, "driver_cpu_s_per_round": own / rounds,
             "wall_s_per_round": wall / rounds, "loadavg_1min": os.getloadavg()[0],
             "latencies_s": latencies}
@@ -290,11 +311,13 @@ def main(argv=None) -> list[dict]:
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     rows = run(args.driver, args.k, args.rounds)
-    print(f"{'driver':>8}{'k':>4}{'n':>5}{'p50 s':>9}{'p95 s':>9}{'max s':>9}{'srv p50':>9}"
-          f"{'srv p95':>9}{'srv cpu/rnd':>13}{'drv cpu/rnd':>13}{'wall/rnd':>10}{'load1':>7}")
+    print(f"{'driver':>8}{'k':>4}{'n':>5}{'p50 s':>9}{'p95 s':>9}{'max s':>9}{'drn p95':>9}"
+          f"{'sent p50':>9}{'sent p95':>9}{'srv cpu/rnd':>13}{'drv cpu/rnd':>13}{'wall/rnd':>10}"
+          f"{'load1':>7}")
     for r in rows:
         print(f"{r['driver']:>8}{r['k']:>4}{r['n']:>5}{r['p50_s']:>9.3f}{r['p95_s']:>9.3f}"
-              f"{r['max_s']:>9.3f}{r['server_p50_s']:>9.3f}{r['server_p95_s']:>9.3f}"
+              f"{r['max_s']:>9.3f}{r['drained_p95_s']:>9.3f}{r['sent_p50_s']:>9.3f}"
+              f"{r['sent_p95_s']:>9.3f}"
               f"{r['server_cpu_s_per_round']:>13.2f}{r['driver_cpu_s_per_round']:>13.2f}"
               f"{r['wall_s_per_round']:>10.2f}{r['loadavg_1min']:>7.2f}")
     print("target: p95 < 2 s at k = 10 (interactive preset, Explore scene)")
