@@ -133,10 +133,12 @@ def serve_session():
     state.apply_query(url_query())
     explorer = Explorer(state)
     controls = ControlsView(state)
+    # No busy spinner: Panel syncs every template's spinner to one process-wide busy flag, so
+    # each event of any session sent a change to every page (k^2 messages for k sessions).
     template = pn.template.FastListTemplate(
         title="tapcolumn: the tapped granular column", favicon=str(ASSETS / "icon.svg"),
         sidebar=[controls, explorer.downloads()], main=explorer.main(),
-        accent="#3182bd", sidebar_width=330)
+        accent="#3182bd", sidebar_width=330, busy_indicator=None)
 
     def sync_url(*_):
         if pn.state.location is not None:

@@ -313,6 +313,17 @@ def settled(page, taps: int):
                            polling=100, timeout=120000)
 
 
+def quiet(page, for_s=1.0):
+    """Wait until the page's document has not changed for ``for_s`` seconds, then record
+    every later change of it in ``window._changes`` (model type and attribute)."""
+    page.evaluate("""() => { window._changes = []; window._last = performance.now();
+        Bokeh.documents[0].on_change(e => { window._last = performance.now();
+            window._changes.push(`${e.model?.type}.${e.attr ?? e.kind ?? ""}`) }) }""")
+    page.wait_for_function(f"() => performance.now() - window._last > {for_s * 1000}",
+                           polling=100, timeout=60000)
+    page.evaluate("() => { window._changes = [] }")
+
+
 @pytest.mark.browser
 def test_concurrent_sessions_keep_their_own_parameters_and_data(classroom_server, browser):
     url, _, _ = classroom_server
@@ -325,6 +336,8 @@ def test_concurrent_sessions_keep_their_own_parameters_and_data(classroom_server
             settled(page, 3)
         before = [column_data(page) for _, page in pages]
         assert [b["n"] for b in before] == [o["N"] for o in own]
+        for _, page in pages[1:]:
+            quiet(page)
         page0 = pages[0][1]
         press(page0, "a_over_d", times=20)  # only session 0 changes: a/d 0.3 -> 0.5
         time.sleep(2.0)  # the last release's run (3 taps of 5 spheres) is done well before
@@ -332,6 +345,8 @@ def test_concurrent_sessions_keep_their_own_parameters_and_data(classroom_server
         time.sleep(1.0)  # time for a leak to arrive in the other pages
         after = [column_data(page) for _, page in pages]
         assert after[1:] == before[1:]  # the others' plots are untouched
+        # and nothing else reached them (Panel's busy spinner is process-wide: it used to)
+        assert [page.evaluate("() => window._changes") for _, page in pages[1:]] == [[], []]
         assert after[0]["n"] == 5 and after[0]["y0max"] > before[0]["y0max"]
         for (_, page), o in zip(pages, own):
             query = page.evaluate("() => window.location.search")
