@@ -285,6 +285,15 @@ def measure(driver, k: int, rounds: int) -> dict:
             "latencies_s": latencies}
 
 
+def measure_all(driver, ks, rounds) -> list[dict]:
+    rows = []
+    for k in ks:
+        rows.append(r := measure(driver, k, rounds))
+        print(f"{driver.name} k={k}: p50 {r['p50_s']:.3f} s, p95 {r['p95_s']:.3f} s",
+              file=sys.stderr, flush=True)
+    return rows
+
+
 def run(names, ks, rounds) -> list[dict]:
     rows = []
     for name in names:
@@ -294,11 +303,11 @@ def run(names, ks, rounds) -> list[dict]:
             with sync_playwright() as pw:
                 driver = Browser(pw)
                 try:
-                    rows += [measure(driver, k, rounds) for k in ks]
+                    rows += measure_all(driver, ks, rounds)
                 finally:
                     driver.quit()
         else:
-            rows += [measure(Client(), k, rounds) for k in ks]
+            rows += measure_all(Client(), ks, rounds)
     return rows
 
 

@@ -140,6 +140,9 @@ def test_a_slider_spammed_50_times_computes_a_few_runs_not_50(monkeypatch):
     real = compute.model
     dem = CountingDEM(real("dem"))
     monkeypatch.setattr(compute, "model", lambda kind: dem if kind == "dem" else real(kind))
+    # the burst below must fit the settling time between each two releases whatever the
+    # machine's load (on a loaded machine 0.25 s let it through in 4 pieces)
+    monkeypatch.setattr(server, "SETTLE_S", 2.0)
     state = ExplorerState(scene="Fig. 1", taps=3)
     controls = ControlsView(state)
     state.start()
@@ -326,7 +329,7 @@ def quiet(page, for_s=1.0):
 
 @pytest.mark.browser
 def test_concurrent_sessions_keep_their_own_parameters_and_data(classroom_server, browser):
-    url, _, _ = classroom_server
+    url, root, _ = classroom_server
     own = [{"N": 5, "a_over_d": 0.3}, {"N": 8, "a_over_d": 0.6}, {"N": 12, "a_over_d": 0.9}]
     pages = [open_page(browser, f"{url}?scene=Fig.+1&taps=3&N={o['N']}&a_over_d={o['a_over_d']}")
              for o in own]
@@ -347,6 +350,12 @@ def test_concurrent_sessions_keep_their_own_parameters_and_data(classroom_server
         assert after[1:] == before[1:]  # the others' plots are untouched
         # and nothing else reached them (Panel's busy spinner is process-wide: it used to)
         assert [page.evaluate("() => window._changes") for _, page in pages[1:]] == [[], []]
+        # the server timed each run's first tap to the views and then to the socket
+        live = [x for x in get_stats(root)["sessions"] if not x["closed"] and x["N"] in (5, 8, 12)]
+        assert sorted(x["N"] for x in live) == [5, 8, 12]
+        for x in live:
+            assert len(x["first_tap_s"]) == len(x["first_tap_sent_s"]) >= 1
+            assert all(0 < a <= b < 60 for a, b in zip(x["first_tap_s"], x["first_tap_sent_s"]))
         assert after[0]["n"] == 5 and after[0]["y0max"] > before[0]["y0max"]
         for (_, page), o in zip(pages, own):
             query = page.evaluate("() => window.location.search")
