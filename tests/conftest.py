@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -59,6 +60,12 @@ def wait_for_http(url: str, proc, timeout=60.0) -> None:
     raise RuntimeError(f"panel serve did not answer at {url} within {timeout} s")
 
 
+#: Run the server under ``setpriv --pdeathsig KILL`` (util-linux) where there is one: it dies
+#: with its parent. A server whose parent was killed (a timed-out script) otherwise ignores
+#: SIGTERM: its shutdown log line goes to a pipe with no reader, and the handler dies there.
+DIE_WITH_PARENT = ["setpriv", "--pdeathsig", "KILL"] if shutil.which("setpriv") else []
+
+
 def start_server(port: int, extra=(), cmd=None):
     """``panel serve app/explorer.py`` on localhost (or ``cmd``); closed sessions are reaped
     within ~6 s. Its output is read as it comes (``drain``) and returned by ``stop_server``.
@@ -70,8 +77,8 @@ def start_server(port: int, extra=(), cmd=None):
         cmd = [sys.executable, "-m", "panel", "serve", "app/explorer.py", "--port", str(port),
                "--address", "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}",
                "--check-unused-sessions", "1000", "--unused-session-lifetime", "5000", *extra]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            start_new_session=True)
+    proc = subprocess.Popen([*DIE_WITH_PARENT, *cmd], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, start_new_session=True)
     drain(proc)
     return proc
 
