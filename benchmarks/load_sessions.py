@@ -45,9 +45,10 @@ from app.state import SAMPLES_PER_TAP
 MODEL = "Bokeh.documents[0].get_model_by_name"
 LINES = f"{MODEL}('column-lines')"
 TAPS = 10
+FULL = TAPS * SAMPLES_PER_TAP  # a finished run's samples in the column plot
 QUERY = f"?scene=Explore&taps={TAPS}"
 DONE = f"() => window.Bokeh && Bokeh.documents.length > 0 && {LINES} && " \
-       f"{LINES}.data.t.length >= {TAPS * SAMPLES_PER_TAP}"
+       f"{LINES}.data.t.length >= {FULL}"
 #: Arms the page: the latency is taken when the source first holds fewer samples than before
 #: (the new run's first tap), checked on every change of the source (no polling, no timers).
 ARM = f"""() => {{
@@ -177,14 +178,11 @@ class ClientPage:
                 self.n += samples(ev["data"])
             elif ev["kind"] == "ColumnDataChanged" or ev.get("attr") == "data":
                 self.n = samples(ev.get("data", ev.get("new")))
-        if self.old is None:  # the first run
-            if self.n >= TAPS * SAMPLES_PER_TAP:
-                self.done.set()
-        elif self.latency is None:
+        if self.old is not None and self.latency is None:
             if 0 < self.n < self.old:  # the new run's first tap
                 self.latency = time.perf_counter() - self.t0
                 self.hit.set()
-        elif self.n >= TAPS * SAMPLES_PER_TAP:
+        elif self.n >= FULL:  # the first run, or a timed one, finished
             self.done.set()
 
     def press(self) -> None:
