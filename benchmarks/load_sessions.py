@@ -254,7 +254,8 @@ class Client:
 def measure(driver, k: int, rounds: int) -> dict:
     port = free_port()
     proc = start_server(port, extra=["--plugins", "app.server"])
-    url = f"http://127.0.0.1:{port}/explorer"
+    root = f"http://127.0.0.1:{port}"
+    url = root + "/explorer"
     try:
         wait_for_http(url, proc)
         driver.close(driver.open(url, 1))  # numba cache and first-session imports
@@ -265,34 +266,29 @@ def measure(driver, k: int, rounds: int) -> dict:
             latencies += driver.one_round(pages)
         wall = time.perf_counter() - t0
         cpu, own = cpu_seconds(proc.pid) - cpu0, time.process_time() - own0
-        root = f"http://127.0.0.1:{port}"
         drained = server_first_taps(root, rounds, "first_tap_s")
         sent = server_first_taps(root, rounds, "first_tap_sent_s")
         driver.close(pages)
     finally:
         stop_server(proc)
-    xs = np.array(latencies)
-    return {"driver": driver.name, "k": k, "n": len(xs), "p50_s": float(np.percentile(xs, 50)),
-            "p95_s": float(np.percentile(xs, 95)), "max_s": float(xs.max()),
-            "drained_p50_s": float(np.percentile(drained, 50)),
-            "drained_p95_s": float(np.percentile(drained, 95)),
-            "sent_p50_s": float(np.percentile(sent, 50)),
-            "sent_p95_s": float(np.percentile(sent, 95)),
-            "server_cpu_s_per_round": cpu / rounds, "driver_cpu_s_per_round": own / rounds,
+    percentiles = {f"{prefix}p{q}_s": float(np.percentile(xs, q))
+                   for prefix, xs in (("", latencies), ("drained_", drained), ("sent_", sent))
+                   for q in (50, 95)}
+    return {"driver": driver.name, "k": k, "n": len(latencies), **percentiles,
+            "max_s": max(latencies), "server_cpu_s_per_round": cpu / rounds, "driver_cpu_s_per_round": own / rounds,
             "wall_s_per_round": wall / rounds, "loadavg_1min": os.getloadavg()[0],
             "latencies_s": latencies}
 
 
-def measure_all(driver, ks, rounds) -> list[dict]:
-    rows = []
+def measure_all(driver, ks, rounds, rows: list, save) -> None:
     for k in ks:
         rows.append(r := measure(driver, k, rounds))
+        save(rows)  # a later failure loses nothing measured
         print(f"{driver.name} k={k}: p50 {r['p50_s']:.3f} s, p95 {r['p95_s']:.3f} s",
               file=sys.stderr, flush=True)
-    return rows
 
 
-def run(names, ks, rounds) -> list[dict]:
+def run(names, ks, rounds, save=lambda rows: None) -> list[dict]:
     rows = []
     for name in names:
         if name == "browser":
@@ -301,11 +297,11 @@ def run(names, ks, rounds) -> list[dict]:
             with sync_playwright() as pw:
                 driver = Browser(pw)
                 try:
-                    rows += measure_all(driver, ks, rounds)
+                    measure_all(driver, ks, rounds, rows, save)
                 finally:
                     driver.quit()
         else:
-            rows += measure_all(Client(), ks, rounds)
+            measure_all(Client(), ks, rounds, rows, save)
     return rows
 
 
@@ -317,7 +313,11 @@ def main(argv=None) -> list[dict]:
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
-    rows = run(args.driver, args.k, args.rounds)
+    if min(args.k) < 1 or args.rounds < 1:
+        ap.error("--k and --rounds must be at least 1")
+    save = (lambda rows: args.json.write_text(json.dumps(rows, indent=2))) if args.json else \
+        (lambda rows: None)
+    rows = run(args.driver, args.k, args.rounds, save)
     print(f"{'driver':>8}{'k':>4}{'n':>5}{'p50 s':>9}{'p95 s':>9}{'max s':>9}{'drn p95':>9}"
           f"{'sent p50':>9}{'sent p95':>9}{'srv cpu/rnd':>13}{'drv cpu/rnd':>13}{'wall/rnd':>10}"
           f"{'load1':>7}")
@@ -328,8 +328,6 @@ def main(argv=None) -> list[dict]:
               f"{r['server_cpu_s_per_round']:>13.2f}{r['driver_cpu_s_per_round']:>13.2f}"
               f"{r['wall_s_per_round']:>10.2f}{r['loadavg_1min']:>7.2f}")
     print("target: p95 < 2 s at k = 10 (interactive preset, Explore scene)")
-    if args.json:
-        args.json.write_text(json.dumps(rows, indent=2))
     return rows
 
 
