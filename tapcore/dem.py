@@ -37,7 +37,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numba import njit
 
-from . import config
+from . import checks, config
 from .contact import (
     LAW_BILINEAR,
     LAW_WB,
@@ -412,9 +412,7 @@ def default_record_dt(params: ColumnParams) -> float:
 
 
 def _check_taps(taps) -> int:
-    if isinstance(taps, bool) or not isinstance(taps, (int, np.integer)) or taps < 0:
-        raise ValueError(f"taps = {taps!r} must be an integer >= 0")
-    return int(taps)
+    return checks.integer("taps", taps, 0)
 
 
 def _segments(params: ColumnParams, dt: float) -> list[tuple]:

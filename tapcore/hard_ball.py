@@ -45,6 +45,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
+from . import checks
 from .errors import SimulationError
 from .params import ColumnParams
 from .result import IMPACT_DTYPE, TAP_DTYPE, Result
@@ -413,8 +414,7 @@ def _run_taps(k0, ntaps, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end, ta
 def _check(params, taps, gravity, record, record_dt, state):
     if not isinstance(params, ColumnParams):
         raise ValueError(f"params must be a ColumnParams, got {type(params).__name__}")
-    if isinstance(taps, bool) or not isinstance(taps, (int, np.integer)) or taps < 0:
-        raise ValueError(f"taps = {taps!r} must be an integer >= 0")
+    taps = checks.integer("taps", taps, 0)
     if gravity not in GRAVITIES:
         raise ValueError(f"gravity = {gravity!r} is not one of {GRAVITIES}")
     record = tuple(record) if record is not None else ()

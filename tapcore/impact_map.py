@@ -40,6 +40,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from . import checks
 from .errors import SimulationError
 
 #: Iterate kinds returned by ``map_step``.
@@ -176,12 +177,6 @@ def _lyapunovs(theta0, v0, gamma, e, omega_T, n, transient, out1, out2):
                                          n, transient)
 
 
-def _check_count(name, value, lo):
-    if isinstance(value, bool) or int(value) != value or value < lo:
-        raise ValueError(f"{name} = {value!r} must be an integer in [{lo}, inf)")
-    return int(value)
-
-
 def _check_array(name, arr, lo, hi, lo_open=False, hi_open=True):
     bad = ~np.isfinite(arr) | (arr <= lo if lo_open else arr < lo)
     if hi is not None:
@@ -229,7 +224,7 @@ def impact_map_orbit(gamma, e, omega_T, n, theta0=0.0, v0=None):
     per parameter value, computed in parallel.  ``theta`` is in ``[0, omega_T)``.  ``v0=None`` is
     the physical start, at rest on the floor at a tap start: ``(theta, v) = (0, gamma)``.
     """
-    n = _check_count("n", n, 0)
+    n = checks.integer("n", n, 0)
     g, ee, wT, th, vv, shape = _prepare(gamma, e, omega_T, theta0, v0)
     out_theta = np.empty((g.size, n))
     out_v = np.empty((g.size, n))
@@ -257,8 +252,8 @@ def impact_map_lyapunov(gamma, e, omega_T, n, theta0=0.0, v0=None,
     never come to rest.  An orbit that relaunches in the window is locked (zero Jacobian): both
     exponents are ``-inf``, never NaN.  Vectorised over the parameters like ``impact_map_orbit``.
     """
-    n = _check_count("n", n, 1)
-    transient = _check_count("transient", transient, 0)
+    n = checks.integer("n", n, 1)
+    transient = checks.integer("transient", transient, 0)
     g, ee, wT, th, vv, shape = _prepare(gamma, e, omega_T, theta0, v0)
     l1 = np.empty(g.size)
     l2 = np.empty(g.size)

@@ -7,17 +7,10 @@ value and the allowed range, when the object is built and whenever a value is se
 from __future__ import annotations
 
 import math
-import numbers
 
 import param
 
-from . import config
-
-
-def _range_text(lo, hi, lo_open, hi_open):
-    left = "(" if lo_open else "["
-    right = ")" if hi_open else "]"
-    return f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
+from . import checks, config
 
 
 class _Checked(param.Number):
@@ -33,17 +26,11 @@ class _Checked(param.Number):
 
     def _validate(self, val):
         name = self.name or "value"
-        allowed = _range_text(self.lo, self.hi, self.lo_open, self.hi_open)
-        if isinstance(val, bool) or not isinstance(val, numbers.Real):
-            raise ValueError(f"{name} = {val!r} is not a number; allowed range {allowed}")
-        if not math.isfinite(val):
-            raise ValueError(f"{name} = {val!r} is not finite; allowed range {allowed}")
-        if self.integer and float(val) != int(val):
-            raise ValueError(f"{name} = {val!r} is not an integer; allowed range {allowed}")
-        below = self.lo is not None and (val < self.lo or (self.lo_open and val == self.lo))
-        above = self.hi is not None and (val > self.hi or (self.hi_open and val == self.hi))
-        if below or above:
-            raise ValueError(f"{name} = {val!r} is outside the allowed range {allowed}")
+        if self.integer:
+            checks.integer(name, val, self.lo, self.hi)
+        else:
+            checks.number(name, val, self.lo, self.hi, lo_open=self.lo_open,
+                          hi_open=self.hi_open)
 
 
 class ColumnParams(param.Parameterized):

@@ -41,7 +41,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from . import config
+from . import checks, config
 from .dem import default_record_dt, equilibrium
 from .errors import SimulationError
 from .params import ColumnParams
@@ -655,8 +655,7 @@ def _start_state(p: ColumnParams, state) -> ReducedExactState:
 
 
 def _check_args(taps, record, record_dt, p):
-    if isinstance(taps, bool) or not isinstance(taps, (int, np.integer)) or taps < 0:
-        raise ValueError(f"taps = {taps!r} must be an integer >= 0")
+    taps = checks.integer("taps", taps, 0)
     record = tuple(record) if record is not None else ()
     bad = [x for x in record if x not in ("ybar", "positions")]
     if bad:

@@ -17,6 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .. import checks
 from ..params import ColumnParams
 
 MODELS = ("map", "hard_ball", "reduced", "dem")
@@ -62,9 +63,7 @@ def params_for(base: ColumnParams, param: str, value) -> ColumnParams:
     if param == "e":
         return base.copy(e_p=float(value), e_f=float(value))
     if param == "N":
-        if float(value) != int(value):
-            raise ValueError(f"N = {value!r} is not an integer; allowed range [1, inf)")
-        return base.copy(N=int(value))
+        return base.copy(N=checks.integer("N", value, 1))
     return base.copy(**{param: float(value)})
 
 

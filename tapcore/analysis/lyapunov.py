@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import checks
 from ..params import ColumnParams
 from . import _models
 
@@ -97,7 +98,7 @@ def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0
     """Both exponents of the impact map with their running estimates (``running`` is ``(n, 2)``)."""
     from ._map_kernels import lyapunov_running
 
-    n, transient = _count("n", n, 1), _count("transient", transient, 0)
+    n, transient = checks.integer("n", n, 1), checks.integer("transient", transient, 0)
     if not (gamma >= 0 and 0 < e <= 1 and omega_T >= math.pi * (1 - 1e-12)):  # tau_r = 0 rounds
         raise ValueError(f"(gamma, e, omega_T) = ({gamma}, {e}, {omega_T}) outside "
                          "gamma >= 0, e in (0, 1], omega_T >= pi")
@@ -123,8 +124,8 @@ def benettin(model, params, n=N_SIM, transient=TRANSIENT_SIM, state=None, delta0
     if model not in DELTA0:
         raise ValueError(f"model = {model!r}: Benettin is for {tuple(DELTA0)}")
     delta0 = DELTA0[model] if delta0 is None else delta0
-    n, transient = _count("n", n, 1), _count("transient", transient, 0)
-    align = _count("align", align, 0)
+    n, transient = checks.integer("n", n, 1), checks.integer("transient", transient, 0)
+    align = checks.integer("align", align, 0)
     if not (0 < delta0 <= 1.0):
         raise ValueError(f"delta0 = {delta0!r} is outside the allowed range (0, 1]")
     ref = _models.simulate(model, params, max(transient, 1), state=state, dt=dt).final_state
@@ -160,9 +161,3 @@ def _locked(model, logs, n, k):
     reason = (f"locked: the perturbed and reference trajectories coincide after tap {k + 1} "
               "(the orbit comes to rest and is relaunched), so the exponent is -inf")
     return LyapunovResult(model, (-math.inf,), running, "tap", True, reason)
-
-
-def _count(name, value, lo):
-    if isinstance(value, bool) or int(value) != value or value < lo:
-        raise ValueError(f"{name} = {value!r} must be an integer in [{lo}, inf)")
-    return int(value)

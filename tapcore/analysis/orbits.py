@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import checks
 from ..errors import SimulationError
 from ..params import ColumnParams
 from . import _models
@@ -150,16 +151,17 @@ class _Spec:
         if self.values.ndim != 1 or self.values.size == 0:
             raise ValueError(f"values has shape {self.values.shape}; expected a non-empty 1-D list")
         kind = "map" if model == "map" else "sim"
-        self.transient = _count("transient", TRANSIENT[kind] if transient is None else transient, 0)
-        self.keep = _count("keep", KEEP[kind] if keep is None else keep, 1)
+        self.transient = checks.integer(
+            "transient", TRANSIENT[kind] if transient is None else transient, 0)
+        self.keep = checks.integer("keep", KEEP[kind] if keep is None else keep, 1)
         self.continuation = bool(continuation)
         if dt is not None and model == "map":
             raise ValueError(f"dt = {dt!r}: the impact map has no time step")
         self.dt = dt
         if self.continuation and self.param == "N" and model != "map":
             raise ValueError("continuation=True cannot carry a state across values of N")
-        self.workers = max(1, os.cpu_count() or 1) if workers is None else _count("workers",
-                                                                                  workers, 1)
+        self.workers = (max(1, os.cpu_count() or 1) if workers is None
+                        else checks.integer("workers", workers, 1))
         if model == "map":
             self._init_map(seeds, sample)
         else:
@@ -183,12 +185,6 @@ class _Spec:
         self.seeds = list(seeds) if seeds is not None else [None]
         self.seed_ids = tuple("rest" if s is None else f"seed{j}"
                               for j, s in enumerate(self.seeds))
-
-
-def _count(name, value, lo):
-    if isinstance(value, bool) or int(value) != value or value < lo:
-        raise ValueError(f"{name} = {value!r} must be an integer in [{lo}, inf)")
-    return int(value)
 
 
 def _map_seed_id(seed):

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import checks
 from ..errors import SimulationError
 from ..params import ColumnParams
 from . import _models
@@ -87,7 +88,8 @@ def iter_regime_map(model, x, y, *, base=None, transient=None, keep=None, lyapun
         yield from _map_rows(grid, lyapunov)
         return
     jobs = [(ix, iy) for iy in range(grid.ys.size) for ix in range(grid.xs.size)]
-    n_workers = max(1, os.cpu_count() or 1) if workers is None else int(workers)
+    n_workers = (max(1, os.cpu_count() or 1) if workers is None
+                 else checks.integer("workers", workers, 1))
     with ThreadPoolExecutor(max_workers=n_workers) as pool:
         futures = [pool.submit(_sim_point, grid, ix, iy, lyapunov) for ix, iy in jobs]
         try:
@@ -111,8 +113,9 @@ class _Grid:
         self.ys = np.atleast_1d(np.asarray(ys, dtype=float))
         self.base = ColumnParams() if base is None else base
         kind = "map" if model == "map" else "sim"
-        self.transient = TRANSIENT[kind] if transient is None else int(transient)
-        self.keep = KEEP[kind] if keep is None else int(keep)
+        self.transient = checks.integer("transient",
+                                        TRANSIENT[kind] if transient is None else transient, 0)
+        self.keep = checks.integer("keep", KEEP[kind] if keep is None else keep, 1)
         self.gamma_kind = gamma_kind
         if dt is not None and model == "map":
             raise ValueError(f"dt = {dt!r}: the impact map has no time step")

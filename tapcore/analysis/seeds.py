@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from .. import checks
 from ..params import ColumnParams
 from . import _models
 
@@ -25,8 +26,7 @@ from . import _models
 def period1_takeoff(model: str, params: ColumnParams, m: int = 1) -> tuple[float, float]:
     """``(theta*, V)`` of the period-1 orbit ``m`` for ``model`` (``ValueError`` if none)."""
     _models.check_model(model)
-    if isinstance(m, bool) or int(m) != m or m < 1:
-        raise ValueError(f"m = {m!r} must be an integer >= 1")
+    m = checks.integer("m", m, 1)
     kind = "gamma" if model in ("dem", "map") else "gamma_N"
     gamma, e, omega_T = _models.map_args(params, kind)
     c = m * omega_T * (1.0 - e)

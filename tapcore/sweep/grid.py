@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .. import checks
 from ..params import ColumnParams
 
 MODELS = ("map", "hard_ball", "reduced", "dem")
@@ -237,9 +238,8 @@ def _validate(spec: GridSpec) -> None:
         raise ValueError(f"model = {spec.model!r} is not one of {MODELS}")
     if spec.preset not in PRESETS:
         raise ValueError(f"preset = {spec.preset!r} is not one of {PRESETS}")
-    _check_count("taps", spec.taps, 1)
-    _check_count("transient", spec.transient, 0)
-    _check_count("batch_size", spec.batch_size, 1)
+    for name, lo in (("taps", 1), ("transient", 0), ("batch_size", 1)):
+        object.__setattr__(spec, name, checks.integer(name, getattr(spec, name), lo))
     if not isinstance(spec.lyapunov, bool):
         raise ValueError(f"lyapunov = {spec.lyapunov!r} must be true or false")
     _check_base(spec)
@@ -247,11 +247,6 @@ def _validate(spec: GridSpec) -> None:
     _check_axes(spec)
     if spec.model in STEPPED:
         preset_dt(spec.preset, column_params(spec.base, {}), spec.model)  # it is defined
-
-
-def _check_count(name, value, lo):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
-        raise ValueError(f"{name} = {value!r} must be an integer >= {lo}")
 
 
 def _check_base(spec):

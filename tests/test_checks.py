@@ -1,0 +1,57 @@
+"""tapcore.checks: the one integer, number and choice check every module uses."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tapcore import checks
+
+
+@pytest.mark.parametrize("value", [3, np.int64(3), 3.0, np.float32(3.0)])
+def test_whole_numbers_are_integers(value):
+    assert checks.integer("n", value, 0) == 3
+    assert type(checks.integer("n", value, 0)) is int
+
+
+@pytest.mark.parametrize("value,fragment", [
+    (2.5, "n = 2.5 is not an integer; allowed range [0, inf)"),
+    (True, "is not an integer"), ("3", "is not an integer"), (math.nan, "is not an integer"),
+    (math.inf, "is not an integer"), (-1, "n = -1 is outside the allowed range [0, inf)"),
+])
+def test_integer_refusals_name_the_value_and_the_range(value, fragment):
+    with pytest.raises(ValueError) as err:
+        checks.integer("n", value, 0)
+    assert fragment in str(err.value)
+
+
+def test_integer_upper_bound():
+    assert checks.integer("k", 5, 1, 5) == 5
+    with pytest.raises(ValueError, match=r"k = 6 is outside the allowed range \[1, 5\]"):
+        checks.integer("k", 6, 1, 5)
+
+
+@pytest.mark.parametrize("kw,value,ok", [
+    ({"lo": 0, "lo_open": True}, 0.0, False), ({"lo": 0}, 0.0, True),
+    ({"lo": 0, "hi": 1, "hi_open": True}, 1.0, False), ({"lo": 0, "hi": 1}, 1.0, True),
+    ({}, -1e300, True), ({"lo": 0}, math.nan, False), ({"lo": 0}, "1", False),
+    ({"lo": 0}, False, False),
+])
+def test_number_ranges(kw, value, ok):
+    if ok:
+        assert checks.number("x", value, **kw) == value
+    else:
+        with pytest.raises(ValueError, match="x = "):
+            checks.number("x", value, **kw)
+
+
+def test_range_text():
+    assert checks.allowed_range(0, 1, lo_open=True) == "(0, 1]"
+    assert checks.allowed_range(None, None) == "(-inf, inf)"
+    assert checks.allowed_range(1) == "[1, inf)"
+
+
+def test_choice_lists_the_allowed_values():
+    assert checks.choice("law", "a", ("a", "b")) == "a"
+    with pytest.raises(ValueError, match=r"law = 'c' is not one of \('a', 'b'\)"):
+        checks.choice("law", "c", ("a", "b"))
