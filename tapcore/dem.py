@@ -49,6 +49,7 @@ from .contact import (
     walton_braun,
 )
 from .errors import SimulationError
+from .floor import step_floor, tap_segments
 from .params import ColumnParams
 from .result import IMPACT_DTYPE, TAP_DTYPE, Result
 
@@ -82,17 +83,6 @@ _NSC = 9
 
 
 # ----------------------------------------------------------------------------- numba kernels
-@njit(cache=True, nogil=True, inline="always")
-def _floor_at(pulse, j, n, h, a, omega):
-    """Floor ``(y0, v0)`` at step ``j`` of a segment (left limit at the pulse's end)."""
-    if not pulse:
-        return 0.0, 0.0
-    if j == n:
-        return 0.0, -a * omega
-    s = omega * (j * h)
-    return a * math.sin(s), a * omega * math.cos(s)
-
-
 @njit(cache=True, nogil=True)
 def _energy(y, v, a_max, y0, P, law):
     """Kinetic + gravitational + recoverable elastic energy of the column."""
@@ -186,12 +176,12 @@ def _advance(y, v, acc, a_max, sc, P, law, pen, pulse, n, j0, j1, h, t0, u0, str
     kbf = K2f if law == LAW_WB else K1  # the stiffest branch, for the penalty's stability
     kbp = K2p if law == LAW_WB else K1
     f_old, D, W, Wabs, amx = sc[_SC_FFLOOR], sc[_SC_DISS], sc[_SC_WORK], sc[_SC_WABS], sc[_SC_MAXA]
-    y0o, v0o = _floor_at(pulse, j0, n, h, amp, omega)
+    y0o, v0o = step_floor(pulse, j0, n, h, amp, omega)
     status = 0
     j = j0
     while j < j1:
         j += 1
-        y0n, v0n = _floor_at(pulse, j, n, h, amp, omega)
+        y0n, v0n = step_floor(pulse, j, n, h, amp, omega)
         yo = y[0]
         vh = v[0] + hh * acc[0]
         yn = yo + h * vh
@@ -416,14 +406,10 @@ def _check_taps(taps) -> int:
 
 
 def _segments(params: ColumnParams, dt: float) -> list[tuple]:
-    """``(pulse, n, h, u0)`` of the pulse segment and (if ``tau_r > 0``) the rest segment."""
-    L1 = params.pulse_duration
-    n1 = max(1, math.ceil(L1 / dt))
-    segs = [(True, n1, L1 / n1, 0.0)]
-    if params.tau_r > 0:
-        n2 = max(1, math.ceil(params.tau_r / dt))
-        segs.append((False, n2, params.tau_r / n2, L1))
-    return segs
+    """``(pulse, n, h, u0)`` of each segment of a tap: ``n`` equal steps of ``h <= dt``."""
+    steps = [(pulse, max(1, math.ceil(length / dt)), u0, length)
+             for pulse, u0, _, length in tap_segments(params)]
+    return [(pulse, n, length / n, u0) for pulse, n, u0, length in steps]
 
 
 def _check_state(model: _Model, state) -> DEMState:

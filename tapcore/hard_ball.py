@@ -47,6 +47,7 @@ from numba import njit
 
 from . import checks
 from .errors import SimulationError
+from .floor import pulse_end, tap_floor, tap_floor_left
 from .params import ColumnParams
 from .result import IMPACT_DTYPE, TAP_DTYPE, Result
 
@@ -99,31 +100,20 @@ class HardBallState:
 # ----------------------------------------------------------------------------- floor and recording
 @njit(cache=True, nogil=True)
 def _t_pend(k, P):
-    """The end of tap ``k``'s pulse; every test against it uses this one rounded value."""
-    return k * P[_T] + math.pi / P[_OMEGA]
-
-
-@njit(cache=True, nogil=True)
-def _pulse_state(t, k, P):
-    a, omega = P[_A], P[_OMEGA]
-    s = min(omega * (t - k * P[_T]), math.pi)
-    return a * math.sin(s), a * omega * math.cos(s), -a * omega * omega * math.sin(s)
+    """The end of tap ``k``'s pulse (``tapcore.floor.pulse_end``)."""
+    return pulse_end(k, P[_OMEGA], P[_T])
 
 
 @njit(cache=True, nogil=True)
 def _floor(t, k, P):
     """Floor ``(y0, U, acc)`` at ``t`` in tap ``k``, right-continuous (pulse ``[kT, t_pend)``)."""
-    if k * P[_T] <= t < _t_pend(k, P):
-        return _pulse_state(t, k, P)
-    return 0.0, 0.0, 0.0
+    return tap_floor(t, k, P[_A], P[_OMEGA], P[_T])
 
 
 @njit(cache=True, nogil=True)
 def _floor_left(t, k, P):
     """The floor's left limit at ``t`` (at the tap end: ``y0 = 0``, ``U = -a omega``)."""
-    if k * P[_T] < t <= _t_pend(k, P):
-        return _pulse_state(t, k, P)
-    return 0.0, 0.0, 0.0
+    return tap_floor_left(t, k, P[_A], P[_OMEGA], P[_T])
 
 
 @njit(cache=True, nogil=True)

@@ -44,6 +44,7 @@ from numba import njit
 from . import checks, config
 from .dem import default_record_dt, equilibrium
 from .errors import SimulationError
+from .floor import segment_floor, tap_segments
 from .params import ColumnParams
 from .result import IMPACT_DTYPE, TAP_DTYPE, Result
 
@@ -78,15 +79,6 @@ _GL_W = np.array([0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
 
 
 # ----------------------------------------------------------------------------- closed forms
-@njit(cache=True, nogil=True)
-def _floor(pulse, u, a, om):
-    """``(y0, v0, acc0)`` at tap time ``u`` (the pulse formula on its closed segment)."""
-    if not pulse:
-        return 0.0, 0.0, 0.0
-    s = om * u
-    return a * math.sin(s), a * om * math.cos(s), -a * om * om * math.sin(s)
-
-
 @njit(cache=True, nogil=True)
 def _spring(mode, st, Q):
     """``(k, x_o)`` of the branch of ``mode`` (``k = 0`` in flight or stuck)."""
@@ -356,7 +348,7 @@ def _work(pc, mode, tau_end, pulse, st, Q):
         for q in range(8):
             tau = mid + hw * _GL_X[q]
             x = _x(pc, tau, om)[0]
-            _, v0, acc0 = _floor(True, pc[7] + tau, a, om)
+            _, v0, acc0 = segment_floor(True, pc[7] + tau, a, om)
             part += _GL_W[q] * _force(mode, x, acc0, st, Q) * v0
         W += hw * part
         Wabs += abs(hw * part)
@@ -386,7 +378,7 @@ def _pen_rhs(x, xd, u, pulse, Q):
     """Eq. 10 with the penalty of ``tapcore.contact`` (approach on the K1 line): ``x''``, the
     penalty's extra power (dissipated) and the floor's power."""
     r, sp, K1 = Q[_R], Q[_SP], Q[_K1]
-    _, v0, acc0 = _floor(pulse, u, Q[_A], Q[_OM])
+    _, v0, acc0 = segment_floor(pulse, u, Q[_A], Q[_OM])
     s = x / r
     z = (s - sp) / (1.0 - s) if s > sp else 0.0
     F = K1 * x * (1.0 + z * z)
@@ -451,7 +443,7 @@ def _pen_piece(st, Q, acc, pulse, u, u_end, x, xd, rec_u, rec_Y, jr):
             return _LIMIT, u + h, x1, v1, jr, False
         while jr < rec_u.shape[0] and rec_u[jr] <= u + h:
             xr = _rk4(x, xd, D, W, u, rec_u[jr] - u, pulse, Q)[0]
-            rec_Y[jr] = r + _floor(pulse, rec_u[jr], a, om)[0] - xr
+            rec_Y[jr] = r + segment_floor(pulse, rec_u[jr], a, om)[0] - xr
             jr += 1
         x, xd, D, W, u = x1, v1, D1, W1, u + h
         if turned or u >= u_end:
@@ -479,7 +471,7 @@ def _segment(st, Q, acc, pulse, u_from, u_end, fresh, t_base, rec_u, rec_Y, jr, 
     ev_target = np.empty(2)
     ev_s = np.empty(2)
     u = u_from
-    y0, v0, acc0 = _floor(pulse, u, a, om)
+    y0, v0, acc0 = segment_floor(pulse, u, a, om)
     x, xd = r - (st[_Y] - y0), v0 - st[_V]
     mode = int(st[_MODE])
     if fresh:
@@ -490,7 +482,7 @@ def _segment(st, Q, acc, pulse, u_from, u_end, fresh, t_base, rec_u, rec_Y, jr, 
         if mode == PEN:
             status, u, x, xd, jr, turned = _pen_piece(st, Q, acc, pulse, u, u_end, x, xd,
                                                       rec_u, rec_Y, jr)
-            y0, v0, acc0 = _floor(pulse, u, a, om)
+            y0, v0, acc0 = segment_floor(pulse, u, a, om)
             st[_Y], st[_V] = r + y0 - x, v0 - xd
             if status != _OK or not turned:
                 st[_MODE] = mode
@@ -520,7 +512,7 @@ def _segment(st, Q, acc, pulse, u_from, u_end, fresh, t_base, rec_u, rec_Y, jr, 
         u1 = u + tau if which >= 0 else u_end
         while jr < rec_u.shape[0] and rec_u[jr] <= u1:
             xr = _x(pc, rec_u[jr] - u, om)[0]
-            rec_Y[jr] = r + _floor(pulse, rec_u[jr], a, om)[0] - xr
+            rec_Y[jr] = r + segment_floor(pulse, rec_u[jr], a, om)[0] - xr
             jr += 1
         dW, dWabs = _work(pc, mode, tau, pulse, st, Q)
         acc[_W] += dW
@@ -531,7 +523,7 @@ def _segment(st, Q, acc, pulse, u_from, u_end, fresh, t_base, rec_u, rec_Y, jr, 
             if Q[_LAW] == _LAW_WB:
                 st[_AMAX] = max(st[_AMAX], x1)
         acc[_XMAX] = max(acc[_XMAX], x1)
-        y0, v0, acc0 = _floor(pulse, u1, a, om)
+        y0, v0, acc0 = segment_floor(pulse, u1, a, om)
         st[_Y], st[_V] = r + y0 - x1, v0 - xd1
         x, xd, u = x1, xd1, u1
         if which < 0:
@@ -668,14 +660,6 @@ def _check_args(taps, record, record_dt, p):
     return int(taps), record, float(record_dt)
 
 
-def _segments(p: ColumnParams):
-    """``(pulse, u0, u1)`` of one tap: the pulse, then the rest (if ``tau_r > 0``)."""
-    segs = [(True, 0.0, p.pulse_duration)]
-    if p.tau_r > 0:
-        segs.append((False, p.pulse_duration, p.T))
-    return segs
-
-
 def _energy(Y, V, mode, a_max, x, Q):
     E = 0.5 * Q[_MB] * V * V + Q[_MB] * Q[_GB] * Y
     if x <= 0.0 or mode in (FREE, FREE_H):
@@ -704,7 +688,7 @@ def simulate_reduced_exact(params: ColumnParams, taps: int, *, record=("ybar",),
     fresh = state is None
     state = _start_state(params, state)
     N = params.N
-    segs = _segments(params)
+    segs = [(pulse, u0, u1) for pulse, u0, u1, _ in tap_segments(params)]
     st = np.array([state.Y, state.V, float(state.mode), state.a_max, state.x_stuck])
     acc = np.array([state.floor_work, 0.0, state.dissipated, max(0.0, params.r - state.Y), 0.0])
     acc0 = acc.copy()
