@@ -17,10 +17,8 @@ contact laws and prints a table, writes ``accuracy.json`` and ``accuracy.png`` a
   quoted against the distance between two reference runs started 1e-9 d apart (its noise floor);
 - cost: wall time per simulated tap on this machine, numba's compile excluded (a warm-up run).
 
-Presets (``PRESETS``, ``preset_dt``) are fractions of the model's stability limit ``dt_stable =
-2/omega_max`` (the fastest mode: stiffest branch, chain mode).  Velocity Verlet's error per
-contact is a function of ``omega h`` alone, so a fixed ``h/dt_stable`` gives the same relative
-error per contact at any ``K1``, ``e``, ``m`` or ``N``; the paper's step is its own rule.
+The step presets it measures are ``tapcore.presets`` (fractions of the model's stability limit
+``dt_stable = 2/omega_max``; ``preset_dt`` is re-exported here).
 """
 
 from __future__ import annotations
@@ -37,26 +35,18 @@ from pathlib import Path
 
 import numpy as np
 
-from . import config
+from . import presets
 from .dem import dem_state, equilibrium, simulate_dem
 from .params import ColumnParams
+from .presets import paper_dt, preset_dt  # noqa: F401 (preset_dt: the app reads it here)
 from .reduced import reduced_model, simulate_reduced
 from .reduced_exact import FREE, ReducedExactState, simulate_reduced_exact
 
-#: The paper's step, in units of ``sqrt(m/K1)``.
-PAPER_STEP = 1e-3
-
-#: Step presets as fractions of ``dt_stable`` (``"paper"`` is ``PAPER_STEP sqrt(m/K1)``).
-#: ``"interactive"``: the cheapest step whose first-tap error stayed below 1e-3 d in every case
-#: of the full report (see README and assets/accuracy/accuracy.json).
-PRESETS = {
-    "interactive": config.DT_FRACTION,  # also the DEM's default step (ColumnParams.dt_default)
-    "paper": None,
-}
-
-#: The reduced model's Verlet presets, fractions of its own ``dt_stable`` (``z = N Y`` magnifies
-#: the ball's error N times, so it needs a finer fraction; its ``"exact"`` integrator is better).
-REDUCED_PRESETS = {"interactive": 5e-4, "paper": None}
+#: The step presets (``tapcore.presets``) as fractions of the DEM's and of the reduced
+#: model's ``dt_stable``, which this report measures.
+PRESETS = presets.DEM_FRACTIONS
+REDUCED_PRESETS = presets.REDUCED_FRACTIONS
+PAPER_STEP = presets.PAPER_STEP
 
 CASES = {"fig1": {"f": 15.0, "a_over_d": 0.5}, "fig2": {"f": 15.0, "a_over_d": 1.5}}
 LAWS = ("walton-braun", "bilinear")
@@ -65,25 +55,6 @@ INTERACTIVE_TOL = 1e-3
 
 REPORT_DIR = Path(__file__).resolve().parent.parent / "assets" / "accuracy"
 REPORT_JSON = "accuracy.json"
-
-
-def preset_dt(params: ColumnParams, name: str, model: str = "dem") -> float:
-    """The step of preset ``name`` for ``params`` (``model`` ``"dem"`` or ``"reduced"``).
-
-    ``"interactive"`` is ``PRESETS["interactive"]`` (DEM) or ``REDUCED_PRESETS["interactive"]``
-    (reduced model, Verlet) times the model's ``dt_stable``; ``"paper"`` is ``1e-3 sqrt(m*/K1)``
-    with ``m* = m`` (DEM) or the reduced ball's ``N^2 m``.
-    """
-    if name not in PRESETS:
-        raise ValueError(f"preset = {name!r} is not one of {tuple(PRESETS)}")
-    if model not in ("dem", "reduced"):
-        raise ValueError(f"model = {model!r} is not one of ('dem', 'reduced')")
-    mass = params.m if model == "dem" else params.N**2 * params.m
-    if name == "paper":
-        return PAPER_STEP * math.sqrt(mass / params.K1)
-    if model == "dem":
-        return params.dt_default  # PRESETS["interactive"] dt_stable (law B: shorter at e < 0.95)
-    return REDUCED_PRESETS[name] * reduced_model(params).dt_stable
 
 
 # ----------------------------------------------------------------------------- settings
@@ -125,10 +96,6 @@ QUICK = Settings(name="quick", N=5, taps=1, steps=(10, 30, 100), below=(), ref_d
 
 def case_params(case: str, law: str, N: int) -> ColumnParams:
     return ColumnParams(N=N, contact_law=law, **CASES[case])
-
-
-def paper_dt(p: ColumnParams) -> float:
-    return PAPER_STEP * math.sqrt(p.m / p.K1)
 
 
 def _record_dt(p: ColumnParams, dt: float) -> float:

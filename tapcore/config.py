@@ -25,12 +25,3 @@ CONTACT_LAWS = ("walton-braun", "bilinear")
 #: Penalty onset, as a fraction of the overlap at which the centres would meet
 #: (``d`` for a pair, ``r`` for the floor).  Ordinary overlaps are ~1e-3 of it.
 PENALTY_ONSET = 0.2
-
-#: Default step as a fraction of the stability limit ``2/omega_max`` (see ``ColumnParams``):
-#: the "interactive" preset of the work-precision report (``tapcore accuracy``), the cheapest
-#: fraction whose error stayed below 1e-3 d in every case it resolves (measured 0.0228 for law A,
-#: 0.0433 for law B; assets/accuracy/accuracy.txt).
-DT_FRACTION = 0.02
-
-#: Law B's reference ``eps`` for its default step: the paper's ``e = 0.95``.
-EPS_REF = (1.0 - 0.95**2) / (1.0 + 0.95**2)

@@ -10,7 +10,7 @@ import math
 
 import param
 
-from . import checks, config
+from . import checks, config, presets
 
 
 class _Checked(param.Number):
@@ -163,16 +163,8 @@ class ColumnParams(param.Parameterized):
 
     @property
     def dt_default(self) -> float:
-        """Default step: ``config.DT_FRACTION`` of ``dt_stable``.
-
-        Law B's stiffness switch lags a turning point by up to one step, losing ``~eps omega h``
-        of the contact's energy each time; its default is shortened by ``EPS_REF/eps`` (no
-        change at the paper's ``e = 0.95``) so that loss stays that of ``e = 0.95``.
-        """
-        dt = config.DT_FRACTION * self.dt_stable
-        if self.contact_law == "bilinear" and self.eps_max > config.EPS_REF:
-            dt *= config.EPS_REF / self.eps_max
-        return dt
+        """The DEM's default step (``tapcore.presets.dt_default``)."""
+        return presets.dt_default(self)
 
     # -- map parameters -----------------------------------------------------------------------
     @property

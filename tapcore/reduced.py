@@ -13,16 +13,15 @@ contact on its loading branch (``a_max`` = its initial overlap).  That start is 
 equilibrium (overlap ``N m g/K1``), so the ball first oscillates about it.
 
 Its stiffest mode is the floor spring on mass ``N^2 m``: ``dt_stable = 2 sqrt(N^2 m / k)``,
-``N`` times one sphere's on the floor, and ``dt_default = config.DT_FRACTION * dt_stable``.
+``N`` times one sphere's on the floor, and ``dt_default`` the same fraction of it as the DEM's
+(``tapcore.presets``).
 That default step is coarse for ``z`` (the ball's error times ``N``), so the default integrator is
 the exact one (``tapcore.reduced_exact``); a ``dt`` selects Verlet.
 """
 
 from __future__ import annotations
 
-import math
-
-from . import config
+from . import presets
 from .dem import _iterate, _law_code, _Model, _param_vector, _simulate, equilibrium
 from .params import ColumnParams
 from .reduced_exact import ReducedExactState, iter_reduced_exact, simulate_reduced_exact
@@ -35,13 +34,12 @@ INTEGRATORS = ("verlet", "exact")
 def reduced_model(params: ColumnParams) -> _Model:
     """The kernel set-up of eq. 10: one ball, mass ``N^2 m``, gravity ``g/N``."""
     N = params.N
-    m_ball = N * N * params.m
-    dt_stable = 2.0 * math.sqrt(m_ball / params.stiffest()[0])
     y_eq, _v_eq = equilibrium(params)
     start = ([y_eq.mean() / N], [0.0])
-    return _Model("reduced", params, _param_vector(params, m_ball, params.g / N),
-                  _law_code(params), 1, dt_stable, config.DT_FRACTION * dt_stable,
-                  ybar_scale=float(N), extra={"start": start})
+    return _Model("reduced", params, _param_vector(params, N * N * params.m, params.g / N),
+                  _law_code(params), 1, presets.dt_stable(params, "reduced"),
+                  presets.dt_default(params, "reduced"), ybar_scale=float(N),
+                  extra={"start": start})
 
 
 def _resolve(integrator, dt, state):

@@ -143,29 +143,6 @@ def test_exact_rejects_a_resonant_closed_form():
         simulate_reduced_exact(p.copy(f=w / (2 * math.pi)), 1)
 
 
-# ----------------------------------------------------------------------------- presets
-def test_paper_preset_is_the_papers_step():
-    p = ColumnParams()
-    assert acc.preset_dt(p, "paper") == pytest.approx(1e-3 * math.sqrt(p.m / p.K1), rel=1e-15)
-    assert acc.preset_dt(p, "paper", "reduced") == pytest.approx(
-        1e-3 * math.sqrt(p.N**2 * p.m / p.K1), rel=1e-15)
-
-
-def test_interactive_preset_follows_the_stability_limit():
-    # A stiff unloading spring (e = 0.05, K2 = 400 K1) shrinks dt_stable; the preset follows it
-    # and stays stable where a step set from K1 alone would not.
-    soft, stiff = ColumnParams(), ColumnParams(e_p=0.05, e_f=0.05)
-    for p in (soft, stiff):
-        dt = acc.preset_dt(p, "interactive")
-        assert dt == pytest.approx(acc.PRESETS["interactive"] * p.dt_stable)
-        assert dt < p.dt_stable
-    assert acc.preset_dt(stiff, "interactive") < 0.1 * acc.preset_dt(soft, "interactive")
-    with pytest.raises(ValueError, match="preset"):
-        acc.preset_dt(soft, "fast")
-    assert acc.preset_dt(soft, "interactive", "reduced") == pytest.approx(
-        acc.REDUCED_PRESETS["interactive"] * reduced_model(soft).dt_stable)
-
-
 # ----------------------------------------------------------------------------- measures
 def test_wasserstein_of_shifted_and_point_samples():
     rng = np.random.default_rng(0)

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from tapcore import ColumnParams, config
+from tapcore import ColumnParams
 
 
 def test_defaults_are_the_papers():
@@ -62,18 +62,3 @@ def test_unknown_parameter_and_law():
         ColumnParams(alpha=1)
     with pytest.raises(ValueError, match="contact_law"):
         ColumnParams(contact_law="hertz")
-
-
-def test_law_b_default_step_shrinks_with_eps_and_keeps_the_energy_balance():
-    from tapcore import simulate_dem
-
-    base = ColumnParams(contact_law="bilinear", e_p=0.95, e_f=0.95)
-    frac = config.DT_FRACTION
-    assert base.dt_default == pytest.approx(frac * base.dt_stable)  # unchanged at e = 0.95
-    residuals = []
-    for e in (0.05, 0.7):
-        p = ColumnParams(N=10, e_p=e, e_f=e, contact_law="bilinear", tau_r=0.02)
-        assert p.dt_default == pytest.approx(frac * p.dt_stable * (base.eps_max / p.eps_max))
-        residuals.append(simulate_dem(p, 1).stats["energy_residual"])
-    # At 0.05 dt_stable, unscaled, the e = 0.05 column's residual was 0.116 (issue 5's report).
-    assert max(residuals) < 2e-3

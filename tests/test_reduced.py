@@ -6,7 +6,7 @@ import naive
 import numpy as np
 import pytest
 
-from tapcore import ColumnParams, config
+from tapcore import ColumnParams, presets
 from tapcore.dem import dem_state, make_state, simulate_dem
 from tapcore.reduced import reduced_model, simulate_reduced
 
@@ -123,7 +123,7 @@ def test_own_step_limit_and_default():
     assert model.dt_stable == pytest.approx(ball_limit)
     assert model.dt_stable == pytest.approx(p.N * p.copy(N=1).dt_stable)
     res = simulate_reduced(p, 1, integrator="verlet")
-    frac = config.DT_FRACTION
+    frac = presets.INTERACTIVE
     assert res.stats["dt"] <= frac * ball_limit and res.stats["dt"] > 0.8 * frac * ball_limit
     simulate_reduced(p, 0, dt=0.9 * ball_limit)  # far above the DEM's limit: accepted
     with pytest.raises(ValueError, match=f"{ball_limit:.6g}"):

@@ -16,17 +16,14 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .. import checks
+from .. import checks, presets
 from ..params import ColumnParams
 
 MODELS = ("map", "hard_ball", "reduced", "dem")
-STEPPED = ("reduced", "dem")  # the models that take a step dt
 
-#: Accuracy presets of the stepped models (dem, reduced).  ``"default"`` is the model's own
-#: ``dt=None`` choice; ``"interactive"`` (the cheapest step with a first-tap error below
-#: 1e-3 d) and ``"paper"`` (``1e-3 sqrt(m*/K1)``) are the accuracy report's (issue 5).  The
-#: event-driven models (map, hard ball) take no step and ignore the preset.
-PRESETS = ("default", "interactive", "paper")
+#: Step presets of the stepped models (``tapcore.presets``); the event-driven models (map, hard
+#: ball) take no step and ignore the preset.
+PRESETS = presets.NAMES
 
 def _reduced_integrators():
     """The reduced model's integrators, its default first."""
@@ -132,18 +129,6 @@ class GridSpec:
             return cls(**{**parse_toml(tomllib.load(fh)), **overrides})
 
 
-def preset_dt(preset: str, params, model: str = "dem") -> float | None:
-    """The step of a stepped model (``"dem"`` or ``"reduced"``) under ``preset``.
-
-    ``"default"`` is None: the model's own ``dt=None`` choice.  ``"interactive"`` and
-    ``"paper"`` are the accuracy report's (``tapcore.accuracy.preset_dt``).
-    """
-    if preset == "default":
-        return None
-    from ..accuracy import preset_dt as accuracy_preset_dt
-    return accuracy_preset_dt(params, preset, model)
-
-
 def column_params(base: dict, coords: dict) -> ColumnParams:
     """``ColumnParams`` from the fixed values and one point's axis values (``e`` expanded)."""
     values = {}
@@ -245,8 +230,8 @@ def _validate(spec: GridSpec) -> None:
     _check_base(spec)
     _check_options(spec)
     _check_axes(spec)
-    if spec.model in STEPPED:
-        preset_dt(spec.preset, column_params(spec.base, {}), spec.model)  # it is defined
+    if spec.model in presets.STEPPED:
+        presets.preset_dt(column_params(spec.base, {}), spec.preset, spec.model)  # it is defined
 
 
 def _check_base(spec):

@@ -19,7 +19,8 @@ import time
 import numpy as np
 
 from ..errors import SimulationError
-from .grid import GridSpec, option_choices, preset_dt
+from ..presets import preset_dt
+from .grid import GridSpec, option_choices
 
 #: Regime codes stored in the ``regime`` variable: 1 + the index in ``tapcore.analysis.KINDS``,
 #: and two of our own.  NOT_COMPUTED (0, also what an unwritten chunk reads as) marks a point
@@ -134,7 +135,7 @@ def simulate(spec: GridSpec, params, taps: int, state=None):
     if spec.model == "hard_ball":
         from ..hard_ball import simulate_hard_ball
         return simulate_hard_ball(params, taps, record=(), state=state, **opts)
-    dt = preset_dt(spec.preset, params, spec.model)
+    dt = preset_dt(params, spec.preset, spec.model)
     if spec.model == "reduced":
         from ..reduced import simulate_reduced
         return simulate_reduced(params, taps, dt=dt, record=(), state=state, **opts)
