@@ -238,7 +238,8 @@ def restitution_study(law: str, s: Settings) -> dict:
         rows.append({"label": n if n == "paper" else f"t_c/{n}", "dt": dt, "dt_over_tc": dt / tc,
                      "dt_over_stable": dt / p.dt_stable,
                      "error": abs(imp["v"] / v_in - p.e_f)})
-    st = ReducedExactState(0, 0.0, p.r + gap, -v_in, FREE, 0.0, 0.0, p.values())
+    st = ReducedExactState(k=0, t=0.0, Y=p.r + gap, V=-v_in, mode=FREE, a_max=0.0,
+                           params=p.values())
     (imp,) = simulate_reduced_exact(p, 1, record=(), state=st).floor_impacts
     return {"law": law, "e": p.e_f, "v_in": v_in, "contact_time": tc, "dem": rows,
             "exact": abs(imp["v"] / v_in - p.e_f)}

@@ -32,12 +32,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 from numba import njit
 
-from . import checks, config
+from . import config
 from .contact import (
     LAW_BILINEAR,
     LAW_WB,
@@ -48,10 +49,22 @@ from .contact import (
     penalty,
     walton_braun,
 )
+from .driver import (
+    TapState,
+    check_dt,
+    check_state,
+    default_record_dt,
+    energy_stats,
+    floor_impacts,
+    iterate,
+    simulate,
+    tap_samples,
+)
+from .driver import result as driver_result
 from .errors import SimulationError
 from .floor import step_floor, tap_segments
 from .params import ColumnParams
-from .result import IMPACT_DTYPE, TAP_DTYPE, Result
+from .result import Result
 
 #: Law B's zero-velocity dead band, as a fraction of ``sqrt(g d)`` (~3e-10 m/s at the defaults:
 #: a thousand times the rounding noise of a resting column, 1e-9 of a typical impact speed).
@@ -63,15 +76,19 @@ CHUNK_SPHERE_STEPS = 5_000_000
 #: Floor impacts buffered inside the kernel before Python flushes them.
 IMPACT_BUFFER = 1024
 
-RECORDABLE = ("ybar", "positions")
-
 __all__ = [
     "DEMState",
+    "VerletColumn",
     "default_record_dt",
+    "dem_column",
     "dem_state",
     "equilibrium",
     "iter_dem",
+    "iterate_column",
+    "make_state",
+    "simulate_column",
     "simulate_dem",
+    "verlet_column",
 ]
 
 # Layout of the parameter vector P handed to the kernel.
@@ -245,28 +262,22 @@ def _advance(y, v, acc, a_max, sc, P, law, pen, pulse, n, j0, j1, h, t0, u0, str
     return status, j, nrec, nimp
 
 
-# ----------------------------------------------------------------------------- state and model
-@dataclass
-class DEMState:
+# ----------------------------------------------------------------------------- state and set-up
+@dataclass(kw_only=True)
+class DEMState(TapState):
     """The state at a tap start ``t = k T``: what ``state=`` accepts to continue exactly.
 
     ``a_max[0]`` is the floor contact's history, ``a_max[i]`` that of the pair ``(i, i+1)``
     (spheres counted from 1); ``acc`` the accelerations of the last force evaluation (Verlet's
     first half-kick uses them); ``f_floor`` the last floor force (for the floor-work trapezoid).
-    ``dissipated`` and ``floor_work`` accumulate over all runs that led here.
+    ``model`` is ``"dem"``, or ``"reduced"`` for the reduced model's Verlet ball.
     """
 
-    model: str
-    k: int
-    t: float
     y: np.ndarray
     v: np.ndarray
     acc: np.ndarray
     a_max: np.ndarray
     f_floor: float
-    params: dict
-    dissipated: float = 0.0
-    floor_work: float = 0.0
 
     def copy(self) -> DEMState:
         return replace(self, y=self.y.copy(), v=self.v.copy(), acc=self.acc.copy(),
@@ -274,8 +285,13 @@ class DEMState:
 
 
 @dataclass
-class _Model:
-    """What the generic driver needs: the kernel's parameter vector and how to report."""
+class VerletColumn:
+    """A column for the Verlet kernel: the DEM's ``N`` spheres, or the reduced model's one ball.
+
+    ``P`` is the kernel's parameter vector, ``law`` its contact-law code, ``n`` the number of
+    bodies; ``ybar_scale`` multiplies the mean centre in the results (the reduced model reports
+    ``z = N Y``); ``start`` is the ``(y, v)`` a fresh run starts from.
+    """
 
     name: str
     params: ColumnParams
@@ -284,24 +300,38 @@ class _Model:
     n: int
     dt_stable: float
     dt_default: float
+    start: tuple
     ybar_scale: float = 1.0
-    recordable: tuple = RECORDABLE
-    extra: dict = field(default_factory=dict)
+
+
+def verlet_column(params: ColumnParams, *, name: str, mass: float, gravity: float, n: int,
+                  dt_stable: float, dt_default: float, start, ybar_scale=1.0) -> VerletColumn:
+    """``n`` bodies of ``mass`` under ``gravity`` on the floor spring (and, for ``n > 1``, the
+    pair springs) of ``params``."""
+    return VerletColumn(name, params, _param_vector(params, mass, gravity), _law_code(params), n,
+                        dt_stable, dt_default, start, ybar_scale)
+
+
+def dem_column(params: ColumnParams) -> VerletColumn:
+    """The DEM's column: ``N`` spheres of mass ``m`` under ``g``, from ``equilibrium``."""
+    return verlet_column(params, name="dem", mass=params.m, gravity=params.g, n=params.N,
+                         dt_stable=params.dt_stable, dt_default=params.dt_default,
+                         start=equilibrium(params))
 
 
 def _law_code(params: ColumnParams) -> int:
     return LAW_WB if params.contact_law == "walton-braun" else LAW_BILINEAR
 
 
-def _kappa_eps(K1: float, e: float) -> tuple[float, float]:
+def kappa_eps(K1: float, e: float) -> tuple[float, float]:
     """Law B: ``kappa (1 + eps) = K1``, ``eps = (1 - e^2)/(1 + e^2)``."""
     eps = (1.0 - e * e) / (1.0 + e * e)
     return K1 / (1.0 + eps), eps
 
 
 def _param_vector(params: ColumnParams, m: float, g: float) -> np.ndarray:
-    kapf, epsf = _kappa_eps(params.K1, params.e_f)
-    kapp, epsp = _kappa_eps(params.K1, params.e_p)
+    kapf, epsf = kappa_eps(params.K1, params.e_f)
+    kapp, epsp = kappa_eps(params.K1, params.e_p)
     P = np.zeros(15)
     P[[_M, _G, _R, _D, _K1, _K2F, _K2P]] = (m, g, params.r, params.d, params.K1,
                                             params.K2_floor, params.K2_pair)
@@ -311,23 +341,19 @@ def _param_vector(params: ColumnParams, m: float, g: float) -> np.ndarray:
     return P
 
 
-def _dem_model(params: ColumnParams) -> _Model:
-    return _Model("dem", params, _param_vector(params, params.m, params.g), _law_code(params),
-                  params.N, params.dt_stable, params.dt_default)
-
-
 def _rest_stiffness(params: ColumnParams) -> tuple[float, float]:
     """Floor and pair stiffness at zero velocity: ``K1`` (law A's loading branch) or ``kappa``
     (law B)."""
     if params.contact_law == "walton-braun":
         return params.K1, params.K1
-    return _kappa_eps(params.K1, params.e_f)[0], _kappa_eps(params.K1, params.e_p)[0]
+    return kappa_eps(params.K1, params.e_f)[0], kappa_eps(params.K1, params.e_p)[0]
 
 
 def equilibrium(params: ColumnParams) -> tuple[np.ndarray, np.ndarray]:
     """The static start ``(y, v)`` (the paper's linear solve of eq. 2 at rest, floor at 0).
 
-    ``a_0 = N m g / k_f``, ``a_i = (N - i) m g / k_p``; ``k = K1`` for law A, ``kappa`` for B.
+    ``a_0 = N m g / k_f``, ``a_i = (N - i) m g / k_p``; ``k = K1`` for law A, ``kappa`` for B
+    (its stiffness at zero velocity).  Every model's rest height derives from it.
     """
     kf, kp = _rest_stiffness(params)
     N, w = params.N, params.m * params.g
@@ -338,71 +364,49 @@ def equilibrium(params: ColumnParams) -> tuple[np.ndarray, np.ndarray]:
     return y, np.zeros(N)
 
 
-def _overlaps(model: _Model, y: np.ndarray, y0: float = 0.0) -> np.ndarray:
+def _overlaps(column: VerletColumn, y: np.ndarray, y0: float = 0.0) -> np.ndarray:
     """Floor overlap then pair overlaps (index as ``DEMState.a_max``)."""
-    P = model.P
+    P = column.P
     return np.concatenate(([P[_R] - (y[0] - y0)], P[_D] - np.diff(y)))
 
 
-def make_state(model: _Model, y, v, k: int = 0, a_max=None) -> DEMState:
+def make_state(column: VerletColumn, y, v, k: int = 0, a_max=None) -> DEMState:
     """A state at ``t = kT`` from positions and velocities; ``a_max`` defaults to the current
     overlaps (every closed contact on its loading branch)."""
     y = np.array(y, dtype=float).reshape(-1)
     v = np.array(v, dtype=float).reshape(-1)
-    if y.shape != (model.n,) or v.shape != (model.n,):
-        raise ValueError(f"state needs {model.n} positions and velocities, got {y.shape}, "
+    if y.shape != (column.n,) or v.shape != (column.n,):
+        raise ValueError(f"state needs {column.n} positions and velocities, got {y.shape}, "
                          f"{v.shape}")
     if a_max is None:
-        a_max = np.maximum(_overlaps(model, y), 0.0)
+        a_max = np.maximum(_overlaps(column, y), 0.0)
     a_max = np.array(a_max, dtype=float)
-    acc = np.empty(model.n)
-    f_floor = _static_accelerations(y, a_max, 0.0, model.P, model.law, acc)
-    return DEMState(model.name, int(k), k * model.params.T, y, v, acc, a_max, float(f_floor),
-                    model.params.values())
+    acc = np.empty(column.n)
+    f_floor = _static_accelerations(y, a_max, 0.0, column.P, column.law, acc)
+    return DEMState(model=column.name, k=int(k), t=k * column.params.T, y=y, v=v, acc=acc,
+                    a_max=a_max, f_floor=float(f_floor), params=column.params.values())
 
 
 def dem_state(params: ColumnParams, y, v, k: int = 0, a_max=None) -> DEMState:
     """A DEM state from positions and velocities at ``t = kT`` (e.g. to drop a column)."""
-    return make_state(_dem_model(params), y, v, k, a_max)
+    return make_state(dem_column(params), y, v, k, a_max)
 
 
-# ----------------------------------------------------------------------------- the driver
-def _check_dt(model: _Model, dt) -> float:
-    if dt is None:
-        return model.dt_default
-    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating)) \
-            or not math.isfinite(dt) or dt <= 0:
-        raise ValueError(f"dt = {dt!r} must be a finite number > 0 (the stability limit is "
-                         f"dt_stable = {model.dt_stable:.6g} s)")
-    if dt > model.dt_stable:
-        raise ValueError(f"dt = {dt:.6g} s exceeds the stability limit dt_stable = "
-                         f"{model.dt_stable:.6g} s (2/omega_max); the default is "
-                         f"{model.dt_default:.6g} s")
-    return float(dt)
-
-
-def _check_record(model: _Model, record, record_dt) -> tuple[tuple, float]:
-    record = tuple(record) if record is not None else ()
-    bad = [x for x in record if x not in model.recordable]
-    if bad:
-        raise ValueError(f"record = {record!r}: {bad} not in {model.recordable}")
-    p = model.params
-    if record_dt is None:
-        return record, default_record_dt(p)
-    if isinstance(record_dt, bool) or not isinstance(record_dt, (int, float, np.floating)) \
-            or not math.isfinite(record_dt) or record_dt <= 0:
-        raise ValueError(f"record_dt = {record_dt!r} must be a finite number > 0")
-    return record, float(record_dt)
-
-
-def default_record_dt(params: ColumnParams) -> float:
-    """Sampling interval for ``t``/``ybar``/``positions`` when ``record_dt=None``: 20 samples per
-    pulse and 200 per tap at least (smooth plots of every bounce)."""
-    return min(params.pulse_duration / 20.0, params.T / 200.0)
-
-
-def _check_taps(taps) -> int:
-    return checks.integer("taps", taps, 0)
+# ----------------------------------------------------------------------------- the run
+def _start(column: VerletColumn, state) -> DEMState:
+    """The state a run advances: the column's start, or a copy of ``state``."""
+    if state is None:
+        return make_state(column, *column.start)
+    state = check_state(state, DEMState, column.name, f"a {column.name!r} result")
+    if state.y.shape != (column.n,):
+        raise ValueError(f"state has {state.y.shape[0]} spheres, the model {column.n}")
+    if state.params != column.params.values():
+        # Changed parameters: forces of the old ones no longer apply.
+        state.f_floor = float(_static_accelerations(state.y, state.a_max, 0.0, column.P,
+                                                    column.law, state.acc))
+        state.params = column.params.values()
+        state.t = state.k * column.params.T
+    return state
 
 
 def _segments(params: ColumnParams, dt: float) -> list[tuple]:
@@ -412,140 +416,133 @@ def _segments(params: ColumnParams, dt: float) -> list[tuple]:
     return [(pulse, n, length / n, u0) for pulse, n, u0, length in steps]
 
 
-def _check_state(model: _Model, state) -> DEMState:
-    if state is None:
-        y, v = equilibrium(model.params) if model.name == "dem" else model.extra["start"]
-        return make_state(model, y, v)
-    if not isinstance(state, DEMState) or state.model != model.name:
-        raise ValueError(f"state must be the final_state of a {model.name!r} result, "
-                         f"got {type(state).__name__}"
-                         f"{'' if not isinstance(state, DEMState) else ' of ' + state.model}")
-    if state.y.shape != (model.n,):
-        raise ValueError(f"state has {state.y.shape[0]} spheres, the model {model.n}")
-    state = state.copy()
-    if state.params != model.params.values():
-        # Changed parameters: forces of the old ones no longer apply.
-        state.f_floor = float(_static_accelerations(state.y, state.a_max, 0.0, model.P,
-                                                    model.law, state.acc))
-        state.params = model.params.values()
-        state.t = state.k * model.params.T
-    return state
-
-
-def _error_message(model: _Model, err: np.ndarray, h: float) -> str:
+def _error_message(column: VerletColumn, err: np.ndarray, h: float) -> str:
     kind, contact, t, wh = int(err[0]), int(err[1]), err[2], err[3]
     where = "the floor contact of sphere 1" if contact == 0 else \
         f"the contact of spheres {contact} and {contact + 1}"
     if kind == PASSED_THROUGH:
-        return (f"{model.name}: at t = {t:.9g} s a sphere passed through {where} (overlap "
+        return (f"{column.name}: at t = {t:.9g} s a sphere passed through {where} (overlap "
                 f"reached the centre distance); use the penalty (penalty=True), a gentler tap or "
                 f"a smaller dt (now {h:.3g} s)")
-    return (f"{model.name}: at t = {t:.9g} s the penalty at {where} made the step unstable "
+    return (f"{column.name}: at t = {t:.9g} s the penalty at {where} made the step unstable "
             f"(omega_loc h = {wh:.3g} > {PENALTY_OMEGA_H}) with dt = {h:.3g} s. The step must be "
             f"below {h * PENALTY_OMEGA_H / wh:.3g} s for this overlap, and smaller still if the "
             f"overlap grows: this tap is too violent for these springs (raise K1, or tap "
             f"gently)")
 
 
-def _run(model: _Model, taps: int, dt: float, record: tuple, record_dt: float,
-         state: DEMState, include_start: bool) -> Result:
-    """Integrate ``taps`` whole taps from ``state`` (a copy is advanced)."""
+class _Recorder:
+    """The sample buffers of one run (sized for all its samples: nothing grows per step)."""
+
+    def __init__(self, column, taps, segs, strides, record, state, fresh):
+        per_tap = sum(n // s + (1 if n % s else 0) for (_, n, _, _), s in zip(segs, strides))
+        nsamp = taps * per_tap + (1 if fresh else 0) if record else 0
+        self.t, self.ybar = np.empty(nsamp), np.empty(nsamp)
+        self.pos = np.empty((nsamp if "positions" in record else 0, column.n))
+        self.n = 0
+        if record and fresh:
+            self.t[0], self.ybar[0] = state.t, _mean(state.y)
+            if self.pos.shape[0]:
+                self.pos[0] = state.y
+            self.n = 1
+
+
+def _run(column: VerletColumn, dt: float, taps: int, record: tuple, record_dt: float,
+         state: DEMState, fresh: bool) -> Result:
+    """Integrate ``taps`` whole taps, advancing ``state`` in place (the driver's ``run``)."""
     wall0 = time.perf_counter()
-    p, N, P = model.params, model.n, model.P
+    p, P = column.params, column.P
     segs = _segments(p, dt) if taps > 0 else []
     strides = [max(1, int(record_dt / h)) for _, _, h, _ in segs]
-    per_tap = sum(n // s + (1 if n % s else 0) for (_, n, _, _), s in zip(segs, strides))
-    want = bool(record)
-    nsamp = taps * per_tap + (1 if include_start else 0) if want else 0
-    rec_t, rec_ybar = np.empty(nsamp), np.empty(nsamp)
-    rec_pos = np.empty((nsamp if "positions" in record else 0, N))
-    nrec = 0
-    if want and include_start:
-        rec_t[0], rec_ybar[0] = state.t, _mean(state.y)
-        if rec_pos.shape[0]:
-            rec_pos[0] = state.y
-        nrec = 1
-    y, v, acc, a_max = state.y, state.v, state.acc, state.a_max
+    rec = _Recorder(column, taps, segs, strides, record, state, fresh)
+    y, v, a_max = state.y, state.v, state.a_max
     sc = np.zeros(_NSC)
-    E0 = _energy(y, v, a_max, 0.0, P, model.law)
+    E0 = _energy(y, v, a_max, 0.0, P, column.law)
     sc[[_SC_FFLOOR, _SC_DISS, _SC_WORK, _SC_E0, _SC_D0, _SC_W0]] = (
         state.f_floor, state.dissipated, state.floor_work, E0, state.dissipated,
         state.floor_work)
-    sc[_SC_MAXA] = max(0.0, _overlaps(model, y).max())
-    taps_out = np.zeros(taps + (1 if include_start else 0), dtype=TAP_DTYPE)
-    nt = 0
-    if include_start:
-        taps_out[0] = (state.k, state.t, _mean(y), _mean(v))
-        nt = 1
-    imp = np.empty((IMPACT_BUFFER, 3))
-    impacts, nimp = [], 0
-    err = np.zeros(4)
-    chunk = max(1, CHUNK_SPHERE_STEPS // N)
-    pen = 1 if p.penalty else 0
-    steps, res_end = 0, 0.0
+    sc[_SC_MAXA] = max(0.0, _overlaps(column, y).max())
+    taps_out = [(state.k, state.t, _mean(y), _mean(v))] if fresh else []
+    impacts, steps, res_end = [], 0, 0.0
     for _ in range(taps):
-        k = state.k
-        for (pulse, n, h, u0), stride in zip(segs, strides):
-            t0 = k * p.T + u0
-            j = 0
-            while j < n:
-                status, j, nrec, nimp = _advance(
-                    y, v, acc, a_max, sc, P, model.law, pen, pulse, n, j, min(n, j + chunk), h,
-                    t0, u0, stride, rec_t, rec_ybar, rec_pos, nrec, imp, nimp, err)
-                if status == 2:
-                    raise SimulationError(_error_message(model, err, h))
-                if not (np.isfinite(y).all() and np.isfinite(v).all()):
-                    raise SimulationError(f"{model.name}: NaN or inf in the state by t = "
-                                          f"{t0 + j * h:.9g} s (tap {k}); check the parameters "
-                                          f"and the start state")
-                if nimp == IMPACT_BUFFER or (j == n and nimp):
-                    impacts.append(imp[:nimp].copy())
-                    nimp = 0
-            steps += n
-            res_end = _energy(y, v, a_max, 0.0, P, model.law) - E0 \
+        for seg, stride in zip(segs, strides):
+            _advance_segment(column, state, seg, stride, sc, rec, impacts)
+            steps += seg[1]
+            res_end = _energy(y, v, a_max, 0.0, P, column.law) - E0 \
                 + (sc[_SC_DISS] - sc[_SC_D0]) - (sc[_SC_WORK] - sc[_SC_W0])
             sc[_SC_RESMAX] = max(sc[_SC_RESMAX], abs(res_end))
-        state.k = k + 1
+        state.k += 1
         state.t = state.k * p.T
-        taps_out[nt] = (state.k, state.t, _mean(y), _mean(v))
-        nt += 1
+        taps_out.append((state.k, state.t, _mean(y), _mean(v)))
     state.f_floor = float(sc[_SC_FFLOOR])
     state.dissipated, state.floor_work = float(sc[_SC_DISS]), float(sc[_SC_WORK])
-    return _result(model, state, taps_out, impacts, record, rec_t[:nrec], rec_ybar[:nrec],
-                   rec_pos[:nrec], sc, steps, segs, res_end, time.perf_counter() - wall0)
+    return _result(column, state, taps_out, impacts, record, rec, sc, steps, segs, res_end,
+                   time.perf_counter() - wall0)
 
 
-def _result(model, state, taps_out, impacts, record, rec_t, rec_ybar, rec_pos, sc, steps, segs,
-            res_end, wall) -> Result:
-    p, s = model.params, model.ybar_scale
-    taps_out["ybar"] *= s
-    taps_out["w"] *= s
-    fi = np.zeros(sum(len(a) for a in impacts), dtype=IMPACT_DTYPE)
-    if impacts:
-        allimp = np.concatenate(impacts)
-        fi["t"], fi["phase"], fi["v"] = allimp[:, 0], allimp[:, 1], allimp[:, 2]
-    w_abs = float(sc[_SC_WABS])
-    scale = w_abs if w_abs > 0 else p.N * p.m * p.g * p.d
+def _advance_segment(column, state, seg, stride, sc, rec, impacts) -> None:
+    """One segment of the current tap, in chunks of ``CHUNK_SPHERE_STEPS``; NaN is checked and
+    the impact buffer emptied after each."""
+    pulse, n, h, u0 = seg
+    y, v = state.y, state.v
+    t0 = state.k * column.params.T + u0
+    imp, err = np.empty((IMPACT_BUFFER, 3)), np.zeros(4)
+    chunk = max(1, CHUNK_SPHERE_STEPS // column.n)
+    pen = 1 if column.params.penalty else 0
+    j, nimp = 0, 0
+    while j < n:
+        status, j, rec.n, nimp = _advance(
+            y, v, state.acc, state.a_max, sc, column.P, column.law, pen, pulse, n, j,
+            min(n, j + chunk), h, t0, u0, stride, rec.t, rec.ybar, rec.pos, rec.n, imp, nimp,
+            err)
+        if status == 2:
+            raise SimulationError(_error_message(column, err, h))
+        if not (np.isfinite(y).all() and np.isfinite(v).all()):
+            raise SimulationError(f"{column.name}: NaN or inf in the state by t = "
+                                  f"{t0 + j * h:.9g} s (tap {state.k}); check the parameters "
+                                  f"and the start state")
+        if nimp == IMPACT_BUFFER or (j == n and nimp):
+            impacts.append(imp[:nimp].copy())
+            nimp = 0
+
+
+def _result(column, state, taps_out, impacts, record, rec, sc, steps, segs, res_end,
+            wall) -> Result:
+    p, s = column.params, column.ybar_scale
+    k, t, ybar, w = zip(*taps_out) if taps_out else ((), (), (), ())
+    samples = tap_samples(k, t, np.array(ybar) * s, np.array(w) * s)
     stats = {
         "steps": int(steps), "wall_s": wall, "dt": max((h for _, _, h, _ in segs), default=0.0),
         "max_overlap": float(sc[_SC_MAXA]) / p.d,
-        "energy_residual": float(abs(res_end) / scale),
-        "energy_residual_max": float(sc[_SC_RESMAX]) / scale,
-        "energy_residual_abs": float(abs(res_end)),
-        "energy_residual_max_abs": float(sc[_SC_RESMAX]),
-        "energy_scale": scale, "dissipated": float(sc[_SC_DISS] - sc[_SC_D0]),
-        "floor_work": float(sc[_SC_WORK] - sc[_SC_W0]), "floor_work_abs": w_abs,
-        "sphere_steps": int(steps) * model.n,
+        **energy_stats(res_end, sc[_SC_DISS] - sc[_SC_D0], sc[_SC_WORK] - sc[_SC_W0],
+                       float(sc[_SC_WABS]), p.N * p.m * p.g * p.d),
+        "sphere_steps": int(steps) * column.n,
     }
-    return Result(model=model.name, params=p.values(), tap_samples=taps_out, floor_impacts=fi,
-                  final_state=state, stats=stats,
-                  t=rec_t if record else None,
-                  ybar=rec_ybar * s if "ybar" in record else None,
-                  positions=rec_pos if "positions" in record else None,
-                  extra=dict(model.extra.get("result_extra", {})))
+    scale = stats["energy_scale"]
+    stats["energy_residual_max"] = float(sc[_SC_RESMAX]) / scale
+    stats["energy_residual_max_abs"] = float(sc[_SC_RESMAX])
+    n = rec.n
+    return driver_result(column.name, p, samples, floor_impacts(impacts), state, stats, record,
+                         t=rec.t[:n], ybar=rec.ybar[:n] * s, positions=rec.pos[:n])
 
 
 # ----------------------------------------------------------------------------- public API
+def simulate_column(column: VerletColumn, taps: int, *, dt=None, record=("ybar",),
+                    record_dt=None, state=None) -> Result:
+    """Run ``column`` for ``taps`` taps at step ``dt`` (``None``: its default)."""
+    dt = check_dt(dt, column.dt_stable, column.dt_default)
+    return simulate(partial(_run, column, dt), partial(_start, column), column.params, taps,
+                    record, record_dt, state)
+
+
+def iterate_column(column: VerletColumn, taps=None, *, dt=None, record=("ybar",),
+                   record_dt=None, state=None):
+    """One ``Result`` per tap of ``column`` (forever if ``taps`` is None)."""
+    dt = check_dt(dt, column.dt_stable, column.dt_default)
+    return iterate(partial(_run, column, dt), partial(_start, column), column.params, taps,
+                   record, record_dt, state)
+
+
 def simulate_dem(params: ColumnParams, taps: int, *, dt=None, record=("ybar",), record_dt=None,
                  state=None) -> Result:
     """Run the DEM for ``taps`` whole taps and return a ``Result`` (model ``"dem"``).
@@ -562,33 +559,8 @@ def simulate_dem(params: ColumnParams, taps: int, *, dt=None, record=("ybar",), 
     floor contact.  Raises ``SimulationError`` on NaN, a sphere passing through, or an unstable
     penalty step.
     """
-    model = _dem_model(params)
-    return _simulate(model, taps, dt, record, record_dt, state)
-
-
-def _simulate(model, taps, dt, record, record_dt, state):
-    taps = _check_taps(taps)
-    dt = _check_dt(model, dt)
-    record, record_dt = _check_record(model, record, record_dt)
-    fresh = state is None
-    state = _check_state(model, state)
-    return _run(model, taps, dt, record, record_dt, state, include_start=fresh)
-
-
-def _iterate(model, taps, dt, record, record_dt, state):
-    if taps is not None:
-        taps = _check_taps(taps)
-    dt = _check_dt(model, dt)
-    record, record_dt = _check_record(model, record, record_dt)
-    fresh = state is None
-    state = _check_state(model, state)
-    done = 0
-    while taps is None or done < taps:
-        res = _run(model, 1, dt, record, record_dt, state, include_start=fresh)
-        fresh = False
-        state = res.final_state.copy()
-        done += 1
-        yield res
+    return simulate_column(dem_column(params), taps, dt=dt, record=record, record_dt=record_dt,
+                           state=state)
 
 
 def iter_dem(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), record_dt=None,
@@ -598,4 +570,5 @@ def iter_dem(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), reco
     Each chunk's ``final_state`` continues into the next, and the chunks concatenate to the one
     long run (only the first, when started fresh, holds the ``t = 0`` samples).
     """
-    return _iterate(_dem_model(params), taps, dt, record, record_dt, state)
+    return iterate_column(dem_column(params), taps, dt=dt, record=record, record_dt=record_dt,
+                          state=state)

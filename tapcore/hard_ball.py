@@ -40,19 +40,29 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from numba import njit
 
 from . import checks
+from .driver import (
+    TapState,
+    check_state,
+    energy_stats,
+    floor_impacts,
+    iterate,
+    simulate,
+    tap_samples,
+)
+from .driver import result as driver_result
 from .errors import SimulationError
 from .floor import pulse_end, tap_floor, tap_floor_left
 from .params import ColumnParams
-from .result import IMPACT_DTYPE, TAP_DTYPE, Result
+from .result import Result
 
 GRAVITIES = ("g/N", "g")
-RECORDABLE = ("ybar", "positions")
 
 #: A landing is located when the gap is below this fraction of ``r``.
 H_TOL_OVER_R = 1e-12
@@ -74,27 +84,21 @@ _WORK, _WABS, _DISS = range(3)
 _OK, _FULL, _STALL, _TOO_MANY = range(4)
 
 
-@dataclass
-class HardBallState:
+@dataclass(kw_only=True)
+class HardBallState(TapState):
     """The ball at a tap start ``t = k T``: what ``state=`` accepts to continue exactly.
 
-    ``Y``, ``V``: centre height and velocity (m, m/s); ``stuck``: resting on the floor.
-    ``floor_work`` and ``dissipated`` (per unit mass) accumulate over the runs that led here.
+    ``Y``, ``V``: centre height and velocity (m, m/s); ``stuck``: resting on the floor;
+    ``gravity``: the option it was run with.  ``floor_work``, ``floor_work_abs`` and
+    ``dissipated`` are per unit mass.
     """
 
-    k: int
-    t: float
+    model: str = "hard_ball"
     Y: float
     V: float
     stuck: bool
     gravity: str
-    params: dict
-    floor_work: float = 0.0
     floor_work_abs: float = 0.0
-    dissipated: float = 0.0
-
-    def copy(self) -> HardBallState:
-        return replace(self, params=dict(self.params))
 
 
 # ----------------------------------------------------------------------------- floor and recording
@@ -400,28 +404,20 @@ def _run_taps(k0, ntaps, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end, ta
     return _OK, ntaps, nimp, j, nrec, events, nt
 
 
-# ----------------------------------------------------------------------------- public API
-def _check(params, taps, gravity, record, record_dt, state):
-    if not isinstance(params, ColumnParams):
-        raise ValueError(f"params must be a ColumnParams, got {type(params).__name__}")
-    taps = checks.integer("taps", taps, 0)
-    if gravity not in GRAVITIES:
-        raise ValueError(f"gravity = {gravity!r} is not one of {GRAVITIES}")
-    record = tuple(record) if record is not None else ()
-    bad = [x for x in record if x not in RECORDABLE]
-    if bad:
-        raise ValueError(f"record = {record!r}: {bad} not in {RECORDABLE}")
-    if record_dt is None:
-        record_dt = min(params.pulse_duration / 20.0, params.T / 200.0)
-    elif isinstance(record_dt, bool) or not isinstance(record_dt, (int, float, np.floating)) \
-            or not math.isfinite(record_dt) or record_dt <= 0:
-        raise ValueError(f"record_dt = {record_dt!r} must be a finite number > 0")
-    if state is not None and not isinstance(state, HardBallState):
-        raise ValueError(f"state must be the final_state of a hard_ball result, "
-                         f"got {type(state).__name__}")
-    if state is not None and state.gravity != gravity:
+# ----------------------------------------------------------------------------- the driver
+def rest_state(params: ColumnParams, gravity="g/N") -> HardBallState:
+    """At rest on the floor at ``t = 0``."""
+    return HardBallState(k=0, t=0.0, Y=params.r, V=0.0, stuck=True, gravity=gravity,
+                         params=params.values())
+
+
+def _start(params, gravity, state) -> HardBallState:
+    if state is None:
+        return rest_state(params, gravity)
+    state = check_state(state, HardBallState, "hard_ball", "a 'hard_ball' result")
+    if state.gravity != gravity:
         raise ValueError(f"state was run with gravity = {state.gravity!r}, not {gravity!r}")
-    return int(taps), record, float(record_dt)
+    return state
 
 
 def _param_vector(params, gravity, record_dt):
@@ -430,27 +426,10 @@ def _param_vector(params, gravity, record_dt):
                      H_TOL_OVER_R * params.r, W_STICK * math.sqrt(g_b * params.r), record_dt])
 
 
-def simulate_hard_ball(params: ColumnParams, taps: int, *, gravity="g/N", record=("ybar",),
-                       record_dt=None, state=None) -> Result:
-    """Run the exact hard ball for ``taps`` whole taps; a ``Result`` with ``model="hard_ball"``.
-
-    Starts at rest on the floor at ``t = 0`` (or continues ``state``, an earlier
-    ``final_state``).  Conventions as ``tapcore.dem.simulate_dem``: a fresh run's tap samples and
-    records include ``t = 0``; a continued run's hold only what follows its start, so the two
-    concatenate to the long run.  Records are on the global grid ``t = j record_dt``, evaluated
-    analytically from the events.  ``floor_impacts.v`` is the ball centre's take-off velocity
-    (m/s, lab frame); ``stats``: ``steps`` (events), ``wall_s``, ``dt = None``,
-    ``max_overlap = 0``, ``energy_residual`` (module docstring), ``floor_work``, ``dissipated``.
-    """
+def _run(params, gravity, taps, record, record_dt, state, fresh) -> Result:
+    """Advance ``state`` in place by ``taps`` taps (the driver's ``run``)."""
     wall0 = time.perf_counter()
-    taps, record, record_dt = _check(params, taps, gravity, record, record_dt, state)
-    fresh = state is None
-    if fresh:
-        state = HardBallState(0, 0.0, params.r, 0.0, True, gravity, params.values())
-    state = state.copy()
     P = _param_vector(params, gravity, record_dt)
-    scale = params.N if gravity == "g/N" else 1.0
-    g_b = P[_G]
     t0, t1 = state.k * params.T, (state.k + taps) * params.T
     j = math.ceil(t0 / record_dt)
     j_end = math.ceil(t1 / record_dt) if record else j
@@ -460,7 +439,7 @@ def simulate_hard_ball(params: ColumnParams, taps: int, *, gravity="g/N", record
     st = np.array([state.Y, state.V, float(STUCK if state.stuck else FLIGHT)])
     acc = np.array([state.floor_work, state.floor_work_abs, state.dissipated])
     acc0 = acc.copy()
-    E0 = 0.5 * state.V**2 + g_b * state.Y
+    E0 = 0.5 * state.V**2 + P[_G] * state.Y
     taps_out = np.zeros((taps + 1, 3))
     nt = 0
     if fresh:
@@ -476,12 +455,8 @@ def simulate_hard_ball(params: ColumnParams, taps: int, *, gravity="g/N", record
         events += ev
         if status == _FULL:
             imp = np.concatenate([imp[:nimp], np.empty((2 * imp.shape[0], 3))])
-        elif status == _STALL:
-            raise SimulationError(f"hard_ball: a landing was not located in {MAX_ADVANCE} "
-                                  f"steps near t = {st[0]:.9g} s (tap {state.k + done})")
-        elif status == _TOO_MANY:
-            raise SimulationError(f"hard_ball: more than {MAX_EVENTS_PER_TAP} impacts in tap "
-                                  f"{state.k + done}: a chatter that cannot be summed (e = 1?)")
+        elif status != _OK:
+            raise SimulationError(_message(status, st, state.k + done))
     if not np.isfinite(st).all():
         raise SimulationError(f"hard_ball: NaN or inf in the state by tap {state.k + done}")
     state.k += taps
@@ -489,48 +464,63 @@ def simulate_hard_ball(params: ColumnParams, taps: int, *, gravity="g/N", record
     state.Y, state.V, state.stuck = float(st[0]), float(st[1]), bool(st[2] == STUCK)
     state.floor_work, state.floor_work_abs, state.dissipated = (float(x) for x in acc)
     state.params = params.values()
-    return _result(params, gravity, state, taps_out[:nt], imp[:nimp], record, rec_t[:nrec],
-                   rec_Y[:nrec], scale, E0, acc - acc0, events, time.perf_counter() - wall0)
+    return _result(params, gravity, P[_G], state, taps_out[:nt], imp[:nimp], record,
+                   rec_t[:nrec], rec_Y[:nrec], E0, acc - acc0, events, time.perf_counter() - wall0)
 
 
-def _result(params, gravity, state, taps_out, imp, record, rec_t, rec_Y, scale, E0, dacc,
-            events, wall):
-    g_b = params.g / params.N if gravity == "g/N" else params.g
-    samples = np.zeros(len(taps_out), dtype=TAP_DTYPE)
-    samples["t"] = taps_out[:, 0]
-    samples["k"] = np.rint(taps_out[:, 0] / params.T).astype(np.int64)
-    samples["ybar"] = scale * taps_out[:, 1]
-    samples["w"] = scale * taps_out[:, 2]
-    fi = np.zeros(len(imp), dtype=IMPACT_DTYPE)
-    fi["t"], fi["phase"], fi["v"] = imp[:, 0], imp[:, 1], imp[:, 2]
+def _message(status, st, tap) -> str:
+    if status == _STALL:
+        return (f"hard_ball: a landing was not located in {MAX_ADVANCE} steps near t = "
+                f"{st[0]:.9g} s (tap {tap})")
+    return (f"hard_ball: more than {MAX_EVENTS_PER_TAP} impacts in tap {tap}: a chatter that "
+            f"cannot be summed (e = 1?)")
+
+
+def _result(params, gravity, g_b, state, taps_out, imp, record, rec_t, rec_Y, E0, dacc, events,
+            wall):
+    scale = params.N if gravity == "g/N" else 1.0
+    samples = tap_samples(np.rint(taps_out[:, 0] / params.T).astype(np.int64), taps_out[:, 0],
+                          scale * taps_out[:, 1], scale * taps_out[:, 2])
     E1 = 0.5 * state.V**2 + g_b * state.Y
-    residual = E1 - E0 - dacc[_WORK] + dacc[_DISS]
-    denom = dacc[_WABS] if dacc[_WABS] > 0 else g_b * params.d
     stats = {"steps": int(events), "wall_s": wall, "dt": None, "max_overlap": 0.0,
-             "energy_residual": float(abs(residual) / denom),
-             "floor_work": float(dacc[_WORK]), "dissipated": float(dacc[_DISS]),
+             **energy_stats(E1 - E0 - dacc[_WORK] + dacc[_DISS], dacc[_DISS], dacc[_WORK],
+                            dacc[_WABS], g_b * params.d),
              "gravity": gravity, "g_b": g_b}
-    return Result(model="hard_ball", params=params.values(), tap_samples=samples,
-                  floor_impacts=fi, final_state=state, stats=stats,
-                  t=rec_t if record else None,
-                  ybar=scale * rec_Y if "ybar" in record else None,
-                  positions=rec_Y[:, None] if "positions" in record else None,
-                  extra={"gravity": gravity})
+    return driver_result("hard_ball", params, samples, floor_impacts([imp]), state, stats,
+                         record, t=rec_t, ybar=scale * rec_Y, positions=rec_Y[:, None],
+                         extra={"gravity": gravity})
+
+
+def _setup(params, gravity):
+    if not isinstance(params, ColumnParams):
+        raise ValueError(f"params must be a ColumnParams, got {type(params).__name__}")
+    checks.choice("gravity", gravity, GRAVITIES)
+    return partial(_run, params, gravity), partial(_start, params, gravity)
+
+
+def simulate_hard_ball(params: ColumnParams, taps: int, *, gravity="g/N", record=("ybar",),
+                       record_dt=None, state=None) -> Result:
+    """Run the exact hard ball for ``taps`` whole taps; a ``Result`` with ``model="hard_ball"``.
+
+    Starts at rest on the floor at ``t = 0`` (or continues ``state``, an earlier
+    ``final_state``).  Conventions as ``tapcore.dem.simulate_dem``: a fresh run's tap samples and
+    records include ``t = 0``; a continued run's hold only what follows its start, so the two
+    concatenate to the long run.  Records are on the global grid ``t = j record_dt``, evaluated
+    analytically from the events.  ``floor_impacts.v`` is the ball centre's take-off velocity
+    (m/s, lab frame); ``stats``: ``steps`` (events), ``wall_s``, ``dt = None``,
+    ``max_overlap = 0``, ``energy_residual`` (module docstring) and the energies per unit mass
+    (``floor_work``, ``dissipated``, ...).
+    """
+    run, start = _setup(params, gravity)
+    return simulate(run, start, params, taps, record, record_dt, state)
 
 
 def iter_hard_ball(params: ColumnParams, taps=None, *, gravity="g/N", record=("ybar",),
                    record_dt=None, state=None):
     """Yield one ``Result`` per tap (``taps=None``: forever); each continues the one before, so
     they concatenate to ``simulate_hard_ball(params, taps, ...)``."""
-    if taps is not None:
-        taps = _check(params, taps, gravity, record, record_dt, state)[0]
-    done = 0
-    while taps is None or done < taps:
-        res = simulate_hard_ball(params, 1, gravity=gravity, record=record,
-                                 record_dt=record_dt, state=state)
-        state = res.final_state
-        done += 1
-        yield res
+    run, start = _setup(params, gravity)
+    return iterate(run, start, params, taps, record, record_dt, state)
 
 
-__all__ = ["GRAVITIES", "HardBallState", "iter_hard_ball", "simulate_hard_ball"]
+__all__ = ["GRAVITIES", "HardBallState", "iter_hard_ball", "rest_state", "simulate_hard_ball"]

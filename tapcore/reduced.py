@@ -22,7 +22,7 @@ the exact one (``tapcore.reduced_exact``); a ``dt`` selects Verlet.
 from __future__ import annotations
 
 from . import presets
-from .dem import _iterate, _law_code, _Model, _param_vector, _simulate, equilibrium
+from .dem import VerletColumn, equilibrium, iterate_column, simulate_column, verlet_column
 from .params import ColumnParams
 from .reduced_exact import ReducedExactState, iter_reduced_exact, simulate_reduced_exact
 
@@ -31,15 +31,15 @@ from .reduced_exact import ReducedExactState, iter_reduced_exact, simulate_reduc
 INTEGRATORS = ("verlet", "exact")
 
 
-def reduced_model(params: ColumnParams) -> _Model:
-    """The kernel set-up of eq. 10: one ball, mass ``N^2 m``, gravity ``g/N``."""
+def reduced_model(params: ColumnParams) -> VerletColumn:
+    """The Verlet set-up of eq. 10: one ball, mass ``N^2 m``, gravity ``g/N``, starting at the
+    DEM's equilibrium mass centre ``Y = ybar_eq/N`` at rest (eq. 11)."""
     N = params.N
     y_eq, _v_eq = equilibrium(params)
-    start = ([y_eq.mean() / N], [0.0])
-    return _Model("reduced", params, _param_vector(params, N * N * params.m, params.g / N),
-                  _law_code(params), 1, presets.dt_stable(params, "reduced"),
-                  presets.dt_default(params, "reduced"), ybar_scale=float(N),
-                  extra={"start": start})
+    return verlet_column(params, name="reduced", mass=N * N * params.m, gravity=params.g / N,
+                         n=1, dt_stable=presets.dt_stable(params, "reduced"),
+                         dt_default=presets.dt_default(params, "reduced"),
+                         start=([y_eq.mean() / N], [0.0]), ybar_scale=float(N))
 
 
 def _resolve(integrator, dt, state):
@@ -78,7 +78,8 @@ def simulate_reduced(params: ColumnParams, taps: int, *, dt=None, record=("ybar"
     if _resolve(integrator, dt, state) == "exact":
         return simulate_reduced_exact(params, taps, record=record, record_dt=record_dt,
                                       state=state)
-    return _simulate(reduced_model(params), taps, dt, record, record_dt, state)
+    return simulate_column(reduced_model(params), taps, dt=dt, record=record,
+                           record_dt=record_dt, state=state)
 
 
 def iter_reduced(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), record_dt=None,
@@ -86,7 +87,8 @@ def iter_reduced(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), 
     """Yield one ``Result`` per tap of the reduced model (see ``tapcore.dem.iter_dem``)."""
     if _resolve(integrator, dt, state) == "exact":
         return iter_reduced_exact(params, taps, record=record, record_dt=record_dt, state=state)
-    return _iterate(reduced_model(params), taps, dt, record, record_dt, state)
+    return iterate_column(reduced_model(params), taps, dt=dt, record=record,
+                          record_dt=record_dt, state=state)
 
 
 __all__ = ["INTEGRATORS", "iter_reduced", "reduced_model", "simulate_reduced"]

@@ -36,17 +36,28 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from numba import njit
 
-from . import checks, config
-from .dem import default_record_dt, equilibrium
+from . import config
+from .dem import equilibrium
+from .driver import (
+    TapState,
+    check_state,
+    energy_stats,
+    floor_impacts,
+    iterate,
+    simulate,
+    tap_samples,
+)
+from .driver import result as driver_result
 from .errors import SimulationError
 from .floor import segment_floor, tap_segments
 from .params import ColumnParams
-from .result import IMPACT_DTYPE, TAP_DTYPE, Result
+from .result import Result
 
 # Piece modes.  Law A: FREE (no history), LOAD (K1 line), UNLOAD (K2 line), FREE_H (inside the
 # residual overlap, no force, a_max kept).  Law B: FREE, LOAD = approach (K1), UNLOAD =
@@ -589,25 +600,17 @@ def _transition(mode, which, x, acc0, st, Q):
 
 
 # ----------------------------------------------------------------------------- the driver
-@dataclass
-class ReducedExactState:
+@dataclass(kw_only=True)
+class ReducedExactState(TapState):
     """State at a tap start ``t = k T``: ball height ``Y`` and velocity ``V`` (lab frame), the
     contact's mode (``MODE_NAMES``), ``a_max`` and, if stuck, its overlap ``x_stuck``."""
 
-    k: int
-    t: float
+    model: str = "reduced-exact"
     Y: float
     V: float
     mode: int
     a_max: float
-    x_stuck: float
-    params: dict
-    dissipated: float = 0.0
-    floor_work: float = 0.0
-    model: str = "reduced-exact"
-
-    def copy(self) -> ReducedExactState:
-        return replace(self, params=dict(self.params))
+    x_stuck: float = 0.0
 
 
 def _q_vector(p: ColumnParams) -> np.ndarray:
@@ -633,31 +636,22 @@ def _check_resonance(p: ColumnParams, Q: np.ndarray) -> None:
                              f"(resonant closed form); change f or K1 slightly, or use 'verlet'")
 
 
-def _start_state(p: ColumnParams, state) -> ReducedExactState:
+def rest_state(p: ColumnParams) -> ReducedExactState:
+    """Eq. 11: the DEM's equilibrium mass centre at rest, ``Y = ybar_eq/N``, the floor contact
+    loading."""
+    y_eq, _ = equilibrium(p)
+    Y = float(y_eq.mean()) / p.N
+    return ReducedExactState(k=0, t=0.0, Y=Y, V=0.0, mode=LOAD, a_max=max(0.0, p.r - Y),
+                             params=p.values())
+
+
+def _start(p: ColumnParams, state) -> ReducedExactState:
     if state is None:
-        y_eq, _ = equilibrium(p)
-        Y = float(y_eq.mean()) / p.N
-        return ReducedExactState(0, 0.0, Y, 0.0, LOAD, max(0.0, p.r - Y), 0.0, p.values())
-    if not isinstance(state, ReducedExactState) or state.model != "reduced-exact":
-        raise ValueError(f"state must be the final_state of an integrator='exact' reduced run, "
-                         f"got {type(state).__name__}")
-    state = state.copy()
+        return rest_state(p)
+    state = check_state(state, ReducedExactState, "reduced-exact",
+                        "an integrator='exact' reduced run")
     state.params, state.t = p.values(), state.k * p.T
     return state
-
-
-def _check_args(taps, record, record_dt, p):
-    taps = checks.integer("taps", taps, 0)
-    record = tuple(record) if record is not None else ()
-    bad = [x for x in record if x not in ("ybar", "positions")]
-    if bad:
-        raise ValueError(f"record = {record!r}: {bad} not in ('ybar', 'positions')")
-    if record_dt is None:
-        record_dt = default_record_dt(p)
-    elif isinstance(record_dt, bool) or not isinstance(record_dt, (int, float, np.floating)) \
-            or not math.isfinite(record_dt) or record_dt <= 0:
-        raise ValueError(f"record_dt = {record_dt!r} must be a finite number > 0")
-    return int(taps), record, float(record_dt)
 
 
 def _energy(Y, V, mode, a_max, x, Q):
@@ -668,6 +662,67 @@ def _energy(Y, V, mode, a_max, x, Q):
         xr = x - a_max * (1.0 - Q[_K1] / Q[_K2])
         return E + (0.5 * Q[_K2] * xr * xr if xr > 0.0 else 0.0)
     return E + 0.5 * Q[_KS] * x * x
+
+
+def _run(params: ColumnParams, Q: np.ndarray, taps: int, record: tuple, record_dt: float,
+         state: ReducedExactState, fresh: bool) -> Result:
+    """Advance ``state`` in place by ``taps`` taps (the driver's ``run``)."""
+    wall0 = time.perf_counter()
+    N = params.N
+    segs = [(pulse, u0, u1) for pulse, u0, u1, _ in tap_segments(params)]
+    st = np.array([state.Y, state.V, float(state.mode), state.a_max, state.x_stuck])
+    acc = np.array([state.floor_work, 0.0, state.dissipated, max(0.0, params.r - state.Y), 0.0])
+    acc0 = acc.copy()
+    E0 = _energy(state.Y, state.V, state.mode, state.a_max, params.r - state.Y, Q)
+    grids = [np.linspace(u0, u1, max(1, math.ceil((u1 - u0) / record_dt)) + 1)[1:]
+             for _, u0, u1 in segs]
+    taps_out = [(state.k, state.t, N * state.Y, N * state.V)] if fresh else []
+    rec_t, rec_Y = ([np.array([state.t])], [np.array([state.Y])]) if record and fresh else \
+        ([], [])
+    imp = np.empty((256, 3))
+    impacts = []
+    for n in range(taps):
+        k = state.k + n
+        t_base = k * params.T
+        for (pulse, u0, u1), grid in zip(segs, grids):
+            ys = np.empty(grid.shape[0]) if record else np.empty(0)
+            _advance_segment(params, st, Q, acc, pulse, u0, u1, t_base,
+                             grid if record else np.empty(0), ys, imp, impacts)
+            if record:
+                rec_t.append(t_base + grid)
+                rec_Y.append(ys)
+        taps_out.append((k + 1, (k + 1) * params.T, N * st[_Y], N * st[_V]))
+    state.k += taps
+    state.t = state.k * params.T
+    state.Y, state.V, state.mode = float(st[_Y]), float(st[_V]), int(st[_MODE])
+    state.a_max, state.x_stuck = float(st[_AMAX]), float(st[_XS])
+    state.dissipated, state.floor_work = float(acc[_DISS]), float(acc[_W])
+    return _result(params, state, Q, E0, acc, acc0, taps_out, impacts, record, rec_t, rec_Y,
+                   time.perf_counter() - wall0)
+
+
+def _advance_segment(params, st, Q, acc, pulse, u0, u1, t_base, grid, ys, imp, impacts):
+    """One segment of a tap, calling the kernel again whenever its impact buffer fills."""
+    u, fresh_seg, jr, nimp = u0, True, 0, 0
+    while True:
+        status, u, jr, nimp = _segment(st, Q, acc, pulse, u, u1, fresh_seg, t_base, grid, ys,
+                                       jr, imp, nimp)
+        fresh_seg = False
+        if nimp and status in (_OK, _FULL):
+            impacts.append(imp[:nimp].copy())
+            nimp = 0
+        if status == _OK:
+            break
+        if status != _FULL:
+            raise SimulationError(_message(params, status, t_base + u))
+    if not np.isfinite(st).all():
+        raise SimulationError(f"reduced (exact): NaN or inf by t = {t_base + u:.9g} s")
+
+
+def _setup(params: ColumnParams):
+    Q = _q_vector(params)
+    _check_resonance(params, Q)
+    return partial(_run, params, Q), partial(_start, params)
 
 
 def simulate_reduced_exact(params: ColumnParams, taps: int, *, record=("ybar",), record_dt=None,
@@ -681,79 +736,19 @@ def simulate_reduced_exact(params: ColumnParams, taps: int, *, record=("ybar",),
     ``dt = None``, ``max_overlap`` (over ``d``), ``energy_residual`` (as the DEM's).
     ``final_state`` is a ``ReducedExactState`` that ``state=`` continues exactly.
     """
-    wall0 = time.perf_counter()
-    taps, record, record_dt = _check_args(taps, record, record_dt, params)
-    Q = _q_vector(params)
-    _check_resonance(params, Q)
-    fresh = state is None
-    state = _start_state(params, state)
-    N = params.N
-    segs = [(pulse, u0, u1) for pulse, u0, u1, _ in tap_segments(params)]
-    st = np.array([state.Y, state.V, float(state.mode), state.a_max, state.x_stuck])
-    acc = np.array([state.floor_work, 0.0, state.dissipated, max(0.0, params.r - state.Y), 0.0])
-    acc0 = acc.copy()
-    x_start = params.r - state.Y
-    E0 = _energy(state.Y, state.V, state.mode, state.a_max, x_start, Q)
-    grids = [np.linspace(u0, u1, max(1, math.ceil((u1 - u0) / record_dt)) + 1)[1:]
-             for _, u0, u1 in segs]
-    taps_out = np.zeros(taps + fresh, dtype=TAP_DTYPE)
-    rec_t, rec_Y = [], []
-    if fresh:
-        taps_out[0] = (state.k, state.t, N * state.Y, N * state.V)
-        if record:
-            rec_t.append(np.array([state.t]))
-            rec_Y.append(np.array([state.Y]))
-    imp = np.empty((256, 3))
-    impacts = []
-    first = state.k == 0 and fresh
-    for n in range(taps):
-        k = state.k + n
-        t_base = k * params.T
-        for (pulse, u0, u1), grid in zip(segs, grids):
-            u, fresh_seg, jr, nimp = u0, True, 0, 0
-            ys = np.empty(grid.shape[0]) if record else np.empty(0)
-            g = grid if record else np.empty(0)
-            while True:
-                status, u, jr, nimp = _segment(st, Q, acc, pulse, u, u1, fresh_seg, t_base,
-                                               g, ys, jr, imp, nimp)
-                fresh_seg = False
-                if nimp and status in (_OK, _FULL):
-                    impacts.append(imp[:nimp].copy())
-                    nimp = 0
-                if status == _OK:
-                    break
-                if status != _FULL:
-                    raise SimulationError(_message(params, status, t_base + u, first))
-            if record:
-                rec_t.append(t_base + grid)
-                rec_Y.append(ys)
-            if not np.isfinite(st).all():
-                raise SimulationError(f"reduced (exact): NaN or inf by t = {t_base + u:.9g} s")
-        taps_out[n + fresh] = (k + 1, (k + 1) * params.T, N * st[_Y], N * st[_V])
-    state.k += taps
-    state.t = state.k * params.T
-    state.Y, state.V, state.mode = float(st[_Y]), float(st[_V]), int(st[_MODE])
-    state.a_max, state.x_stuck = float(st[_AMAX]), float(st[_XS])
-    state.dissipated, state.floor_work = float(acc[_DISS]), float(acc[_W])
-    return _result(params, state, Q, E0, acc, acc0, taps_out, impacts, record, rec_t, rec_Y,
-                   time.perf_counter() - wall0)
+    run, start = _setup(params)
+    return simulate(run, start, params, taps, record, record_dt, state)
 
 
 def iter_reduced_exact(params: ColumnParams, taps=None, *, record=("ybar",), record_dt=None,
                        state=None):
     """Yield one ``Result`` per tap (forever if ``taps`` is None), each continuing the last;
     the chunks concatenate to the one long run (see ``simulate_reduced_exact``)."""
-    if taps is not None:
-        _check_args(taps, record, record_dt, params)
-    done = 0
-    while taps is None or done < taps:
-        res = simulate_reduced_exact(params, 1, record=record, record_dt=record_dt, state=state)
-        state = res.final_state
-        done += 1
-        yield res
+    run, start = _setup(params)
+    return iterate(run, start, params, taps, record, record_dt, state)
 
 
-def _message(p: ColumnParams, status: int, t: float, first: bool) -> str:
+def _message(p: ColumnParams, status: int, t: float) -> str:
     if status == _LIMIT and p.penalty:
         return (f"reduced (exact): at t = {t:.9g} s the floor overlap reached the penalty onset "
                 f"{config.PENALTY_ONSET} r, which the exact integrator does not model; use "
@@ -767,26 +762,19 @@ def _message(p: ColumnParams, status: int, t: float, first: bool) -> str:
 
 def _result(p, state, Q, E0, acc, acc0, taps_out, impacts, record, rec_t, rec_Y, wall):
     N = p.N
-    fi = np.zeros(sum(len(a) for a in impacts), dtype=IMPACT_DTYPE)
-    if impacts:
-        allimp = np.concatenate(impacts)
-        fi["t"], fi["phase"], fi["v"] = allimp[:, 0], allimp[:, 1], allimp[:, 2]
     E1 = _energy(state.Y, state.V, state.mode, state.a_max, p.r - state.Y, Q)
     D, W = acc[_DISS] - acc0[_DISS], acc[_W] - acc0[_W]
-    res = E1 - E0 + D - W
-    w_abs = float(acc[_WABS])
-    scale = w_abs if w_abs > 0 else N * p.m * p.g * p.d
     stats = {"steps": int(acc[_NPIECE]), "wall_s": wall, "dt": None,
-             "max_overlap": float(acc[_XMAX]) / p.d, "energy_residual": abs(res) / scale,
-             "energy_residual_abs": abs(res), "energy_scale": scale, "dissipated": float(D),
-             "floor_work": float(W), "floor_work_abs": w_abs, "integrator": "exact"}
-    t = np.concatenate(rec_t) if record else None
-    Y = np.concatenate(rec_Y) if record else None
-    return Result(model="reduced", params=p.values(), tap_samples=taps_out, floor_impacts=fi,
-                  final_state=state, stats=stats, t=t,
-                  ybar=N * Y if "ybar" in record else None,
-                  positions=Y[:, None] if "positions" in record else None,
-                  extra={"integrator": "exact"})
+             "max_overlap": float(acc[_XMAX]) / p.d,
+             **energy_stats(E1 - E0 + D - W, D, W, float(acc[_WABS]), N * p.m * p.g * p.d),
+             "integrator": "exact"}
+    t = (np.concatenate(rec_t) if rec_t else np.empty(0)) if record else None
+    Y = (np.concatenate(rec_Y) if rec_Y else np.empty(0)) if record else None
+    k, t_tap, ybar, w = zip(*taps_out) if taps_out else ((), (), (), ())
+    return driver_result("reduced", p, tap_samples(k, t_tap, ybar, w), floor_impacts(impacts),
+                         state, stats, record, t=t, ybar=None if Y is None else N * Y,
+                         positions=None if Y is None else Y[:, None],
+                         extra={"integrator": "exact"})
 
 
-__all__ = ["ReducedExactState", "iter_reduced_exact", "simulate_reduced_exact"]
+__all__ = ["ReducedExactState", "iter_reduced_exact", "rest_state", "simulate_reduced_exact"]

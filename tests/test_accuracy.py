@@ -27,7 +27,8 @@ LAWS = ("walton-braun", "bilinear")
 
 def _drop(p, v_in=0.1, gap=1e-5):
     """One ball (N = 1: mass m, gravity g) falling onto a still floor at ``v_in``."""
-    st = ReducedExactState(0, 0.0, p.r + gap, -v_in, FREE, 0.0, 0.0, p.values())
+    st = ReducedExactState(k=0, t=0.0, Y=p.r + gap, V=-v_in, mode=FREE, a_max=0.0,
+                           params=p.values())
     return simulate_reduced_exact(p, 1, record=("ybar",), record_dt=1e-6, state=st)
 
 
@@ -63,7 +64,8 @@ def test_exact_finds_a_graze_between_samples(eps, touches):
     p = ColumnParams(N=1, a_over_d=0.5, f=15.0, tau_r=0.1)
     u_p = 0.5 * p.pulse_duration
     Y0 = p.r + p.a - eps - 0.5 * p.g * u_p**2
-    st = ReducedExactState(0, 0.0, Y0, p.g * u_p, FREE, 0.0, 0.0, p.values())
+    st = ReducedExactState(k=0, t=0.0, Y=Y0, V=p.g * u_p, mode=FREE, a_max=0.0,
+                           params=p.values())
     res = simulate_reduced_exact(p, 1, record=(), state=st)
     hit = res.floor_impacts["t"] < p.pulse_duration
     assert hit.sum() == (1 if touches else 0)

@@ -14,7 +14,7 @@ from tapcore.dem import (
     _SC_DISS,
     _SC_FFLOOR,
     _advance,
-    _dem_model,
+    dem_column,
     dem_state,
     equilibrium,
     iter_dem,
@@ -216,7 +216,7 @@ def _random_state(p, rng, y0):
 def test_kernel_step_equals_naive_step(law):
     rng = np.random.default_rng(7)
     p = ColumnParams(N=6, e_p=0.6, e_f=0.8, a_over_d=0.7, f=12.0, contact_law=law)
-    model = _dem_model(p)
+    model = dem_column(p)
     n = math.ceil(p.pulse_duration / p.dt_default)
     h = p.pulse_duration / n
     consts = {"m": p.m, "g": p.g, "r": p.r, "d": p.d, "K1": p.K1, "e_f": p.e_f, "e_p": p.e_p,

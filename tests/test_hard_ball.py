@@ -138,8 +138,9 @@ def test_high_bounce_limit_approaches_the_impact_map():
         assert p.gamma == pytest.approx(gamma)
         v0 = p.omega_T  # a take-off at theta0 in the previous tap, one period of flight
         V0, s = v0 * p.g / (2 * p.omega), p.T - theta0 / p.omega
-        state = HardBallState(0, 0.0, p.r + p.a * math.sin(theta0) + V0 * s - 0.5 * p.g * s * s,
-                              V0 - p.g * s, False, "g", p.values())
+        state = HardBallState(k=0, t=0.0,
+                              Y=p.r + p.a * math.sin(theta0) + V0 * s - 0.5 * p.g * s * s,
+                              V=V0 - p.g * s, stuck=False, gravity="g", params=p.values())
         res = simulate_hard_ball(p, 4, gravity="g", record=(), state=state)
         theta, v = impact_map_orbit(gamma, e, p.omega_T, 3, theta0=theta0, v0=v0)
         # The first landing repeats the map exactly (its flight is the exact parabola); the
@@ -219,7 +220,8 @@ def test_rest_window_chatter_sticks_only_if_it_ends_before_the_next_tap(margin):
     e = p.e_f
     t_l = (1 - margin) * p.T * (1 - e) / (1 + e)
     H = 0.5 * p.g * t_l**2
-    state = HardBallState(0, 0.0, p.r + H, 0.0, False, "g", p.values())
+    state = HardBallState(k=0, t=0.0, Y=p.r + H, V=0.0, stuck=False, gravity="g",
+                          params=p.values())
     res = simulate_hard_ball(p, 1, gravity="g", record=(), state=state)
     fi = res.floor_impacts
     assert fi["t"][0] == pytest.approx(t_l, rel=1e-12)

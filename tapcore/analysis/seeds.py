@@ -52,9 +52,11 @@ def period1_state(model: str, params: ColumnParams, m: int = 1):
         return dem_state(params, Y + params.d * np.arange(N), np.full(N, W), 0, np.zeros(N))
     if model == "reduced":  # the default (exact) integrator's state, in flight
         from ..reduced_exact import FREE, ReducedExactState
-        return ReducedExactState(0, 0.0, Y, W, FREE, 0.0, 0.0, params.values())
+        return ReducedExactState(k=0, t=0.0, Y=Y, V=W, mode=FREE, a_max=0.0,
+                                 params=params.values())
     from ..hard_ball import HardBallState
-    return HardBallState(0, 0.0, Y, W, False, "g/N", params.values())
+    return HardBallState(k=0, t=0.0, Y=Y, V=W, stuck=False, gravity="g/N",
+                         params=params.values())
 
 
 def period1_seed(model: str, m: int = 1):
