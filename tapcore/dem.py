@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
@@ -290,7 +290,8 @@ class VerletColumn:
 
     ``P`` is the kernel's parameter vector, ``law`` its contact-law code, ``n`` the number of
     bodies; ``ybar_scale`` multiplies the mean centre in the results (the reduced model reports
-    ``z = N Y``); ``start`` is the ``(y, v)`` a fresh run starts from.
+    ``z = N Y``); ``start`` is the ``(y, v)`` a fresh run starts from; ``extra`` goes to its
+    results.
     """
 
     name: str
@@ -302,14 +303,16 @@ class VerletColumn:
     dt_default: float
     start: tuple
     ybar_scale: float = 1.0
+    extra: dict = field(default_factory=dict)
 
 
 def verlet_column(params: ColumnParams, *, name: str, mass: float, gravity: float, n: int,
-                  dt_stable: float, dt_default: float, start, ybar_scale=1.0) -> VerletColumn:
+                  dt_stable: float, dt_default: float, start, ybar_scale=1.0,
+                  extra=None) -> VerletColumn:
     """``n`` bodies of ``mass`` under ``gravity`` on the floor spring (and, for ``n > 1``, the
     pair springs) of ``params``."""
     return VerletColumn(name, params, _param_vector(params, mass, gravity), _law_code(params), n,
-                        dt_stable, dt_default, start, ybar_scale)
+                        dt_stable, dt_default, start, ybar_scale, dict(extra or {}))
 
 
 def dem_column(params: ColumnParams) -> VerletColumn:
@@ -523,7 +526,8 @@ def _result(column, state, taps_out, impacts, record, rec, sc, steps, segs, res_
     stats["energy_residual_max_abs"] = float(sc[_SC_RESMAX])
     n = rec.n
     return driver_result(column.name, p, samples, floor_impacts(impacts), state, stats, record,
-                         t=rec.t[:n], ybar=rec.ybar[:n] * s, positions=rec.pos[:n])
+                         t=rec.t[:n], ybar=rec.ybar[:n] * s, positions=rec.pos[:n],
+                         extra=column.extra)
 
 
 # ----------------------------------------------------------------------------- public API

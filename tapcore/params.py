@@ -1,7 +1,8 @@
 """``ColumnParams``: the parameters of the tapped column and the quantities derived from them.
 
 Every model takes a ``ColumnParams``.  Bad values raise ``ValueError`` naming the parameter, the
-value and the allowed range, when the object is built and whenever a value is set.
+value and the allowed range, when the object is built and whenever a value is set.  ``e`` is a
+shorthand for both restitutions (``ALIASES``), accepted wherever values are given.
 """
 
 from __future__ import annotations
@@ -11,6 +12,22 @@ import math
 import param
 
 from . import checks, config, presets
+
+#: Names that set several parameters at once: ``e`` sets ``e_p`` and ``e_f``.
+ALIASES = {"e": ("e_p", "e_f")}
+
+
+def expand_aliases(values: dict) -> dict:
+    """``values`` with each alias replaced by the parameters it sets (``ValueError`` if one of
+    those is given too)."""
+    out = {k: v for k, v in values.items() if k not in ALIASES}
+    for alias, targets in ALIASES.items():
+        if alias in values:
+            both = [t for t in targets if t in values]
+            if both:
+                raise ValueError(f"{alias} sets {targets}; do not give {both} as well")
+            out.update(dict.fromkeys(targets, values[alias]))
+    return out
 
 
 class _Checked(param.Number):
@@ -56,6 +73,7 @@ class ColumnParams(param.Parameterized):
     penalty = param.Boolean(default=True, doc="penalty function F of eqs. 3-4 on or off")
 
     def __init__(self, **params):
+        params = expand_aliases(params)
         unknown = set(params) - set(self.param)
         if unknown:
             raise ValueError(f"unknown parameter(s) {sorted(unknown)}; "
@@ -183,5 +201,6 @@ class ColumnParams(param.Parameterized):
         return {k: v for k, v in self.param.values().items() if k != "name"}
 
     def copy(self, **changes) -> ColumnParams:
-        """A new ``ColumnParams`` with ``changes`` applied (validated)."""
-        return ColumnParams(**{**self.values(), **changes})
+        """A new ``ColumnParams`` with ``changes`` applied (validated; ``e`` sets both
+        restitutions)."""
+        return ColumnParams(**{**self.values(), **expand_aliases(changes)})

@@ -23,12 +23,13 @@ from __future__ import annotations
 
 from . import presets
 from .dem import VerletColumn, equilibrium, iterate_column, simulate_column, verlet_column
+from .models import Reduced
 from .params import ColumnParams
 from .reduced_exact import ReducedExactState, iter_reduced_exact, simulate_reduced_exact
 
-#: ``"verlet"``: the DEM kernel with N = 1 (steps ``dt``); ``"exact"``: piecewise-exact closed
-#: forms between located events (``tapcore.reduced_exact``; no step, ``dt`` is not used).
-INTEGRATORS = ("verlet", "exact")
+#: ``"exact"`` (the default): piecewise-exact closed forms between located events
+#: (``tapcore.reduced_exact``; no step); ``"verlet"``: the DEM kernel with N = 1 (steps ``dt``).
+INTEGRATORS = Reduced.OPTIONS["integrator"]
 
 
 def reduced_model(params: ColumnParams) -> VerletColumn:
@@ -39,7 +40,8 @@ def reduced_model(params: ColumnParams) -> VerletColumn:
     return verlet_column(params, name="reduced", mass=N * N * params.m, gravity=params.g / N,
                          n=1, dt_stable=presets.dt_stable(params, "reduced"),
                          dt_default=presets.dt_default(params, "reduced"),
-                         start=([y_eq.mean() / N], [0.0]), ybar_scale=float(N))
+                         start=([y_eq.mean() / N], [0.0]), ybar_scale=float(N),
+                         extra={"integrator": "verlet"})
 
 
 def _resolve(integrator, dt, state):
@@ -50,19 +52,9 @@ def _resolve(integrator, dt, state):
     ``z = N Y`` carries ``N`` times the ball's error (1e-2 to 3e-1 d over a tap in the accuracy
     report), while the exact one costs ~0.1 ms a tap at any ``K1``.
     """
-    if integrator is None:
-        if isinstance(state, ReducedExactState):
-            integrator = "exact"
-        elif state is not None or dt is not None:
-            integrator = "verlet"
-        else:
-            integrator = "exact"
-    if integrator not in INTEGRATORS:
-        raise ValueError(f"integrator = {integrator!r} is not one of {INTEGRATORS}")
-    if integrator == "exact" and dt is not None:
-        raise ValueError(f"dt = {dt!r}: the exact integrator takes no step; give "
-                         "integrator='verlet' to run with a step")
-    return integrator
+    if integrator is None and state is not None:
+        integrator = "exact" if isinstance(state, ReducedExactState) else "verlet"
+    return Reduced.check_options({"integrator": integrator, "dt": dt})["integrator"]
 
 
 def simulate_reduced(params: ColumnParams, taps: int, *, dt=None, record=("ybar",),
