@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from tapcore import ColumnParams
-from tapcore.analysis import _models, classify_taps, lyapunov, period1_state
+from tapcore import models
+from tapcore.analysis import classify_taps, lyapunov, period1_state
 from tapcore.analysis.lyapunov import map_lyapunov
 from tapcore.impact_map import impact_map_lyapunov
 
@@ -76,7 +77,7 @@ N, REST, CHAOS = 4, 0.025, 0.125
 
 def _classified(model, a):
     p = ColumnParams(N=N, f=10.0, a_over_d=a)
-    res = _models.simulate(model, p, 120)
+    res = models.model(model, p).simulate(120)
     tail = res.tap_samples[-100:]
     return p, classify_taps(model, p, tail)
 
@@ -109,7 +110,7 @@ def test_dem_benettin_sign_agrees_with_classify_at_figs_1_and_2():
     near +5.4 per tap."""
     for a, kind, n, sign in [(0.5, "rest", 40, -1), (1.5, "chaotic", 20, +1)]:
         p = ColumnParams(a_over_d=a)
-        res = _models.simulate("dem", p, 60)
+        res = models.model("dem", p).simulate(60)
         tail = res.tap_samples[-40:]
         c = classify_taps("dem", p, tail)
         r = lyapunov("dem", p, n=n, transient=0, state=res.final_state)
@@ -121,7 +122,7 @@ def test_hard_ball_on_its_period_1_orbit_is_periodic_with_a_negative_exponent():
     window 1.41-4.15), the exact ball settles on one bounce per tap; the exponent is negative
     (measured ~ -0.045 per tap; the high-bounce map gives ln sqrt(e) = -0.026)."""
     p = ColumnParams(N=1, f=10.0, a_over_d=0.16)
-    res = _models.simulate("hard_ball", p, 400, state=period1_state("hard_ball", p))
+    res = models.model("hard_ball", p).simulate(400, state=period1_state("hard_ball", p))
     c = classify_taps("hard_ball", p, res.tap_samples[-100:])
     assert (c.kind, c.period) == ("periodic", 1)
     assert len(res.floor_impacts) == 400  # one impact per tap, never at rest
@@ -134,7 +135,7 @@ def test_long_flights_classify_chaotic_with_a_positive_exponent(model):
     """N = 20, f = 15 Hz, a/d = 1.5 (Fig. 2's tap on the g/N ball): flights last several taps,
     so ybar(kT) is smooth and the 0-1 test must read w (see classify_taps)."""
     p = ColumnParams(a_over_d=1.5)
-    res = _models.simulate(model, p, 300)
+    res = models.model(model, p).simulate(300)
     c = classify_taps(model, p, res.tap_samples[-200:])
     r = lyapunov(model, p, n=100, transient=0, state=res.final_state)
     assert c.kind == "chaotic" and r.largest > 0

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from tapcore import ColumnParams
-from tapcore.analysis import _models, phase_map, poincare
+from tapcore import models
+from tapcore.analysis import phase_map, poincare
 from tapcore.analysis.phase import _from_times, downward_crossings
 from tapcore.dem import equilibrium
 
@@ -50,14 +51,14 @@ def test_dem_at_fig1_phase_map_has_one_landing_per_tap_and_a_fixed_point():
 
 
 def _run_fig1(p):
-    state = _models.simulate("dem", p, 2).final_state
-    return _models.simulate("dem", p, 8, state=state, record=("ybar",))
+    dem = models.model("dem", p)
+    return dem.simulate(8, state=dem.simulate(2).final_state, record=("ybar",))
 
 
 def test_rest_height_equals_the_dem_equilibrium_mean():
     for p in (ColumnParams(), ColumnParams(N=3, K1=1e4)):
-        assert _models.rest_height("dem", p) == pytest.approx(np.mean(equilibrium(p)[0]),
-                                                              rel=1e-14)
+        assert models.model("dem", p).rest_height() == pytest.approx(
+            np.mean(equilibrium(p)[0]), rel=1e-14)
 
 
 def test_poincare_of_a_column_without_taps_is_the_rest_point():

@@ -4,7 +4,7 @@ simulated maps are progressive, and a failing point is recorded instead of losin
 import numpy as np
 import pytest
 
-from tapcore import ColumnParams
+from tapcore import ColumnParams, models
 from tapcore.analysis import KINDS, classify, iter_regime_map, orbit_diagram, regime_map, regimes
 from tapcore.errors import SimulationError
 from tapcore.impact_map import impact_map_lyapunov
@@ -45,14 +45,14 @@ def test_hard_ball_regime_map_is_progressive_and_matches_direct_runs():
 
 
 def test_a_failing_point_is_recorded(monkeypatch):
-    real = regimes._models.simulate
+    real = models.HardBall.simulate
 
-    def flaky(model, params, taps, **kw):
-        if params.a_over_d > 0.1:
+    def flaky(self, taps, **kw):
+        if self.params.a_over_d > 0.1:
             raise SimulationError("boom at a/d > 0.1")
-        return real(model, params, taps, **kw)
+        return real(self, taps, **kw)
 
-    monkeypatch.setattr(regimes._models, "simulate", flaky)
+    monkeypatch.setattr(models.HardBall, "simulate", flaky)
     rm = regime_map("hard_ball", ("a_over_d", [0.025, 0.125]), ("f", [10.0]),
                     base=ColumnParams(N=4), transient=2, keep=10, lyapunov=False)
     assert rm.kinds[0, 1] == regimes.FAILED and "boom" in rm.failures[(0, 1)]

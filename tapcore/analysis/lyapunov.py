@@ -6,8 +6,8 @@
 - The hard ball, the reduced model and the DEM: the largest exponent of the tap-to-tap map
   (per tap), by Benettin's method.  A reference and a perturbed trajectory are run one tap at a
   time through the models' ``state=`` continuation; their distance is measured in the scaled
-  coordinates of ``_models.state_coords`` (positions over ``d``, velocities over
-  ``sqrt(g d)``) and the perturbed state is pulled back to distance ``delta0`` after every tap.
+  coordinates of ``Model.coords`` (positions over ``d``, velocities over ``sqrt(g d)``) and
+  the perturbed state is pulled back to distance ``delta0`` after every tap.
 
 A locked orbit (relaunched from rest, so that every tap forgets the state) has exponent
 ``-inf``: for the map a relaunch (zero Jacobian), for the simulated models two trajectories that
@@ -22,8 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
-from ..params import ColumnParams
-from . import _models
+from ..models import as_model
 
 #: Defaults: map iterates / simulated taps, and their transients.
 N_MAP, TRANSIENT_MAP = 20000, 1000
@@ -73,25 +72,23 @@ class LyapunovResult:
         return float(abs(r[-1] - r[len(r) // 2]))
 
 
-def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, gamma_kind="gamma",
-             theta0=0.0, v0=None, state=None, delta0=None, seed=0, dt=None) -> LyapunovResult:
-    """Lyapunov exponent(s) of ``model`` at ``params`` (see the module docstring).
+def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, theta0=0.0, v0=None,
+             state=None, delta0=None, seed=0, **options) -> LyapunovResult:
+    """Lyapunov exponent(s) of ``model`` (a name with its ``options``, or a model value) at
+    ``params`` (see the module docstring).
 
     The map: ``n`` iterates after ``transient`` from ``(theta0, v0)`` (``v0=None``: the physical
     start ``(0, gamma)``); ``gamma`` overrides ``params.gamma``/``gamma_N`` (``gamma_kind``).
     Simulated models: ``n`` taps after ``transient`` taps from ``state`` (``None``: at rest),
-    separation ``delta0`` (default ``DELTA0[model]``) in a random direction (``seed``), step
-    ``dt`` (soft models; ``None``: the default).
+    separation ``delta0`` (default ``DELTA0[model]``) in a random direction (``seed``).
     """
-    _models.check_model(model)
-    params = ColumnParams() if params is None else params
-    if model == "map":
-        g, e, omega_T = _models.map_args(params, gamma_kind, gamma)
-        return map_lyapunov(g, e, omega_T, N_MAP if n is None else n,
+    m = as_model(model, params, **options)
+    if m.name == "map":
+        return map_lyapunov(*m.map_args(gamma), N_MAP if n is None else n,
                             TRANSIENT_MAP if transient is None else transient, theta0, v0)
-    return benettin(model, params, N_SIM if n is None else n,
-                    TRANSIENT_SIM if transient is None else transient, state, delta0, seed,
-                    dt=dt)
+    return benettin(m, n=N_SIM if n is None else n,
+                    transient=TRANSIENT_SIM if transient is None else transient, state=state,
+                    delta0=delta0, seed=seed)
 
 
 def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0, v0=None):
@@ -114,44 +111,46 @@ def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0
                           "iterate", False, "")
 
 
-def benettin(model, params, n=N_SIM, transient=TRANSIENT_SIM, state=None, delta0=None,
-             seed=0, align=ALIGN, dt=None) -> LyapunovResult:
+def benettin(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, delta0=None,
+             seed=0, align=ALIGN, **options) -> LyapunovResult:
     """Largest exponent of the tap-to-tap map of a simulated model, per tap (Benettin).
 
-    The first ``align`` renormalisations turn the random initial separation towards the most
-    unstable direction and are not averaged; ``running`` covers the ``n`` taps after them.
+    ``model`` is a name with its ``options`` or a model value.  The first ``align``
+    renormalisations turn the random initial separation towards the most unstable direction
+    and are not averaged; ``running`` covers the ``n`` taps after them.
     """
-    if model not in DELTA0:
-        raise ValueError(f"model = {model!r}: Benettin is for {tuple(DELTA0)}")
-    delta0 = DELTA0[model] if delta0 is None else delta0
+    m = as_model(model, params, **options)
+    if m.name not in DELTA0:
+        raise ValueError(f"model = {m.name!r}: Benettin is for {tuple(DELTA0)}")
+    delta0 = DELTA0[m.name] if delta0 is None else delta0
     n, transient = checks.integer("n", n, 1), checks.integer("transient", transient, 0)
     align = checks.integer("align", align, 0)
     if not (0 < delta0 <= 1.0):
         raise ValueError(f"delta0 = {delta0!r} is outside the allowed range (0, 1]")
-    ref = _models.simulate(model, params, max(transient, 1), state=state, dt=dt).final_state
-    x_ref = _models.state_coords(model, params, ref)
+    ref = m.simulate(max(transient, 1), state=state).final_state
+    x_ref = m.coords(ref)
     u = np.random.default_rng(seed).standard_normal(x_ref.size)
-    pert = _models.state_with_coords(model, params, ref, x_ref + delta0 * u / np.linalg.norm(u))
+    pert = m.with_coords(ref, x_ref + delta0 * u / np.linalg.norm(u))
     logs = np.empty(align + n)
     for k in range(align + n):
-        ref, pert, dist = _tap_pair(model, params, ref, pert, delta0, dt)
+        ref, pert, dist = _tap_pair(m, ref, pert, delta0)
         if dist == 0.0:
-            return _locked(model, logs[align:k], n, k)
+            return _locked(m.name, logs[align:k], n, k)
         logs[k] = math.log(dist / delta0)
     running = np.cumsum(logs[align:]) / np.arange(1, n + 1)
-    return LyapunovResult(model, (float(running[-1]),), running, "tap", False, "")
+    return LyapunovResult(m.name, (float(running[-1]),), running, "tap", False, "")
 
 
-def _tap_pair(model, params, ref, pert, delta0, dt):
+def _tap_pair(m, ref, pert, delta0):
     """Advance both trajectories one tap; return them (the perturbed one pulled back to
     ``delta0``) and their distance before the pull-back."""
-    ref = _models.simulate(model, params, 1, state=ref, dt=dt).final_state
-    pert = _models.simulate(model, params, 1, state=pert, dt=dt).final_state
-    x_ref = _models.state_coords(model, params, ref)
-    dx = _models.state_coords(model, params, pert) - x_ref
+    ref = m.simulate(1, state=ref).final_state
+    pert = m.simulate(1, state=pert).final_state
+    x_ref = m.coords(ref)
+    dx = m.coords(pert) - x_ref
     dist = float(np.linalg.norm(dx))
     if dist > 0.0:
-        pert = _models.state_with_coords(model, params, pert, x_ref + dx * (delta0 / dist))
+        pert = m.with_coords(pert, x_ref + dx * (delta0 / dist))
     return ref, pert, dist
 
 

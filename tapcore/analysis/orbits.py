@@ -10,6 +10,9 @@ next ``keep``:
 
 ``continuation=True`` starts each value from the last state of the previous one (serially, in
 the order of ``values``), per seed.  Without it every value starts from its seeds.
+
+``model`` is a name with its options as keywords (``dt=``, ``integrator=``, ``gravity=``,
+``gamma_kind=``: ``tapcore.models``), or a model value (its parameters are then the base).
 """
 
 from __future__ import annotations
@@ -23,8 +26,8 @@ import numpy as np
 
 from .. import checks
 from ..errors import SimulationError
-from ..params import ColumnParams
-from . import _models
+from ..models import as_model
+from . import common
 from .periods import Classification, classify
 
 #: Defaults of ``transient`` and ``keep``: (map iterates, simulated taps).
@@ -44,7 +47,7 @@ class OrbitDiagram:
 
     ``quantity``/``units`` say what the samples are; ``aux`` holds the other coordinate(s) with
     the same shape; ``rest[i, k, s]`` marks samples at rest (map: a relaunch from rest, kind 1 or
-    2 of ``map_step``; simulated: ``_models.rest_flags``).  ``seed_ids`` names each seed.
+    2 of ``map_step``; simulated: ``common.rest_flags``).  ``seed_ids`` names each seed.
     """
 
     model: str
@@ -88,8 +91,8 @@ class OrbitDiagram:
 
 
 def orbit_diagram(model, param, values, *, base=None, transient=None, keep=None,
-                  continuation=False, seeds=None, sample="v", gamma_kind="gamma",
-                  workers=None, dt=None) -> OrbitDiagram:
+                  continuation=False, seeds=None, sample="v", workers=None,
+                  **options) -> OrbitDiagram:
     """Orbit diagram of ``model`` over ``param`` in ``values`` (see the module docstring).
 
     ``seeds``: ``None`` is the physical start (at rest on the floor at a tap start).  For the map,
@@ -97,10 +100,11 @@ def orbit_diagram(model, param, values, *, base=None, transient=None, keep=None,
     period-1 point ``v = m omega T``, ``cos theta* = m omega T (1 - e)/gamma``), or
     ``"period-1"`` for ``[None, 1, 2, 3]``.  For the simulated models a list of ``None``, states
     (a ``final_state``) or callables ``params -> state``.  ``workers``: threads for the simulated
-    models (default: the CPU count); ``dt``: the soft models' step (``None``: their default).
+    models (default: the CPU count); ``options``: the model's (e.g. ``dt``, the soft models'
+    step).
     """
     spec = _Spec(model, param, values, base, transient, keep, continuation, seeds, sample,
-                 gamma_kind, workers, dt)
+                 workers, options)
     if spec.model == "map":
         return _diagram(spec, _map_all(spec), [None] * spec.values.size)
     shape = (spec.values.size, spec.keep, len(spec.seeds))
@@ -124,8 +128,7 @@ def _diagram(spec, cols, finals):
 
 
 def iter_orbit_diagram(model, param, values, *, base=None, transient=None, keep=None,
-                       continuation=False, seeds=None, sample="v", gamma_kind="gamma",
-                       workers=None, dt=None):
+                       continuation=False, seeds=None, sample="v", workers=None, **options):
     """Yield ``(index, value, samples)`` columns (``samples``: ``(keep, n_seeds)``) as they finish.
 
     The map and any ``continuation=True`` diagram yield in the order of ``values``; the simulated
@@ -133,7 +136,7 @@ def iter_orbit_diagram(model, param, values, *, base=None, transient=None, keep=
     Stopping the iteration early cancels the values not yet started.
     """
     spec = _Spec(model, param, values, base, transient, keep, continuation, seeds, sample,
-                 gamma_kind, workers, dt)
+                 workers, options)
     for i, value, col in _columns(spec):
         yield i, value, col["samples"]
 
@@ -142,33 +145,31 @@ class _Spec:
     """Validated arguments of an orbit diagram."""
 
     def __init__(self, model, param, values, base, transient, keep, continuation, seeds,
-                 sample, gamma_kind, workers, dt=None):
-        self.model = _models.check_model(model)
-        self.param = _models.check_param(model, param)
-        self.gamma_kind = _models.check_gamma_kind(gamma_kind)
-        self.base = ColumnParams() if base is None else base
+                 sample, workers, options):
+        self.base_model = as_model(model, base, **options)
+        self.model = self.base_model.name
+        self.base = self.base_model.params
+        self.gamma_kind = self.base_model.gamma_kind
+        self.param = common.check_param(self.base_model, param)
         self.values = np.atleast_1d(np.asarray(values, dtype=float))
         if self.values.ndim != 1 or self.values.size == 0:
             raise ValueError(f"values has shape {self.values.shape}; expected a non-empty 1-D list")
-        kind = "map" if model == "map" else "sim"
+        kind = "map" if self.model == "map" else "sim"
         self.transient = checks.integer(
             "transient", TRANSIENT[kind] if transient is None else transient, 0)
         self.keep = checks.integer("keep", KEEP[kind] if keep is None else keep, 1)
         self.continuation = bool(continuation)
-        if dt is not None and model == "map":
-            raise ValueError(f"dt = {dt!r}: the impact map has no time step")
-        self.dt = dt
-        if self.continuation and self.param == "N" and model != "map":
+        if self.continuation and self.param == "N" and self.model != "map":
             raise ValueError("continuation=True cannot carry a state across values of N")
         self.workers = (max(1, os.cpu_count() or 1) if workers is None
                         else checks.integer("workers", workers, 1))
-        if model == "map":
+        if self.model == "map":
             self._init_map(seeds, sample)
         else:
             self._init_simulated(seeds)
 
     def _init_map(self, seeds, sample):
-        self.table = _models.map_table(self.base, self.param, self.values, self.gamma_kind)
+        self.table = common.map_table(self.base, self.param, self.values, self.gamma_kind)
         if sample not in ("v", "theta"):
             raise ValueError(f"sample = {sample!r} is not one of ('v', 'theta') for the map")
         self.quantity = sample
@@ -179,7 +180,8 @@ class _Spec:
         self.seed_ids = tuple(_map_seed_id(s) for s in self.seeds)
 
     def _init_simulated(self, seeds):
-        self.params = [_models.params_for(self.base, self.param, v) for v in self.values]
+        self.models = [self.base_model.with_params(common.params_for(self.base, self.param, v))
+                       for v in self.values]
         self.quantity, self.units = "ybar/d", "ybar(kT)/d (mass centre at the tap starts)"
         self.aux_names = ("w",)
         self.seeds = list(seeds) if seeds is not None else [None]
@@ -295,27 +297,28 @@ def _sim_seed_state(seed, params):
 
 def _sim_one(spec, i, states):
     """Run every seed at value ``i`` from ``states``; return the column dict."""
-    params = spec.params[i]
+    m = spec.models[i]
+    params = m.params
     taps = spec.transient + spec.keep
     cols = {"samples": np.empty((spec.keep, len(spec.seeds))),
             "w": np.empty((spec.keep, len(spec.seeds))),
             "rest": np.zeros((spec.keep, len(spec.seeds)), dtype=bool), "final_states": []}
     for s, state in enumerate(states):
-        res = _models.simulate(spec.model, params, taps, state=state, dt=spec.dt)
+        res = m.simulate(taps, state=state)
         tail = res.tap_samples[-spec.keep:]
         if tail.size < spec.keep:
             raise RuntimeError(f"{spec.model} returned {tail.size} tap samples, expected "
                                f">= {spec.keep}")
         cols["samples"][:, s] = tail["ybar"] / params.d
         cols["w"][:, s] = tail["w"] / math.sqrt(params.g * params.d)
-        cols["rest"][:, s] = _models.rest_flags(spec.model, params, tail)
+        cols["rest"][:, s] = common.rest_flags(m, tail)
         cols["final_states"].append(res.final_state)
     return cols
 
 
 def _sim_parallel(spec):
     def job(i):
-        states = [_sim_seed_state(s, spec.params[i]) for s in spec.seeds]
+        states = [_sim_seed_state(s, spec.models[i].params) for s in spec.seeds]
         return i, _sim_one(spec, i, states)
 
     with ThreadPoolExecutor(max_workers=spec.workers) as pool:
@@ -333,7 +336,7 @@ def _sim_continued(spec):
     states = None
     for i in range(spec.values.size):
         if states is None:
-            states = [_sim_seed_state(s, spec.params[i]) for s in spec.seeds]
+            states = [_sim_seed_state(s, spec.models[i].params) for s in spec.seeds]
         col = _sim_one(spec, i, states)
         states = col["final_states"]
         yield i, spec.values[i], col

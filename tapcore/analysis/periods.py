@@ -77,16 +77,18 @@ def classify(samples, *, rtol=RTOL, atol=0.0, scale=None, max_period=32, rest=No
 def classify_taps(model, params, tap_samples, **kw) -> Classification:
     """``classify`` of a simulated model's tap samples (the map S of eq. 15).
 
-    Periods are read on ``ybar/d`` with rest flags from ``_models.rest_flags``; the 0-1 test
-    runs on ``w/sqrt(g d)``, whose mean is ~0: on ``ybar/d`` the mean (~N/2) dominates the
-    test's ``D_c`` and a ball in long ballistic flights reads as regular (measured: hard ball and
-    reduced model at N = 20, a/d = 0.5 and 1.5: K ~ -0.1 on ybar, 0.96-0.99 on w, Benettin > 0).
+    ``model`` is a name or a model value.  Periods are read on ``ybar/d`` with rest flags from
+    ``common.rest_flags``; the 0-1 test runs on ``w/sqrt(g d)``, whose mean is ~0: on ``ybar/d``
+    the mean (~N/2) dominates the test's ``D_c`` and a ball in long ballistic flights reads as
+    regular (measured: hard ball and reduced model at N = 20, a/d = 0.5 and 1.5: K ~ -0.1 on
+    ybar, 0.96-0.99 on w, Benettin > 0).
     """
-    from . import _models
+    from ..models import as_model
+    from . import common
 
-    return classify(tap_samples["ybar"] / params.d,
-                    rest=_models.rest_flags(model, params, tap_samples),
-                    chaos_samples=tap_samples["w"] / math.sqrt(params.g * params.d), **kw)
+    m = as_model(model, params)
+    return classify(tap_samples["ybar"] / m.params.d, rest=common.rest_flags(m, tap_samples),
+                    chaos_samples=tap_samples["w"] / math.sqrt(m.params.g * m.params.d), **kw)
 
 
 def _as_2d(samples) -> np.ndarray:

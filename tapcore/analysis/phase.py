@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import ColumnParams
-from . import _models
+from ..models import Model, as_model, model_of
+from . import common
 
 #: Fixed-point tolerance as a fraction of the tap period ``T``.
 TOL = 1e-3
@@ -50,10 +50,9 @@ class PhaseMap:
     tol: float
 
 
-def default_height(model: str, params: ColumnParams) -> float:
+def default_height(m: Model) -> float:
     """The crossing height of the module docstring (m, in ``Result.ybar``'s variable)."""
-    scale = params.N if model in ("reduced", "hard_ball") else 1.0
-    return _models.rest_height(model, params) + scale * 0.5 * params.r
+    return m.rest_height() + m.ybar_scale * 0.5 * m.params.r
 
 
 def downward_crossings(t, y, height) -> np.ndarray:
@@ -66,40 +65,34 @@ def downward_crossings(t, y, height) -> np.ndarray:
 
 
 def phase_map(source, params=None, *, taps=50, transient=0, height=None, record_dt=None,
-              tol=TOL, state=None, dt=None) -> PhaseMap:
+              tol=TOL, state=None, **options) -> PhaseMap:
     """Lambda of eq. 16 from a ``Result`` with ``t``/``ybar`` recorded, or from a model run.
 
-    ``source`` is a ``Result`` or a model name; with a name, ``params`` (default
-    ``ColumnParams()``) is run for ``transient`` taps and then ``taps`` recorded taps
-    (``record_dt`` as the model's, ``dt`` the soft models' step).  The map uses
-    ``impact_map_orbit`` from the physical start with ``params.gamma`` and ``taps`` iterates
-    after ``transient``.
+    ``source`` is a ``Result``, a model name (with its ``options``) or a model value; a model is
+    run at ``params`` (default ``ColumnParams()``) for ``transient`` taps and then ``taps``
+    recorded taps (``record_dt`` as the model's).  The map uses its orbit from the physical
+    start and ``taps`` iterates after ``transient``.
     """
-    if isinstance(source, str):
-        model = _models.check_model(source)
-        params = ColumnParams() if params is None else params
-        if model == "map":
-            return _map_phase_map(params, taps, transient, tol)
-        res = _models.simulate_after(model, params, taps, transient=transient, state=state,
-                                     dt=dt, record=("ybar",), record_dt=record_dt)
+    if isinstance(source, (str, Model)):
+        m = as_model(source, params, **options)
+        if m.name == "map":
+            return _map_phase_map(m, taps, transient, tol)
+        res = common.simulate_after(m, taps, transient=transient, state=state,
+                                    record=("ybar",), record_dt=record_dt)
     else:
         res = source
-        model = res.model
-        params = ColumnParams(**res.params) if params is None else params
+        m = model_of(res, params)
     if res.t is None or res.ybar is None:
         raise ValueError("phase_map needs a Result with t and ybar recorded (record=('ybar',))")
-    h = default_height(model, params) if height is None else float(height)
+    h = default_height(m) if height is None else float(height)
     tau = downward_crossings(res.t, res.ybar, h)
-    return _from_times(model, tau, params.T, h, tol)
+    return _from_times(m.name, tau, m.params.T, h, tol)
 
 
-def _map_phase_map(params, n, transient, tol):
-    from ..impact_map import impact_map_orbit
-
-    gamma, e, omega_T = _models.map_args(params)
-    theta, _v = impact_map_orbit(gamma, e, omega_T, transient + n)
-    tau = theta[transient:] / params.omega  # already reduced mod omega T
-    return _from_times("map", tau, params.T, float("nan"), tol)
+def _map_phase_map(m, n, transient, tol):
+    theta, _v = m.orbit(transient + n)
+    tau = theta[transient:] / m.params.omega  # already reduced mod omega T
+    return _from_times("map", tau, m.params.T, float("nan"), tol)
 
 
 def _from_times(model, tau, T, height, tol):

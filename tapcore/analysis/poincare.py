@@ -2,7 +2,7 @@
 
 Common units for every model, so that they overlay:
 
-- ``y = (ybar - ybar_rest) / d``: height above the rest state (``_models.rest_height``) in sphere
+- ``y = (ybar - ybar_rest) / d``: height above the rest state (``Model.rest_height``) in sphere
   diameters, in ``ybar``'s variable, so the reduced model's ``z`` and the hard ball's ``N Y``
   compare with the DEM's mean centre;
 - ``w = dybar/dt / sqrt(g d)``.
@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import ColumnParams
-from . import _models
+from ..models import Model, as_model, model_of
+from . import common
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class PoincareSection:
     k: np.ndarray
     y: np.ndarray
     w: np.ndarray
-    rest: np.ndarray  # the sample is at rest (``_models.rest_flags``; map: relaunch at a tap)
+    rest: np.ndarray  # the sample is at rest (``common.rest_flags``; map: relaunch at a tap)
 
     @property
     def points(self) -> np.ndarray:
@@ -41,28 +41,26 @@ class PoincareSection:
 
 
 def poincare(source, params=None, *, taps=100, transient=0, state=None,
-             gamma_kind="gamma", dt=None) -> PoincareSection:
-    """S of eq. 15 from a ``Result`` or by running ``source`` (a model name) for ``taps`` taps
-    (``dt``: the soft models' step, ``None`` for their default)."""
-    if isinstance(source, str):
-        model = _models.check_model(source)
-        params = ColumnParams() if params is None else params
-        if model == "map":
-            return _map_poincare(params, taps, transient, gamma_kind)
-        source = _models.simulate_after(model, params, taps, transient=transient, state=state,
-                                        dt=dt)
-    params = ColumnParams(**source.params) if params is None else params
-    ts = source.tap_samples
-    y = (ts["ybar"] - _models.rest_height(source.model, params)) / params.d
-    w = ts["w"] / math.sqrt(params.g * params.d)
-    return PoincareSection(source.model, ts["k"].copy(), y, w,
-                           _models.rest_flags(source.model, params, ts))
+             **options) -> PoincareSection:
+    """S of eq. 15 from a ``Result``, or by running ``source`` (a model name with its
+    ``options``, or a model value) at ``params`` for ``taps`` taps after ``transient``."""
+    if isinstance(source, (str, Model)):
+        m = as_model(source, params, **options)
+        if m.name == "map":
+            return _map_poincare(m, taps, transient)
+        source = common.simulate_after(m, taps, transient=transient, state=state)
+    else:
+        m = model_of(source, params)
+    p, ts = m.params, source.tap_samples
+    y = (ts["ybar"] - m.rest_height()) / p.d
+    w = ts["w"] / math.sqrt(p.g * p.d)
+    return PoincareSection(m.name, ts["k"].copy(), y, w, common.rest_flags(m, ts))
 
 
-def _map_poincare(params, taps, transient, gamma_kind):
-    gamma, e, omega_T = _models.map_args(params, gamma_kind)
-    scale = params.N if gamma_kind == "gamma_N" else 1
-    g = params.g / scale
+def _map_poincare(m, taps, transient):
+    params = m.params
+    gamma, e, omega_T = m.map_args()
+    scale, g = m.ybar_scale, m.gravity
     last_k = transient + taps
     n = 4 * last_k + 16
     while True:  # chatter can take many iterates per tap: grow until the last tap is passed

@@ -23,8 +23,8 @@ import numpy as np
 
 from .. import checks
 from ..errors import SimulationError
-from ..params import ColumnParams
-from . import _models
+from ..models import as_model
+from . import common
 from .orbits import KEEP, TRANSIENT, orbit_diagram
 from .periods import classify_taps
 
@@ -50,41 +50,40 @@ class RegimeMap:
 
 
 def regime_map(model, x, y, *, base=None, transient=None, keep=None, lyapunov=True,
-               gamma_kind="gamma", workers=None, progress=None, dt=None) -> RegimeMap:
+               workers=None, progress=None, **options) -> RegimeMap:
     """Grid of period classes (and largest exponents) of ``model`` over ``x`` and ``y``.
 
-    ``x``, ``y`` are ``(param, values)`` pairs; see the module docstring.  ``dt``: the soft
-    models' step (``None``: their default).
+    ``x``, ``y`` are ``(param, values)`` pairs; see the module docstring.  ``model`` is a name
+    with its ``options`` (e.g. ``dt``, the soft models' step) or a model value.
     """
-    grid = _Grid(model, x, y, base, transient, keep, gamma_kind, dt)
+    grid = _Grid(model, x, y, base, transient, keep, options)
     shape = (grid.ys.size, grid.xs.size)
     kinds, periods = np.zeros(shape, dtype=int), np.zeros(shape, dtype=int)
     exps = np.full(shape, np.nan)
     failures = {}
     total = kinds.size
     for done, (ix, iy, cl, lam) in enumerate(
-            iter_regime_map(model, x, y, base=base, transient=transient, keep=keep,
-                            lyapunov=lyapunov, gamma_kind=gamma_kind, workers=workers,
-                            dt=dt), 1):
+            iter_regime_map(grid.model, x, y, transient=transient, keep=keep,
+                            lyapunov=lyapunov, workers=workers), 1):
         if isinstance(cl, SimulationError):
             kinds[iy, ix], failures[(iy, ix)] = FAILED, str(cl)
         else:
             kinds[iy, ix], periods[iy, ix], exps[iy, ix] = cl.code, cl.period, lam
         if progress is not None:
             progress(done, total)
-    return RegimeMap(grid.model, grid.px, grid.xs, grid.py, grid.ys, kinds, periods, exps,
+    return RegimeMap(grid.model.name, grid.px, grid.xs, grid.py, grid.ys, kinds, periods, exps,
                      failures)
 
 
 def iter_regime_map(model, x, y, *, base=None, transient=None, keep=None, lyapunov=True,
-                    gamma_kind="gamma", workers=None, dt=None):
+                    workers=None, **options):
     """Yield ``(ix, iy, Classification, largest_exponent)`` per grid point as it finishes.
 
     A point whose run raised ``SimulationError`` yields the error in place of the
     classification (and NaN), so one bad point does not lose the map.
     """
-    grid = _Grid(model, x, y, base, transient, keep, gamma_kind, dt)
-    if grid.model == "map":
+    grid = _Grid(model, x, y, base, transient, keep, options)
+    if grid.model.name == "map":
         yield from _map_rows(grid, lyapunov)
         return
     jobs = [(ix, iy) for iy in range(grid.ys.size) for ix in range(grid.xs.size)]
@@ -101,41 +100,36 @@ def iter_regime_map(model, x, y, *, base=None, transient=None, keep=None, lyapun
 
 
 class _Grid:
-    def __init__(self, model, x, y, base, transient, keep, gamma_kind, dt=None):
-        self.model = _models.check_model(model)
+    def __init__(self, model, x, y, base, transient, keep, options):
+        self.model = as_model(model, base, **options)
         (self.px, xs), (self.py, ys) = x, y
-        _models.check_param(model, self.px)
-        _models.check_param(model, self.py)
+        common.check_param(self.model, self.px)
+        common.check_param(self.model, self.py)
         if self.py == "gamma":
             raise ValueError("param_y = 'gamma': put gamma on the x axis (the map's rows are "
                              "built from ColumnParams, which has no gamma)")
         self.xs = np.atleast_1d(np.asarray(xs, dtype=float))
         self.ys = np.atleast_1d(np.asarray(ys, dtype=float))
-        self.base = ColumnParams() if base is None else base
-        kind = "map" if model == "map" else "sim"
+        self.base = self.model.params
+        kind = "map" if self.model.name == "map" else "sim"
         self.transient = checks.integer("transient",
                                         TRANSIENT[kind] if transient is None else transient, 0)
         self.keep = checks.integer("keep", KEEP[kind] if keep is None else keep, 1)
-        self.gamma_kind = gamma_kind
-        if dt is not None and model == "map":
-            raise ValueError(f"dt = {dt!r}: the impact map has no time step")
-        self.dt = dt
 
-    def params(self, ix, iy):
-        row = _models.params_for(self.base, self.py, self.ys[iy])
-        return _models.params_for(row, self.px, self.xs[ix])
+    def model_at(self, ix, iy):
+        row = common.params_for(self.base, self.py, self.ys[iy])
+        return self.model.with_params(common.params_for(row, self.px, self.xs[ix]))
 
 
 def _map_rows(grid, lyapunov):
     from ..impact_map import impact_map_lyapunov
 
     for iy, yv in enumerate(grid.ys):
-        row = _models.params_for(grid.base, grid.py, yv)
-        od = orbit_diagram("map", grid.px, grid.xs, base=row, transient=grid.transient,
-                           keep=grid.keep, gamma_kind=grid.gamma_kind)
+        row = grid.model.with_params(common.params_for(grid.base, grid.py, yv))
+        od = orbit_diagram(row, grid.px, grid.xs, transient=grid.transient, keep=grid.keep)
         exps = np.full(grid.xs.size, np.nan)
         if lyapunov:
-            t = _models.map_table(row, grid.px, grid.xs, grid.gamma_kind)
+            t = common.map_table(row.params, grid.px, grid.xs, row.gamma_kind)
             exps = impact_map_lyapunov(t[:, 0], t[:, 1], t[:, 2], max(grid.keep, 100),
                                        transient=grid.transient)[0]
         for ix in range(grid.xs.size):
@@ -145,15 +139,14 @@ def _map_rows(grid, lyapunov):
 def _sim_point(grid, ix, iy, lyapunov):
     from .lyapunov import benettin
 
-    params = grid.params(ix, iy)
+    m = grid.model_at(ix, iy)
     try:
-        res = _models.simulate(grid.model, params, grid.transient + grid.keep, dt=grid.dt)
+        res = m.simulate(grid.transient + grid.keep)
         tail = res.tap_samples[-grid.keep:]
-        cl = classify_taps(grid.model, params, tail)
+        cl = classify_taps(m, None, tail)
         lam = math.nan
         if lyapunov:
-            lam = benettin(grid.model, params, grid.keep, 0, state=res.final_state,
-                           dt=grid.dt).largest
+            lam = benettin(m, n=grid.keep, transient=0, state=res.final_state).largest
     except SimulationError as err:
         return ix, iy, err, math.nan
     return ix, iy, cl, lam
