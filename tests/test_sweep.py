@@ -20,7 +20,8 @@ import xarray as xr
 
 distributed = pytest.importorskip("distributed")
 
-from tapcore import ColumnParams
+from tapcore import ColumnParams, models
+from tapcore.analysis.lyapunov import benettin
 from tapcore.impact_map import impact_map_lyapunov, impact_map_orbit
 from tapcore.sweep import GridSpec, open_atlas, point_setup, regime_slice, run_sweep
 from tapcore.sweep import cli as sweep_cli
@@ -99,7 +100,7 @@ def test_both_workers_share_the_batches(client, tmp_path):
 
 
 def test_dem_sweep_equals_direct_runs(client, tmp_path):
-    from tapcore.accuracy import preset_dt
+    from tapcore.presets import preset_dt
     from tapcore.dem import simulate_dem
     spec = GridSpec("dem", {"N": [2, 3], "a_over_d": [0.5, 1.0]}, taps=4, transient=1,
                     lyapunov=False, batch_size=3, preset="interactive")
@@ -133,9 +134,12 @@ def test_model_options_reach_the_model(client, tmp_path, model, options):
         r = run(p, 6, record=(), **options)
         np.testing.assert_array_equal(ds.ybar.sel(a_over_d=a).values,
                                       r.tap_samples["ybar"][-4:] / p.d)
-    # tapcore.analysis' Benettin runs the models at their defaults: not this model, so NaN.
-    assert np.isnan(ds.lyapunov.values).all()
-    assert ds.attrs["lyapunov_method"].startswith("not computed")
+    # The exponent is Benettin's on the grid's own model (with its options), continuing the run.
+    for a in (0.5, 1.0):
+        m = models.model(model, ColumnParams(N=5, a_over_d=a), **options)
+        lam = benettin(m, n=4, transient=0, state=m.simulate(6).final_state).largest
+        np.testing.assert_allclose(ds.lyapunov.sel(a_over_d=a).item(), lam, rtol=1e-12)
+    assert ds.attrs["lyapunov_method"].startswith("largest, per tap")
 
 
 def test_failed_point_is_recorded_not_hidden(client, tmp_path):
@@ -258,6 +262,9 @@ BAD_GRIDS = [
     (["--model", "dem", "--axis", "f=5", "--preset", "fast"], "preset = 'fast'"),
     (["--model", "dem", "--axis", "f=5", "--taps", "0"], "taps = 0"),
     (["--model", "hard_ball", "--axis", "f=5", "--option", "gravity=2g"], "gravity = '2g'"),
+    (["--model", "dem", "--axis", "f=5", "--option", "dt=1e-7"], "its step is the preset's"),
+    (["--model", "reduced", "--axis", "f=5", "--preset", "interactive", "--option",
+      "integrator=exact"], "exact integrator takes no step"),
     (["--model", "ball", "--axis", "f=5"], None),  # argparse refuses the model name
     (["--axis", "f=5"], "needs --model"),
 ]

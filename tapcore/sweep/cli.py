@@ -11,22 +11,27 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..models import MODELS
+from ..presets import NAMES as PRESET_NAMES
+
 
 def parser(prog="tapcore sweep") -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=prog, description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("store", help="Zarr store path (created, or resumed if it exists)")
     p.add_argument("grid", nargs="?", help="grid file (TOML)")
-    p.add_argument("--model", choices=("map", "hard_ball", "reduced", "dem"))
+    p.add_argument("--model", choices=tuple(MODELS))
     p.add_argument("--axis", action="append", default=[], metavar="NAME=VALUES",
                    help="a parameter axis: name=v1,v2,... or name=start:stop:num (repeatable)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="a fixed ColumnParams value, e.g. N=20 (repeatable)")
     p.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
-                   help="a model option, e.g. gravity=g for the hard ball (repeatable)")
+                   help="a model option, e.g. gravity=g for the hard ball or integrator=verlet "
+                        "for the reduced model (repeatable)")
     p.add_argument("--taps", type=int, help="tap samples kept per point (default 100)")
     p.add_argument("--transient", type=int, help="taps dropped before sampling (default 0)")
-    p.add_argument("--preset", help="accuracy preset: default, interactive or paper")
+    p.add_argument("--preset", help=f"step preset of the stepped models: "
+                                    f"{', '.join(PRESET_NAMES)} (default: default)")
     p.add_argument("--batch-size", type=int, help="points per Dask task (default 8)")
     p.add_argument("--no-lyapunov", action="store_true", help="skip the Lyapunov exponent")
     p.add_argument("--scheduler", metavar="ADDRESS",

@@ -16,36 +16,23 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .. import checks, presets
-from ..params import ColumnParams
+from .. import checks, models, presets
+from ..params import ALIASES, ColumnParams, expand_aliases
 
-MODELS = ("map", "hard_ball", "reduced", "dem")
+MODELS = tuple(models.MODELS)
 
 #: Step presets of the stepped models (``tapcore.presets``); the event-driven models (map, hard
 #: ball) take no step and ignore the preset.
 PRESETS = presets.NAMES
 
-def _reduced_integrators():
-    """The reduced model's integrators, its default first."""
-    import inspect
+#: Model options a grid may set: each model's choice options (``tapcore.models``), the default
+#: first.  Its step is the preset's.
+MODEL_OPTIONS = {name: {k: v for k, v in cls.OPTIONS.items() if not isinstance(v, models.Free)}
+                 for name, cls in models.MODELS.items()}
 
-    from ..reduced import INTEGRATORS, simulate_reduced
-    default = inspect.signature(simulate_reduced).parameters["integrator"].default
-    return (default,) + tuple(i for i in INTEGRATORS if i != default)
-
-
-#: Model options a grid may set, with their allowed values (first = the model's default; a
-#: callable gives them from the model itself).
-MODEL_OPTIONS = {
-    "map": {"gamma_kind": ("gamma", "gamma_N")},  # as tapcore.analysis: with g or with g/N
-    "hard_ball": {"gravity": ("g/N", "g")},
-    "reduced": {"integrator": _reduced_integrators},
-    "dem": {},
-}
-
-#: ``e`` sets ``e_p`` and ``e_f`` together; ``gamma`` (the map only) replaces the ``gamma``
-#: derived from ``a_over_d``, ``f`` and ``e_f``.
-AXIS_ALIASES = {"e": ("e_p", "e_f")}
+#: ``e`` sets ``e_p`` and ``e_f`` together (``ColumnParams``' aliases); ``gamma`` (the map only)
+#: replaces the ``gamma`` derived from ``a_over_d``, ``f`` and ``e_f``.
+AXIS_ALIASES = ALIASES
 MAP_ONLY_AXES = ("gamma",)
 
 UNITS = {"N": "1", "d": "m", "rho": "kg/m^3", "K1": "N/m", "e_p": "1", "e_f": "1", "e": "1",
@@ -111,6 +98,17 @@ class GridSpec:
         """The ``ColumnParams`` of point ``i`` (``gamma``, if an axis, is not one of them)."""
         return column_params(self.base, self.point_coords(i))
 
+    def model_at(self, params: ColumnParams) -> models.Model:
+        """The grid's model at ``params``: its options, and the preset's step if it takes one."""
+        step = {}
+        if "dt" in models.MODELS[self.model].OPTIONS:
+            step = {"dt": presets.preset_dt(params, self.preset, self.model)}
+        return models.model(self.model, params, **self.options, **step)
+
+    def point_model(self, i: int) -> models.Model:
+        """The model of point ``i``."""
+        return self.model_at(self.point_params(i))
+
     # -- serialisation ------------------------------------------------------------------------
     def to_dict(self) -> dict:
         return asdict(self)
@@ -131,16 +129,9 @@ class GridSpec:
 
 def column_params(base: dict, coords: dict) -> ColumnParams:
     """``ColumnParams`` from the fixed values and one point's axis values (``e`` expanded)."""
-    values = {}
-    for name, value in base.items():  # "e" may be fixed too
-        values.update({t: value for t in AXIS_ALIASES.get(name, (name,))})
-    for name, value in coords.items():
-        if name in MAP_ONLY_AXES:
-            continue
-        for target in AXIS_ALIASES.get(name, (name,)):
-            integral = target == "N" and float(value).is_integer()
-            values[target] = int(value) if integral else float(value)
-    return ColumnParams(**values)
+    point = {name: int(value) if name == "N" and float(value).is_integer() else float(value)
+             for name, value in coords.items() if name not in MAP_ONLY_AXES}
+    return ColumnParams(**{**expand_aliases(base), **expand_aliases(point)})
 
 
 def parse_toml(doc: dict) -> dict:
@@ -230,8 +221,7 @@ def _validate(spec: GridSpec) -> None:
     _check_base(spec)
     _check_options(spec)
     _check_axes(spec)
-    if spec.model in presets.STEPPED:
-        presets.preset_dt(column_params(spec.base, {}), spec.preset, spec.model)  # it is defined
+    spec.model_at(column_params(spec.base, {}))  # the options and the preset's step agree
 
 
 def _check_base(spec):
@@ -254,15 +244,8 @@ def _check_options(spec):
     for key, value in spec.options.items():
         if key not in allowed:
             raise ValueError(f"option {key!r} is not one of model {spec.model!r}'s options "
-                             f"{sorted(allowed)}")
-        choices = option_choices(spec.model, key)
-        if value not in choices:
-            raise ValueError(f"option {key} = {value!r} is not one of {choices}")
-
-
-def option_choices(model: str, key: str) -> tuple:
-    choices = MODEL_OPTIONS[model][key]
-    return tuple(choices() if callable(choices) else choices)
+                             f"{sorted(allowed)} (its step is the preset's)")
+        checks.choice(f"option {key}", value, allowed[key])
 
 
 def _check_axes(spec):

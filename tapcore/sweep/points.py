@@ -18,14 +18,16 @@ import time
 
 import numpy as np
 
+from ..analysis import classify
+from ..analysis.common import rest_flags
+from ..analysis.lyapunov import benettin
 from ..errors import SimulationError
-from ..presets import preset_dt
-from .grid import GridSpec, option_choices
+from ..models import MODELS
+from .grid import GridSpec
 
 #: Regime codes stored in the ``regime`` variable: 1 + the index in ``tapcore.analysis.KINDS``,
 #: and two of our own.  NOT_COMPUTED (0, also what an unwritten chunk reads as) marks a point
-#: whose class was not computed: not run yet, or the analysis was not available.  It is never
-#: guessed.  FAILED marks a point whose run raised a SimulationError.
+#: not run yet; it is never guessed.  FAILED marks a point whose run raised a SimulationError.
 REGIME_CODES = {-1: "failed", 0: "not computed", 1: "rest", 2: "periodic",
                 3: "quasi-periodic", 4: "chaotic"}
 FAILED, NOT_COMPUTED = -1, 0
@@ -48,7 +50,7 @@ ERROR_LEN = 300
 
 
 def sample_vars(model: str):
-    return SAMPLE_VARS["map" if model == "map" else "simulated"]
+    return SAMPLE_VARS["simulated" if MODELS[model].simulated else "map"]
 
 
 def run_batch(spec: GridSpec, start: int, stop: int) -> dict:
@@ -65,7 +67,7 @@ def run_point(spec: GridSpec, i: int) -> dict:
            "lyapunov": np.nan, "error": np.str_("")}
     out.update({f"stat_{k}": np.nan for k in STAT_KEYS[spec.model]})
     try:
-        if spec.model == "map":
+        if not MODELS[spec.model].simulated:
             _map_point(spec, i, out)
         else:
             _simulated_point(spec, i, out)
@@ -80,13 +82,9 @@ def run_point(spec: GridSpec, i: int) -> dict:
 
 # -- the impact map ---------------------------------------------------------------------------
 def map_args(spec: GridSpec, i: int) -> tuple[float, float, float]:
-    """``(gamma, e, omega_T)`` of point ``i``: ``e = e_f``, ``gamma`` with ``g`` or ``g/N``."""
-    p = spec.point_params(i)
-    gamma = spec.point_coords(i).get("gamma")
-    if gamma is None:
-        kind = spec.options.get("gamma_kind", "gamma")
-        gamma = p.gamma if kind == "gamma" else p.gamma_N
-    return float(gamma), float(p.e_f), float(p.omega_T)
+    """``(gamma, e, omega_T)`` of point ``i``: ``e = e_f``, ``gamma`` with ``g`` or ``g/N``
+    (or the point's own ``gamma`` axis value)."""
+    return spec.point_model(i).map_args(spec.point_coords(i).get("gamma"))
 
 
 def _map_point(spec, i, out):
@@ -104,9 +102,10 @@ def _map_point(spec, i, out):
 
 # -- the simulated models ---------------------------------------------------------------------
 def _simulated_point(spec, i, out):
-    p = spec.point_params(i)
+    m = spec.point_model(i)
+    p = m.params
     n = spec.transient + spec.taps
-    result = simulate(spec, p, n)
+    result = m.simulate(n)
     samples = result.tap_samples[-spec.taps:]
     expected = spec.transient + 1 + np.arange(spec.taps)  # the store's tap coordinate
     if samples.shape[0] != spec.taps or np.any(samples["k"] != expected):
@@ -116,9 +115,11 @@ def _simulated_point(spec, i, out):
     for k in STAT_KEYS[spec.model]:
         value = result.stats.get(k)
         out[f"stat_{k}"] = np.nan if value is None else float(value)  # None: not applicable
-    _classify(out, out["ybar"], _rest_flags(spec.model, p, samples))
-    if spec.lyapunov and lyapunov_supported(spec):
-        _exponent(out, lambda: _largest_exponent(spec, p, result.final_state))
+    _classify(out, out["ybar"], rest_flags(m, samples))
+    if spec.lyapunov:
+        # Benettin over ``taps`` taps from the end of the sampled run, as regime_map does.
+        _exponent(out, lambda: float(benettin(m, n=spec.taps, transient=0,
+                                              state=result.final_state).largest))
 
 
 def _exponent(out, compute):
@@ -129,56 +130,6 @@ def _exponent(out, compute):
         out["error"] = np.str_(f"lyapunov: SimulationError: {err}"[:ERROR_LEN])
 
 
-def simulate(spec: GridSpec, params, taps: int, state=None):
-    """Run ``spec.model`` for ``taps`` taps at the preset's step, recording only tap samples."""
-    opts = dict(spec.options)
-    if spec.model == "hard_ball":
-        from ..hard_ball import simulate_hard_ball
-        return simulate_hard_ball(params, taps, record=(), state=state, **opts)
-    dt = preset_dt(params, spec.preset, spec.model)
-    if spec.model == "reduced":
-        from ..reduced import simulate_reduced
-        return simulate_reduced(params, taps, dt=dt, record=(), state=state, **opts)
-    from ..dem import simulate_dem
-    return simulate_dem(params, taps, dt=dt, record=(), state=state)
-
-
-def lyapunov_supported(spec: GridSpec) -> bool:
-    """Whether ``tapcore.analysis``'s Benettin estimate runs the model exactly as the sweep does.
-
-    It runs the models at their defaults (the default step, the hard ball under ``g/N``, the
-    reduced model's default integrator); under another preset or option the exponent would
-    belong to another model, so it is left NaN ("not computed").
-    """
-    if spec.model == "map":
-        return True
-    defaults = all(v == option_choices(spec.model, k)[0] for k, v in spec.options.items())
-    return spec.preset == "default" and defaults
-
-
-def _rest_flags(model, params, samples):
-    try:
-        from ..analysis._models import rest_flags
-    except ImportError:
-        return None
-    return rest_flags(model, params, samples)
-
-
 def _classify(out, samples, rest):
-    try:
-        from ..analysis import classify
-    except ImportError:
-        return  # regime stays NOT_COMPUTED
     c = classify(samples, rest=rest)
     out["regime"], out["period"], out["K01"] = np.int8(1 + c.code), np.int16(c.period), c.K
-
-
-def _largest_exponent(spec, params, state) -> float:
-    """Largest exponent per tap of the tap-to-tap map (Benettin) over ``taps`` taps from
-    ``state``, the end of the sampled run (as ``tapcore.analysis.regime_map`` does); NaN if
-    the analysis is not available."""
-    try:
-        from ..analysis.lyapunov import benettin
-    except ImportError:
-        return np.nan
-    return float(benettin(spec.model, params, spec.taps, 0, state=state).largest)

@@ -26,7 +26,7 @@ import xarray as xr
 
 from .. import __version__
 from .grid import UNITS, GridSpec, column_params
-from .points import ERROR_LEN, REGIME_CODES, STAT_KEYS, lyapunov_supported, sample_vars
+from .points import ERROR_LEN, REGIME_CODES, STAT_KEYS, sample_vars
 
 ZARR_FORMAT = 2
 
@@ -92,11 +92,8 @@ def _lyapunov_method(spec: GridSpec) -> str:
         return "not computed (lyapunov = false)"
     if spec.model == "map":
         return "both exponents by QR of Jacobian products; stored: the largest, per iterate"
-    if not lyapunov_supported(spec):
-        return ("not computed: tapcore.analysis' Benettin estimate runs the model at its "
-                "defaults, not at this grid's preset/options")
-    return ("largest, per tap: Benettin (tapcore.analysis.lyapunov.benettin) over `taps` taps "
-            "continuing the sampled run")
+    return ("largest, per tap: Benettin (tapcore.analysis.lyapunov.benettin) of the grid's model "
+            "(its options and preset) over `taps` taps continuing the sampled run")
 
 
 def open_or_create(path, spec: GridSpec | None) -> GridSpec:
