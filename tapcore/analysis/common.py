@@ -29,7 +29,7 @@ REST_TOL_W = 0.05
 
 def check_param(m: Model, param: str) -> str:
     checks.choice("param", param, PARAMS)
-    if param == "gamma" and m.name != "map":
+    if param == "gamma" and m.simulated:
         raise ValueError(f"param = 'gamma' is the impact map's own parameter; model = {m.name!r} "
                          "takes one of ('a_over_d', 'f', 'e', 'tau_r', 'N')")
     return param

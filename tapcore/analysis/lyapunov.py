@@ -83,7 +83,7 @@ def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, theta0=0
     separation ``delta0`` (default ``DELTA0[model]``) in a random direction (``seed``).
     """
     m = as_model(model, params, **options)
-    if m.name == "map":
+    if not m.simulated:
         return map_lyapunov(*m.map_args(gamma), N_MAP if n is None else n,
                             TRANSIENT_MAP if transient is None else transient, theta0, v0)
     return benettin(m, n=N_SIM if n is None else n,

@@ -80,7 +80,7 @@ class OrbitDiagram:
         models' samples ``ybar(kT)/d`` as in ``classify_taps`` (0-1 test on ``w``).
         """
         x = self.samples[i, :, s]
-        if self.model == "map":
+        if "theta" in self.aux:  # the map's iterates
             x = np.stack([self.aux["theta"][i, :, s], self.aux["v"][i, :, s]], axis=1)
             return classify(x, rest=self.rest[i, :, s], **kw)
         return classify(x, rest=self.rest[i, :, s], chaos_samples=self.aux["w"][i, :, s], **kw)
@@ -105,7 +105,7 @@ def orbit_diagram(model, param, values, *, base=None, transient=None, keep=None,
     """
     spec = _Spec(model, param, values, base, transient, keep, continuation, seeds, sample,
                  workers, options)
-    if spec.model == "map":
+    if spec.iterated:
         return _diagram(spec, _map_all(spec), [None] * spec.values.size)
     shape = (spec.values.size, spec.keep, len(spec.seeds))
     samples, rest = np.empty(shape), np.zeros(shape, dtype=bool)
@@ -124,7 +124,7 @@ def _diagram(spec, cols, finals):
     return OrbitDiagram(spec.model, spec.param, spec.values, cols["samples"], cols["rest"],
                         spec.seed_ids, spec.quantity, spec.units, aux, spec.base.values(),
                         spec.transient, spec.keep, spec.continuation,
-                        spec.gamma_kind if spec.model == "map" else None, finals)
+                        spec.gamma_kind if spec.iterated else None, finals)
 
 
 def iter_orbit_diagram(model, param, values, *, base=None, transient=None, keep=None,
@@ -148,22 +148,23 @@ class _Spec:
                  sample, workers, options):
         self.base_model = as_model(model, base, **options)
         self.model = self.base_model.name
+        self.iterated = not self.base_model.simulated  # the map: iterates, not taps
         self.base = self.base_model.params
         self.gamma_kind = self.base_model.gamma_kind
         self.param = common.check_param(self.base_model, param)
         self.values = np.atleast_1d(np.asarray(values, dtype=float))
         if self.values.ndim != 1 or self.values.size == 0:
             raise ValueError(f"values has shape {self.values.shape}; expected a non-empty 1-D list")
-        kind = "map" if self.model == "map" else "sim"
+        kind = "map" if self.iterated else "sim"
         self.transient = checks.integer(
             "transient", TRANSIENT[kind] if transient is None else transient, 0)
         self.keep = checks.integer("keep", KEEP[kind] if keep is None else keep, 1)
         self.continuation = bool(continuation)
-        if self.continuation and self.param == "N" and self.model != "map":
+        if self.continuation and self.param == "N" and not self.iterated:
             raise ValueError("continuation=True cannot carry a state across values of N")
         self.workers = (max(1, os.cpu_count() or 1) if workers is None
                         else checks.integer("workers", workers, 1))
-        if self.model == "map":
+        if self.iterated:
             self._init_map(seeds, sample)
         else:
             self._init_simulated(seeds)
@@ -199,7 +200,7 @@ def _map_seed_id(seed):
 
 
 def _columns(spec):
-    if spec.model == "map":
+    if spec.iterated:
         yield from _map_blocks(spec)
     elif spec.continuation:
         yield from _sim_continued(spec)

@@ -75,7 +75,7 @@ def phase_map(source, params=None, *, taps=50, transient=0, height=None, record_
     """
     if isinstance(source, (str, Model)):
         m = as_model(source, params, **options)
-        if m.name == "map":
+        if not m.simulated:
             return _map_phase_map(m, taps, transient, tol)
         res = common.simulate_after(m, taps, transient=transient, state=state,
                                     record=("ybar",), record_dt=record_dt)

@@ -46,7 +46,7 @@ def poincare(source, params=None, *, taps=100, transient=0, state=None,
     ``options``, or a model value) at ``params`` for ``taps`` taps after ``transient``."""
     if isinstance(source, (str, Model)):
         m = as_model(source, params, **options)
-        if m.name == "map":
+        if not m.simulated:
             return _map_poincare(m, taps, transient)
         source = common.simulate_after(m, taps, transient=transient, state=state)
     else:

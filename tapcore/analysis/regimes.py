@@ -83,7 +83,7 @@ def iter_regime_map(model, x, y, *, base=None, transient=None, keep=None, lyapun
     classification (and NaN), so one bad point does not lose the map.
     """
     grid = _Grid(model, x, y, base, transient, keep, options)
-    if grid.model.name == "map":
+    if not grid.model.simulated:
         yield from _map_rows(grid, lyapunov)
         return
     jobs = [(ix, iy) for iy in range(grid.ys.size) for ix in range(grid.xs.size)]
@@ -111,7 +111,7 @@ class _Grid:
         self.xs = np.atleast_1d(np.asarray(xs, dtype=float))
         self.ys = np.atleast_1d(np.asarray(ys, dtype=float))
         self.base = self.model.params
-        kind = "map" if self.model.name == "map" else "sim"
+        kind = "sim" if self.model.simulated else "map"
         self.transient = checks.integer("transient",
                                         TRANSIENT[kind] if transient is None else transient, 0)
         self.keep = checks.integer("keep", KEEP[kind] if keep is None else keep, 1)

@@ -25,6 +25,7 @@ import numpy as np
 import xarray as xr
 
 from .. import __version__
+from ..models import MODELS
 from .grid import UNITS, GridSpec, column_params
 from .points import ERROR_LEN, REGIME_CODES, STAT_KEYS, sample_vars
 
@@ -90,7 +91,7 @@ def provenance(spec: GridSpec) -> dict:
 def _lyapunov_method(spec: GridSpec) -> str:
     if not spec.lyapunov:
         return "not computed (lyapunov = false)"
-    if spec.model == "map":
+    if not MODELS[spec.model].simulated:
         return "both exponents by QR of Jacobian products; stored: the largest, per iterate"
     return ("largest, per tap: Benettin (tapcore.analysis.lyapunov.benettin) of the grid's model "
             "(its options and preset) over `taps` taps continuing the sampled run")
