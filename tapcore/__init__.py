@@ -7,7 +7,9 @@ Four models, one result type (``Result``):
 - ``simulate_hard_ball`` / ``iter_hard_ball``: its exact ``K1 -> inf`` limit, event-driven;
 - ``impact_map_orbit`` (+ ``impact_map_jacobian``, ``impact_map_lyapunov``): eqs. 13-14.
 
-Analysis verbs that work on every model are in ``tapcore.analysis``.
+The same models as values, with their options, are ``tapcore.models`` (``model("dem", params,
+dt=...)``); analysis verbs that work on every model are in ``tapcore.analysis``; step presets in
+``tapcore.presets``.
 """
 
 import importlib
@@ -19,12 +21,14 @@ _WHERE = {
     "SimulationError": "errors", "equilibrium": "dem", "impact_map_jacobian": "impact_map",
     "impact_map_lyapunov": "impact_map", "impact_map_orbit": "impact_map", "iter_dem": "dem",
     "iter_hard_ball": "hard_ball", "iter_reduced": "reduced", "simulate_dem": "dem",
-    "simulate_hard_ball": "hard_ball", "simulate_reduced": "reduced",
+    "simulate_hard_ball": "hard_ball", "simulate_reduced": "reduced", "model": "models",
+    "MODELS": "models", "preset_dt": "presets",
 }
 __all__ = [
-    "ColumnParams", "DEMState", "HardBallState", "Result", "SimulationError", "equilibrium",
+    "MODELS", "ColumnParams", "DEMState", "HardBallState", "Result", "SimulationError", "equilibrium",
     "impact_map_jacobian", "impact_map_lyapunov", "impact_map_orbit", "iter_dem",
-    "iter_hard_ball", "iter_reduced", "simulate_dem", "simulate_hard_ball", "simulate_reduced",
+    "iter_hard_ball", "iter_reduced", "model", "preset_dt", "simulate_dem", "simulate_hard_ball",
+    "simulate_reduced",
 ]
 __version__ = "0.1.0"
 

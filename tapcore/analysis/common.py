@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import checks
 from ..models import Model, model
-from ..params import ColumnParams
+from ..params import ALIASES, ColumnParams
 
 PARAMS = ("gamma", "a_over_d", "f", "e", "tau_r", "N")
 
@@ -67,7 +67,9 @@ def map_table(base: ColumnParams, param: str, values, gamma_kind="gamma") -> np.
                          np.full_like(values, base.omega_T)], axis=1)
     p = {k: np.full_like(values, getattr(base, k)) for k in ("a_over_d", "f", "tau_r", "N")}
     p["e_f"] = np.full_like(values, base.e_f)
-    p["e_f" if param == "e" else param] = values
+    for name in ALIASES.get(param, (param,)):
+        if name in p:  # the map reads e_f only
+            p[name] = values
     omega = 2.0 * np.pi * p["f"]
     omega_T = omega * (np.pi / omega + p["tau_r"])
     gamma = 2.0 * p["a_over_d"] * base.d * omega**2 * (1.0 + p["e_f"]) / base.g
