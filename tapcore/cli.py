@@ -13,7 +13,8 @@ import sys
 #: name -> (module with ``main(argv, prog)``, one-line help)
 COMMANDS = {
     "sweep": ("tapcore.sweep.cli", "run a parameter sweep on Dask into a resumable Zarr store"),
-    "accuracy": ("tapcore.accuracy", "work-precision report: error against run time (issue 5)"),
+    "accuracy": ("tapcore.accuracy.cli",
+                 "work-precision report: error against run time of the stepped models"),
 }
 
 

@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tapcore import ColumnParams
-from tapcore import models
+from tapcore import ColumnParams, models
 from tapcore.analysis import classify_taps, lyapunov, period1_state
 from tapcore.analysis.lyapunov import map_lyapunov
 from tapcore.impact_map import impact_map_lyapunov

@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tapcore import ColumnParams
-from tapcore import models
+from tapcore import ColumnParams, models
 from tapcore.analysis import phase_map, poincare
 from tapcore.analysis.phase import _from_times, downward_crossings
 from tapcore.dem import equilibrium

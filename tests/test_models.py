@@ -103,7 +103,6 @@ def test_coords_round_trip_and_scale(name, options):
     back = m.with_coords(state, x + 1e-3)
     np.testing.assert_allclose(m.coords(back), x + 1e-3, rtol=0, atol=1e-12)
     assert type(back) is type(state) and back.k == state.k
-    n = x.size // 2
     if name != "dem":  # z = N Y, over d
         assert x[0] == pytest.approx(m.ybar_scale * m._yv(state)[0] / p.d)
     m.simulate(1, state=back)  # a state it continues

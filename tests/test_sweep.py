@@ -100,8 +100,8 @@ def test_both_workers_share_the_batches(client, tmp_path):
 
 
 def test_dem_sweep_equals_direct_runs(client, tmp_path):
-    from tapcore.presets import preset_dt
     from tapcore.dem import simulate_dem
+    from tapcore.presets import preset_dt
     spec = GridSpec("dem", {"N": [2, 3], "a_over_d": [0.5, 1.0]}, taps=4, transient=1,
                     lyapunov=False, batch_size=3, preset="interactive")
     run_sweep(spec, tmp_path / "d.zarr", client=client, progress=False)

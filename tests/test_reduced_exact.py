@@ -1,18 +1,16 @@
-"""The piecewise-exact reduced integrator, the report's error measures and the presets (issue 5).
+"""The piecewise-exact reduced integrator (tapcore.reduced_exact).
 
-The exact integrator is checked against analytic facts (restitution, contact duration, free
-flight), the energy balance it does not use, exact continuation, and velocity Verlet converging
-to it at Verlet's own order.
+It is checked against analytic facts (restitution, contact duration, free flight), the energy
+balance it does not use, exact continuation, and velocity Verlet converging to it at Verlet's
+own order.
 """
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from tapcore import ColumnParams
-from tapcore import accuracy as acc
 from tapcore.errors import SimulationError
 from tapcore.reduced import iter_reduced, reduced_model, simulate_reduced
 from tapcore.reduced_exact import (
@@ -32,7 +30,6 @@ def _drop(p, v_in=0.1, gap=1e-5):
     return simulate_reduced_exact(p, 1, record=("ybar",), record_dt=1e-6, state=st)
 
 
-# ----------------------------------------------------------------------------- exact integrator
 @pytest.mark.parametrize("law", LAWS)
 @pytest.mark.parametrize("e", (0.3, 0.7, 0.95, 1.0))
 def test_exact_restitution_of_one_impact(law, e):
@@ -143,121 +140,3 @@ def test_exact_rejects_a_resonant_closed_form():
     w = math.sqrt(p.K1 / p.m)
     with pytest.raises(ValueError, match="omega"):
         simulate_reduced_exact(p.copy(f=w / (2 * math.pi)), 1)
-
-
-# ----------------------------------------------------------------------------- measures
-def test_wasserstein_of_shifted_and_point_samples():
-    rng = np.random.default_rng(0)
-    a = rng.normal(size=500)
-    assert acc.wasserstein(a, a + 0.3) == pytest.approx(0.3, rel=1e-12)
-    assert acc.wasserstein([1.0, 1.0], [4.0]) == pytest.approx(3.0)
-    assert acc.wasserstein(a, a) == 0.0
-
-
-class _Run:
-    def __init__(self, t, y):
-        self.t, self.ybar = np.asarray(t), np.asarray(y)
-
-
-def test_interpolation_error_estimate_is_exact_for_a_parabola():
-    # Linear interpolation of y = c t^2 between samples h apart errs by c h^2/4 at midpoints.
-    p = ColumnParams(d=1.0)
-    h, c = 1e-3, 7.0
-    t = np.arange(0.0, p.T, h)
-    est = acc.interpolation_error(_Run(t, c * t**2), p)
-    assert est == pytest.approx(c * h**2 / 4, rel=1e-6)
-
-
-def test_divergence_time_and_first_tap_error():
-    p = ColumnParams(d=1.0)
-    t = np.linspace(0, 2 * p.T, 2001)
-    ref = _Run(t, np.zeros_like(t))
-    run = _Run(t, 1e-3 * np.exp(10 * t))  # reaches 0.1 at t = ln(100)/10
-    assert acc.divergence_time(run, ref, p) == pytest.approx(math.log(100) / 10, abs=2 * t[1])
-    assert acc.first_tap_error(run, ref, p) == pytest.approx(1e-3 * math.exp(10 * p.T), rel=1e-2)
-
-
-def _fake_report():
-    rows = [{"dt_over_stable": x, "first_tap": 0.5 * x**2, "dt": x} for x in (0.01, 0.1, 1.0)]
-    return {"settings": {"N": 20},
-            "dem": [{"case": c, "law": law, "reference": {"first_tap": 1e-9},
-                     "rows": [dict(r, first_tap=r["first_tap"] * k) for r in rows]}
-                    for c, k in (("fig1", 1.0), ("fig2", 3.0)) for law in LAWS]}
-
-
-def test_estimate_error_interpolates_the_report_log_log():
-    p = ColumnParams()
-    rep = _fake_report()
-    est = acc.estimate_error(p, 0.1 * p.dt_stable, report=rep)
-    assert est["error"] == pytest.approx(3 * 0.5 * 0.1**2)  # the worse case (fig2)
-    mid = acc.estimate_error(p, math.sqrt(0.1 * 0.01) * p.dt_stable, report=rep)
-    assert mid["error"] == pytest.approx(3 * 0.5 * 0.1 * 0.01, rel=1e-9)  # a power law is exact
-    assert not mid["extrapolated"]
-    assert mid["resolved"] == {"fig1": True, "fig2": True}
-    assert acc.estimate_error(p, 1e-4 * p.dt_stable, report=rep)["extrapolated"]
-
-
-def test_interactive_rule_takes_the_largest_step_with_every_finer_one_passing():
-    def study(law, ref_change, errs):
-        rows = [{"dt_over_stable": x, "dt": x, "pulse": pu, "first_tap": ft,
-                 "wall_per_tap": 1 / x, "energy_residual": 0.0} for x, pu, ft in errs]
-        return {"case": "fig1", "law": law, "dt_stable": 1.0, "paper_dt": 1e-3, "rows": rows,
-                "reference": {"first_tap": ref_change}}
-    resolved = [(0.2, 5e-4, 2e-3), (0.1, 2e-3, 5e-4), (0.05, 1e-4, 4e-4), (0.02, 1e-5, 1e-4)]
-    report = {"dem": [study("walton-braun", 1e-6, resolved),
-                      study("bilinear", 1e-2, resolved)],  # first tap not resolved there
-              "reduced": []}
-    got = acc.choose_presets(report)["interactive_fraction_measured"]
-    # law A: 0.2 fails the first tap, 0.1 fails the pulse, 0.05 and finer pass everything
-    assert got["walton-braun"] == 0.05
-    # law B: only the pulse counts, and 0.1 fails it, so 0.05 again (0.2 passes alone: ignored)
-    assert got["bilinear"] == 0.05
-
-
-def test_presets_agree_with_the_committed_report():
-    # The presets are read off assets/accuracy/accuracy.json: at most the measured fraction,
-    # and not needlessly smaller (within a factor 2).
-    pr = acc.choose_presets(acc.load_report())
-    dem = min(pr["interactive_fraction_measured"].values())
-    assert 0.5 * dem <= acc.PRESETS["interactive"] <= dem
-    red = pr["reduced_interactive_fraction_measured"]
-    assert 0.5 * red <= acc.REDUCED_PRESETS["interactive"] <= red
-
-
-@pytest.fixture(scope="module")
-def tiny_report():
-    s = replace(acc.QUICK, N=3, steps=(10, 100), reduced_steps=(30,), restitution_steps=(10,),
-                horizon_taps=1, horizon_steps=(10,), stats_taps=4, stats_transient=1,
-                stats_steps=(10,), stats_ref=20, ref_steps=2000)
-    return acc.build_report(s, log=lambda m: None)
-
-
-def test_tiny_report_reference_is_converged_and_law_a_errors_fall(tiny_report):
-    rep = tiny_report
-    for study in rep["dem"]:
-        if study["law"] != "walton-braun":
-            continue
-        errs = [r["first_tap"] for r in sorted(study["rows"], key=lambda r: -r["dt"])]
-        assert errs[0] > 10 * errs[-1]
-        assert study["reference"]["first_tap"] < 0.1 * min(errs)
-    for rs in rep["restitution"]:
-        assert rs["exact"] < 1e-8 < rs["dem"][0]["error"]
-    assert "interactive preset" in rep["verdict"]
-    assert "t_c/10" in acc.table(rep)
-
-
-def test_report_files_load_back_for_the_app(tiny_report, tmp_path):
-    paths = acc.write_report(tiny_report, tmp_path)
-    assert {p.name for p in paths} == {"accuracy.json", "accuracy.txt", "accuracy.png"}
-    assert (tmp_path / "accuracy.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    rep = acc.load_report(tmp_path / "accuracy.json")
-    p = ColumnParams(N=3)
-    study = next(d for d in rep["dem"] if d["case"] == "fig1" and d["law"] == p.contact_law)
-    row = study["rows"][0]
-    est = acc.estimate_error(p, row["dt_over_stable"] * p.dt_stable, report=rep)
-    assert est["cases"]["fig1"] == pytest.approx(row["first_tap"], rel=1e-9)
-    curves = acc.work_precision_curves(rep)
-    assert {c["integrator"] for c in curves} == {"verlet", "exact"}
-    assert all(len(c["dt"]) == len(c["first_tap"]) for c in curves)
-    with pytest.raises(FileNotFoundError, match="tapcore accuracy"):
-        acc.load_report(tmp_path / "missing.json")
