@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import namedtuple
 from dataclasses import dataclass
 from functools import partial
 
@@ -77,9 +78,11 @@ MAX_ADVANCE = 100_000
 MAX_EVENTS_PER_TAP = 5_000_000
 
 FLIGHT, STUCK = 0, 1
-# Kernel parameter vector.
-_A, _OMEGA, _T, _G, _E, _R, _HTOL, _WSTICK, _RDT = range(9)
-# Energy accumulators (per unit mass): floor work, its absolute value, dissipation.
+#: The ball's constants (the kernels' ``ball``): the tap's ``a``, ``omega`` and period ``T``,
+#: the ball's gravity ``g`` (``g_b``), restitution ``e = e_f`` and radius ``r``, the landing
+#: tolerance ``h_tol``, the sticking speed ``w_stick`` and the recording interval.
+Ball = namedtuple("Ball", ["a", "omega", "T", "g", "e", "r", "h_tol", "w_stick", "record_dt"])
+#: ``tally`` (per unit mass): floor work, its absolute value, dissipation.
 _WORK, _WABS, _DISS = range(3)
 # Kernel status.
 _OK, _FULL, _STALL, _TOO_MANY = range(4)
@@ -104,21 +107,21 @@ class HardBallState(TapState):
 
 # ----------------------------------------------------------------------------- floor and recording
 @njit(cache=True, nogil=True)
-def _t_pend(k, P):
+def _t_pend(k, ball):
     """The end of tap ``k``'s pulse (``tapcore.floor.pulse_end``)."""
-    return pulse_end(k, P[_OMEGA], P[_T])
+    return pulse_end(k, ball.omega, ball.T)
 
 
 @njit(cache=True, nogil=True)
-def _floor(t, k, P):
-    """Floor ``(y0, U, acc)`` at ``t`` in tap ``k``, right-continuous (pulse ``[kT, t_pend)``)."""
-    return tap_floor(t, k, P[_A], P[_OMEGA], P[_T])
+def _floor(t, k, ball):
+    """Floor ``(y0, U, tally)`` at ``t`` in tap ``k``, right-continuous (pulse ``[kT, t_pend)``)."""
+    return tap_floor(t, k, ball.a, ball.omega, ball.T)
 
 
 @njit(cache=True, nogil=True)
-def _floor_left(t, k, P):
+def _floor_left(t, k, ball):
     """The floor's left limit at ``t`` (at the tap end: ``y0 = 0``, ``U = -a omega``)."""
-    return tap_floor_left(t, k, P[_A], P[_OMEGA], P[_T])
+    return tap_floor_left(t, k, ball.a, ball.omega, ball.T)
 
 
 @njit(cache=True, nogil=True)
@@ -136,20 +139,20 @@ def _chatter_rel(s, w, e, gc):
 
 
 @njit(cache=True, nogil=True)
-def _record(kind, ta, tb, Ya, Va, w, gc, k, P, rec_t, rec_Y, j, nrec, j_end):
+def _record(kind, ta, tb, Ya, Va, w, gc, k, ball, rec_t, rec_Y, j, nrec, j_end):
     """Write the grid points ``t_j = j rdt`` in ``[ta, tb)`` of one segment (analytically)."""
-    rdt = P[_RDT]
+    rdt = ball.record_dt
     while j < j_end and j * rdt < tb:
         t = j * rdt
         if t >= ta:
             if kind == FLIGHT:
                 s = t - ta
-                Y = Ya + Va * s - 0.5 * P[_G] * s * s
+                Y = Ya + Va * s - 0.5 * ball.g * s * s
             else:
-                y0 = _floor(t, k, P)[0]
-                Y = P[_R] + y0
+                y0 = _floor(t, k, ball)[0]
+                Y = ball.r + y0
                 if kind == 2:
-                    Y += _chatter_rel(t - ta, w, P[_E], gc)[0]
+                    Y += _chatter_rel(t - ta, w, ball.e, gc)[0]
             rec_t[nrec] = t
             rec_Y[nrec] = Y
             nrec += 1
@@ -168,9 +171,9 @@ def _first_root(h, dh, g):
 
 
 @njit(cache=True, nogil=True)
-def _landing_rest(Y, V, t, t_end, P):
+def _landing_rest(Y, V, t, t_end, ball):
     """First landing after ``t`` on the still floor (``y0 = 0``) before ``t_end``, or -1."""
-    g, h = P[_G], Y - P[_R]
+    g, h = ball.g, Y - ball.r
     s = _first_root(max(h, 0.0), V, g)
     if t + s < t_end:
         return t + s
@@ -178,16 +181,16 @@ def _landing_rest(Y, V, t, t_end, P):
 
 
 @njit(cache=True, nogil=True)
-def _landing_pulse(Y, V, t, t_from, t_end, k, P):
+def _landing_pulse(Y, V, t, t_from, t_end, k, ball):
     """First landing in ``[t_from, t_end)`` of the flight ``(t, Y, V)`` on the pulse, or -1.
 
     Returns ``(t_land, iterations)``; ``iterations < 0`` when ``MAX_ADVANCE`` was exceeded.
     """
-    g, r, htol = P[_G], P[_R], P[_HTOL]
+    g, r, htol = ball.g, ball.r, ball.h_tol
     tc = t_from
     for it in range(MAX_ADVANCE):
         s = tc - t
-        y0, U, _ = _floor(tc, k, P)
+        y0, U, _ = _floor(tc, k, ball)
         h = Y + V * s - 0.5 * g * s * s - r - y0
         dh = V - g * s - U
         # The gap cannot be resolved below the round-off of the terms that make it.
@@ -205,25 +208,25 @@ def _landing_pulse(Y, V, t, t_from, t_end, k, P):
 
 # ----------------------------------------------------------------------------- one tap
 @njit(cache=True, nogil=True)
-def _impact(t, V, U, e, acc):
+def _impact(t, V, U, e, tally):
     """Impact law ``V' = U - e (V - U)``; books the floor's work and the dissipation."""
     x = V - U
     Vn = U - e * x
     work = (Vn - V) * U
-    acc[_WORK] += work
-    acc[_WABS] += abs(work)
-    acc[_DISS] += 0.5 * (1.0 - e * e) * x * x
+    tally[_WORK] += work
+    tally[_WABS] += abs(work)
+    tally[_DISS] += 0.5 * (1.0 - e * e) * x * x
     return Vn
 
 
 @njit(cache=True, nogil=True)
-def _carry(t0, t1, k, P, acc):
+def _carry(t0, t1, k, ball, tally):
     """Floor work carrying a sticking ball from ``t0`` to ``t1``: the change of its energy."""
-    y0a, Ua, _ = _floor(t0, k, P)
-    y0b, Ub, _ = _floor_left(t1, k, P)
-    work = 0.5 * (Ub * Ub - Ua * Ua) + P[_G] * (y0b - y0a)
-    acc[_WORK] += work
-    acc[_WABS] += abs(work)
+    y0a, Ua, _ = _floor(t0, k, ball)
+    y0b, Ub, _ = _floor_left(t1, k, ball)
+    work = 0.5 * (Ub * Ub - Ua * Ua) + ball.g * (y0b - y0a)
+    tally[_WORK] += work
+    tally[_WABS] += abs(work)
 
 
 @njit(cache=True, nogil=True)
@@ -237,15 +240,15 @@ def _push(imp, nimp, t, phase, v):
 
 
 @njit(cache=True, nogil=True)
-def _stuck_until(t, k, P):
+def _stuck_until(t, k, ball):
     """How long a ball resting on the floor at ``t`` stays: ``(t_leave, rides_to_end)``.
 
     It stays while the floor's deceleration ``a omega^2 sin`` is below ``g_b``: through the
     rest window to the next tap, through the pulse to its end, or until the release phase
     ``sin(omega u) = g_b/(a omega^2)``.
     """
-    a, omega, T, g = P[_A], P[_OMEGA], P[_T], P[_G]
-    t_pend = _t_pend(k, P)
+    a, omega, T, g = ball.a, ball.omega, ball.T, ball.g
+    t_pend = _t_pend(k, ball)
     if t >= t_pend or a == 0.0:
         return (k + 1) * T, False
     if a * omega * omega > g:
@@ -256,82 +259,82 @@ def _stuck_until(t, k, P):
 
 
 @njit(cache=True, nogil=True)
-def _convex_until(k, P):
+def _convex_until(k, ball):
     """End of the phase window where the floor falls away faster than ``g_b``."""
-    a, omega, g = P[_A], P[_OMEGA], P[_G]
-    return k * P[_T] + (math.pi - math.asin(g / (a * omega * omega))) / omega
+    a, omega, g = ball.a, ball.omega, ball.g
+    return k * ball.T + (math.pi - math.asin(g / (a * omega * omega))) / omega
 
 
 @njit(cache=True, nogil=True)
-def _next_landing(t, Y, V, t_free, k, P):
+def _next_landing(t, Y, V, t_free, k, ball):
     """First landing of the flight ``(t, Y, V)`` in tap ``k`` after ``t_free``, or -1.
 
     Returns ``(t_land, ok)``; ``ok`` is False when the pulse search exceeded ``MAX_ADVANCE``.
     """
-    t_pend, g = _t_pend(k, P), P[_G]
+    t_pend, g = _t_pend(k, ball), ball.g
     if t < t_pend:
-        t_land, it = _landing_pulse(Y, V, t, max(t, t_free), t_pend, k, P)
+        t_land, it = _landing_pulse(Y, V, t, max(t, t_free), t_pend, k, ball)
         if it < 0:
             return -1.0, False
         if t_land >= 0.0:
             return t_land, True
     t0 = max(t, t_pend)
     s0 = t0 - t
-    return _landing_rest(Y + V * s0 - 0.5 * g * s0 * s0, V - g * s0, t0, (k + 1) * P[_T], P), True
+    return _landing_rest(Y + V * s0 - 0.5 * g * s0 * s0, V - g * s0, t0, (k + 1) * ball.T, ball), True
 
 
 @njit(cache=True, nogil=True)
-def _after_takeoff(t, V, U, A, k, P, acc, rec_t, rec_Y, j, nrec, j_end):
+def _after_takeoff(t, V, U, A, k, ball, tally, rec_t, rec_Y, j, nrec, j_end):
     """What follows a take-off at ``t`` (ball speed ``V``, floor ``U``, ``y0'' = A``).
 
     Returns ``(t, Y, V, mode, t_free, j, nrec)``: a flight, or sticking at once (negligible
     ``w``), or after a summed chatter (module docstring).
     """
-    g, e, r = P[_G], P[_E], P[_R]
+    g, e, r = ball.g, ball.e, ball.r
     w = V - U
-    y0 = _floor(t, k, P)[0]
+    y0 = _floor(t, k, ball)[0]
     g_rel = g + A
     if g_rel <= 0.0:
         # The floor falls away faster than g_b: the gap is convex until the floor's
         # deceleration drops below g_b again, so no landing before that.
-        return t, r + y0, V, FLIGHT, _convex_until(k, P), j, nrec
-    if w <= P[_WSTICK] + 1e-12 * abs(U):
+        return t, r + y0, V, FLIGHT, _convex_until(k, ball), j, nrec
+    if w <= ball.w_stick + 1e-12 * abs(U):
         return t, r + y0, U, STUCK, t, j, nrec
     if e >= 1.0:
         return t, r + y0, V, FLIGHT, t, j, nrec
     t_stick = t + 2.0 * w / (g_rel * (1.0 - e))
     rest = U == 0.0 and A == 0.0
     if rest:
-        summed = t_stick < (k + 1) * P[_T]
+        summed = t_stick < (k + 1) * ball.T
     else:
-        summed = t_stick < _t_pend(k, P) and P[_OMEGA] * (t_stick - t) < CHATTER_PHASE
+        summed = t_stick < _t_pend(k, ball) and ball.omega * (t_stick - t) < CHATTER_PHASE
     if not summed:
         return t, r + y0, V, FLIGHT, t, j, nrec
-    j, nrec = _record(2, t, t_stick, 0.0, 0.0, w, g_rel, k, P, rec_t, rec_Y, j, nrec, j_end)
-    acc[_DISS] += 0.5 * w * w
+    j, nrec = _record(2, t, t_stick, 0.0, 0.0, w, g_rel, k, ball, rec_t, rec_Y, j, nrec, j_end)
+    tally[_DISS] += 0.5 * w * w
     if not rest:
         # The floor's impulses carry the ball: its work as if sticking, less the relative
         # momentum w it absorbs at the floor's speed (first order in the chatter's duration).
-        _carry(t, t_stick, k, P, acc)
-        acc[_WORK] -= U * w
-        acc[_WABS] += abs(U * w)
-    y0, U, _ = _floor(t_stick, k, P)
+        _carry(t, t_stick, k, ball, tally)
+        tally[_WORK] -= U * w
+        tally[_WABS] += abs(U * w)
+    y0, U, _ = _floor(t_stick, k, ball)
     return t_stick, r + y0, U, STUCK, t_stick, j, nrec
 
 
 @njit(cache=True, nogil=True)
-def _one_tap(k, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end):
-    """Advance ``st = [Y, V, mode]`` from ``t = kT`` to ``(k + 1) T``.
+def _one_tap(k, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j, nrec, j_end):
+    """Advance ``ball_state = [Y, V, mode]`` from ``t = kT`` to ``(k + 1) T``.
 
     Returns ``(status, nimp, j, nrec, events)``.
     """
-    a, omega, T, g, e = P[_A], P[_OMEGA], P[_T], P[_G], P[_E]
+    a, omega, T, g, e = ball.a, ball.omega, ball.T, ball.g, ball.e
     t, t_next = k * T, (k + 1) * T
-    Y, V, mode = st[0], st[1], int(st[2])
+    Y, V, mode = ball_state[0], ball_state[1], int(ball_state[2])
     events = 0
     t_free = t  # no landing is searched before this
     if mode == STUCK and a > 0.0:
-        V = _impact(t, V, a * omega, e, acc)  # the floor jumps to a omega under the ball
+        V = _impact(t, V, a * omega, e, tally)  # the floor jumps to a omega under the ball
         nimp = _push(imp, nimp, t, 0.0, V)
         mode = FLIGHT
         events += 1
@@ -340,67 +343,67 @@ def _one_tap(k, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end):
             return _TOO_MANY, nimp, j, nrec, events
         events += 1
         if mode == STUCK:
-            t_leave, rides_to_end = _stuck_until(t, k, P)
-            j, nrec = _record(STUCK, t, t_leave, 0.0, 0.0, 0.0, 0.0, k, P, rec_t, rec_Y, j,
+            t_leave, rides_to_end = _stuck_until(t, k, ball)
+            j, nrec = _record(STUCK, t, t_leave, 0.0, 0.0, 0.0, 0.0, k, ball, rec_t, rec_Y, j,
                               nrec, j_end)
-            _carry(t, t_leave, k, P, acc)
+            _carry(t, t_leave, k, ball, tally)
             if rides_to_end:
                 # Riding down at -a omega, the ball meets the stopped floor.
                 t = t_leave
-                V = _impact(t, -a * omega, 0.0, e, acc)
+                V = _impact(t, -a * omega, 0.0, e, tally)
                 nimp = _push(imp, nimp, t, math.pi, V)
-                t, Y, V, mode, t_free, j, nrec = _after_takeoff(t, V, 0.0, 0.0, k, P, acc, rec_t,
+                t, Y, V, mode, t_free, j, nrec = _after_takeoff(t, V, 0.0, 0.0, k, ball, tally, rec_t,
                                                                 rec_Y, j, nrec, j_end)
             elif t_leave >= t_next:
-                t, Y, V = t_next, P[_R], 0.0
+                t, Y, V = t_next, ball.r, 0.0
             else:
-                y0, U, _ = _floor(t_leave, k, P)
-                t, Y, V, mode = t_leave, P[_R] + y0, U, FLIGHT
-                t_free = _convex_until(k, P)  # released: the gap is convex until then
+                y0, U, _ = _floor(t_leave, k, ball)
+                t, Y, V, mode = t_leave, ball.r + y0, U, FLIGHT
+                t_free = _convex_until(k, ball)  # released: the gap is convex until then
             continue
-        t_land, ok = _next_landing(t, Y, V, t_free, k, P)
+        t_land, ok = _next_landing(t, Y, V, t_free, k, ball)
         if not ok:
-            st[0], st[1] = t, V
+            ball_state[0], ball_state[1] = t, V
             return _STALL, nimp, j, nrec, events
         t_stop = t_next if t_land < 0.0 else t_land
-        j, nrec = _record(FLIGHT, t, t_stop, Y, V, 0.0, 0.0, k, P, rec_t, rec_Y, j, nrec, j_end)
+        j, nrec = _record(FLIGHT, t, t_stop, Y, V, 0.0, 0.0, k, ball, rec_t, rec_Y, j, nrec, j_end)
         s = t_stop - t
         Y, V, t = Y + V * s - 0.5 * g * s * s, V - g * s, t_stop
         if t_land < 0.0:
             break
-        _, U, A = _floor(t, k, P)
-        V = _impact(t, V, U, e, acc)
+        _, U, A = _floor(t, k, ball)
+        V = _impact(t, V, U, e, tally)
         nimp = _push(imp, nimp, t, omega * (t - k * T), V)
-        t, Y, V, mode, t_free, j, nrec = _after_takeoff(t, V, U, A, k, P, acc, rec_t, rec_Y, j,
+        t, Y, V, mode, t_free, j, nrec = _after_takeoff(t, V, U, A, k, ball, tally, rec_t, rec_Y, j,
                                                         nrec, j_end)
-    st[0], st[1], st[2] = Y, V, mode
+    ball_state[0], ball_state[1], ball_state[2] = Y, V, mode
     return _OK, nimp, j, nrec, events
 
 
 @njit(cache=True, nogil=True)
-def _run_taps(k0, ntaps, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end, taps_out, nt):
+def _run_taps(k0, ntaps, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j, nrec, j_end, taps_out, nt):
     """Run whole taps; stops early (status ``_FULL``) before a tap that overflowed ``imp``."""
     events = 0
-    save = st.copy()
-    acc_save = acc.copy()
+    save = ball_state.copy()
+    tally_save = tally.copy()
     for i in range(ntaps):
-        save[:] = st
-        acc_save[:] = acc
+        save[:] = ball_state
+        tally_save[:] = tally
         n0, j0, r0 = nimp, j, nrec
-        status, nimp, j, nrec, ev = _one_tap(k0 + i, st, P, acc, imp, nimp, rec_t, rec_Y, j,
+        status, nimp, j, nrec, ev = _one_tap(k0 + i, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j,
                                              nrec, j_end)
         if status == _OK and nimp > imp.shape[0]:
             status = _FULL
         if status != _OK:
             if status == _FULL:
-                st[:] = save
-                acc[:] = acc_save
+                ball_state[:] = save
+                tally[:] = tally_save
                 return status, i, n0, j0, r0, events, nt
             return status, i, nimp, j, nrec, events, nt
         events += ev
-        taps_out[nt, 0] = (k0 + i + 1) * P[_T]
-        taps_out[nt, 1] = st[0]
-        taps_out[nt, 2] = st[1]
+        taps_out[nt, 0] = (k0 + i + 1) * ball.T
+        taps_out[nt, 1] = ball_state[0]
+        taps_out[nt, 2] = ball_state[1]
         nt += 1
     return _OK, ntaps, nimp, j, nrec, events, nt
 
@@ -421,26 +424,27 @@ def _start(params, gravity, state) -> HardBallState:
     return state
 
 
-def _param_vector(params, gravity, record_dt):
+def _ball(params, gravity, record_dt) -> Ball:
     g_b = params.g / params.N if gravity == "g/N" else params.g
-    return np.array([params.a, params.omega, params.T, g_b, params.e_f, params.r,
-                     H_TOL_OVER_R * params.r, W_STICK * math.sqrt(g_b * params.r), record_dt])
+    return Ball(a=params.a, omega=params.omega, T=params.T, g=g_b, e=params.e_f, r=params.r,
+                h_tol=H_TOL_OVER_R * params.r, w_stick=W_STICK * math.sqrt(g_b * params.r),
+                record_dt=float(record_dt))
 
 
 def _run(params, gravity, taps, record, record_dt, state, fresh) -> Result:
     """Advance ``state`` in place by ``taps`` taps (the driver's ``run``)."""
     wall0 = time.perf_counter()
-    P = _param_vector(params, gravity, record_dt)
+    ball = _ball(params, gravity, record_dt)
     t0, t1 = state.k * params.T, (state.k + taps) * params.T
     j = math.ceil(t0 / record_dt)
     j_end = math.ceil(t1 / record_dt) if record else j
     nsamp = max(0, j_end - j) + 1
     rec_t, rec_Y = np.empty(nsamp), np.empty(nsamp)
     nrec = 0
-    st = np.array([state.Y, state.V, float(STUCK if state.stuck else FLIGHT)])
-    acc = np.array([state.floor_work, state.floor_work_abs, state.dissipated])
-    acc0 = acc.copy()
-    E0 = 0.5 * state.V**2 + P[_G] * state.Y
+    ball_state = np.array([state.Y, state.V, float(STUCK if state.stuck else FLIGHT)])
+    tally = np.array([state.floor_work, state.floor_work_abs, state.dissipated])
+    tally0 = tally.copy()
+    E0 = 0.5 * state.V**2 + ball.g * state.Y
     taps_out = np.zeros((taps + 1, 3))
     nt = 0
     if fresh:
@@ -450,29 +454,29 @@ def _run(params, gravity, taps, record, record_dt, state, fresh) -> Result:
     nimp, done, events = 0, 0, 0
     while done < taps:
         status, n_done, nimp, j, nrec, ev, nt = _run_taps(
-            state.k + done, taps - done, st, P, acc, imp, nimp, rec_t, rec_Y, j, nrec, j_end,
+            state.k + done, taps - done, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j, nrec, j_end,
             taps_out, nt)
         done += n_done
         events += ev
         if status == _FULL:
             imp = np.concatenate([imp[:nimp], np.empty((2 * imp.shape[0], 3))])
         elif status != _OK:
-            raise SimulationError(_message(status, st, state.k + done))
-    if not np.isfinite(st).all():
+            raise SimulationError(_message(status, ball_state, state.k + done))
+    if not np.isfinite(ball_state).all():
         raise SimulationError(f"hard_ball: NaN or inf in the state by tap {state.k + done}")
     state.k += taps
     state.t = state.k * params.T
-    state.Y, state.V, state.stuck = float(st[0]), float(st[1]), bool(st[2] == STUCK)
-    state.floor_work, state.floor_work_abs, state.dissipated = (float(x) for x in acc)
+    state.Y, state.V, state.stuck = float(ball_state[0]), float(ball_state[1]), bool(ball_state[2] == STUCK)
+    state.floor_work, state.floor_work_abs, state.dissipated = (float(x) for x in tally)
     state.params = params.values()
-    return _result(params, gravity, P[_G], state, taps_out[:nt], imp[:nimp], record,
-                   rec_t[:nrec], rec_Y[:nrec], E0, acc - acc0, events, time.perf_counter() - wall0)
+    return _result(params, gravity, ball.g, state, taps_out[:nt], imp[:nimp], record,
+                   rec_t[:nrec], rec_Y[:nrec], E0, tally - tally0, events, time.perf_counter() - wall0)
 
 
-def _message(status, st, tap) -> str:
+def _message(status, ball_state, tap) -> str:
     if status == _STALL:
         return (f"hard_ball: a landing was not located in {MAX_ADVANCE} steps near t = "
-                f"{st[0]:.9g} s (tap {tap})")
+                f"{ball_state[0]:.9g} s (tap {tap})")
     return (f"hard_ball: more than {MAX_EVENTS_PER_TAP} impacts in tap {tap}: a chatter that "
             f"cannot be summed (e = 1?)")
 

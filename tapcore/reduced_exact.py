@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import namedtuple
 from dataclasses import dataclass
 from functools import partial
 
@@ -65,13 +66,20 @@ from .result import Result
 FREE, LOAD, UNLOAD, FREE_H, STUCK, PEN = 0, 1, 2, 3, 4, 5
 MODE_NAMES = ("free", "load", "unload", "free-residual", "stuck", "penalty")
 
-# Q vector layout.
-(_MB, _GB, _R, _K1, _K2, _KS, _LAW, _A, _OM, _XLIM, _PEN, _SP) = range(12)
+#: The ball's constants (the kernels' ``ball``): mass ``N^2 m`` and gravity ``g/N`` of eq. 10,
+#: radius, the floor spring's loading ``K1``, unloading ``K2`` (law A) and separating ``K_sep``
+#: (law B: ``K1 e_f^2``) stiffnesses, the law's code, the tap's ``a`` and ``omega``, the overlap
+#: ``x_limit`` where a piece must stop (the penalty onset, or ``r``), the penalty switch and its
+#: onset ``s_p``.  All floats, so numba types it as one tuple of doubles.
+Ball = namedtuple("Ball", ["mass", "gravity", "r", "K1", "K2", "K_sep", "law", "a", "omega",
+                           "x_limit", "penalty", "s_p"])
 _LAW_WB, _LAW_B = 0, 1
 
-# st vector layout: Y, V, mode, a_max, x_stuck.
+#: ``ball_state`` (the kernels' mutable state): lab height ``Y``, velocity ``V``, contact mode,
+#: ``a_max`` and the stuck overlap ``x_stuck``.
 _Y, _V, _MODE, _AMAX, _XS = range(5)
-# acc vector layout: floor work, |floor work|, dissipated, max overlap, pieces.
+#: ``tally`` (what a run accumulates): floor work, its absolute value, dissipated energy, the
+#: largest overlap, the number of pieces.
 _W, _WABS, _DISS, _XMAX, _NPIECE = range(5)
 
 # Kernel status codes.
@@ -91,23 +99,23 @@ _GL_W = np.array([0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
 
 # ----------------------------------------------------------------------------- closed forms
 @njit(cache=True, nogil=True)
-def _spring(mode, st, Q):
+def _spring(mode, ball_state, ball):
     """``(k, x_o)`` of the branch of ``mode`` (``k = 0`` in flight or stuck)."""
     if mode == LOAD:
-        return Q[_K1], 0.0
+        return ball.K1, 0.0
     if mode == UNLOAD:
-        if Q[_LAW] == _LAW_WB:
-            return Q[_K2], st[_AMAX] * (1.0 - Q[_K1] / Q[_K2])
-        return Q[_KS], 0.0
+        if ball.law == _LAW_WB:
+            return ball.K2, ball_state[_AMAX] * (1.0 - ball.K1 / ball.K2)
+        return ball.K_sep, 0.0
     return 0.0, 0.0
 
 
 @njit(cache=True, nogil=True)
-def _piece(mode, x, xd, u_s, pulse, st, Q, pc):
+def _piece(mode, x, xd, u_s, pulse, ball_state, ball, pc):
     """Fill ``pc = [c0, c1, c2, P, A, B, w, u_s, a_p]`` for a piece starting at ``(x, x')``."""
-    a_p = Q[_A] if pulse else 0.0
-    om, gb = Q[_OM], Q[_GB]
-    k, xo = _spring(mode, st, Q)
+    a_p = ball.a if pulse else 0.0
+    om, gb = ball.omega, ball.gravity
+    k, xo = _spring(mode, ball_state, ball)
     c0 = c1 = c2 = P = A = B = w = 0.0
     if mode == STUCK:
         c0 = x
@@ -117,7 +125,7 @@ def _piece(mode, x, xd, u_s, pulse, st, Q, pc):
         c2 = 0.5 * gb
         P = a_p
     else:
-        w = math.sqrt(k / Q[_MB])
+        w = math.sqrt(k / ball.mass)
         P = -a_p * om * om / (w * w - om * om)
         c0 = xo + gb / (w * w)
         A = x - c0 - P * math.sin(om * u_s)
@@ -270,19 +278,19 @@ def _first_crossing(pc, kind, target, s, tau_max, ts, om):
 
 # ----------------------------------------------------------------------------- the kernel
 @njit(cache=True, nogil=True)
-def _events(mode, st, Q, ev_kind, ev_target, ev_s):
+def _events(mode, ball_state, ball, ev_kind, ev_target, ev_s):
     """The event functions that can end a piece of ``mode``; returns their number."""
-    wb = Q[_LAW] == _LAW_WB
+    wb = ball.law == _LAW_WB
     if mode == FREE:
         ev_kind[0], ev_target[0], ev_s[0] = 0, 0.0, 1.0
         return 1
     if mode == LOAD:
         ev_kind[0], ev_target[0], ev_s[0] = 1, 0.0, -1.0
-        ev_kind[1], ev_target[1], ev_s[1] = 0, Q[_XLIM], 1.0
+        ev_kind[1], ev_target[1], ev_s[1] = 0, ball.x_limit, 1.0
         return 2
     if mode == UNLOAD and wb:
-        a_res = st[_AMAX] * (1.0 - Q[_K1] / Q[_K2])
-        ev_kind[0], ev_target[0], ev_s[0] = 0, st[_AMAX], 1.0
+        a_res = ball_state[_AMAX] * (1.0 - ball.K1 / ball.K2)
+        ev_kind[0], ev_target[0], ev_s[0] = 0, ball_state[_AMAX], 1.0
         ev_kind[1], ev_target[1], ev_s[1] = 0, a_res, -1.0
         return 2
     if mode == UNLOAD:
@@ -290,65 +298,65 @@ def _events(mode, st, Q, ev_kind, ev_target, ev_s):
         ev_kind[1], ev_target[1], ev_s[1] = 1, 0.0, 1.0
         return 2
     if mode == FREE_H:
-        ev_kind[0], ev_target[0], ev_s[0] = 0, st[_AMAX] * (1.0 - Q[_K1] / Q[_K2]), 1.0
+        ev_kind[0], ev_target[0], ev_s[0] = 0, ball_state[_AMAX] * (1.0 - ball.K1 / ball.K2), 1.0
         ev_kind[1], ev_target[1], ev_s[1] = 0, 0.0, -1.0
         return 2
-    xs = st[_XS]
-    ev_kind[0], ev_target[0], ev_s[0] = 2, Q[_GB] - Q[_K1] * xs / Q[_MB], 1.0
-    ev_kind[1], ev_target[1], ev_s[1] = 2, Q[_GB] - Q[_KS] * xs / Q[_MB], -1.0
+    xs = ball_state[_XS]
+    ev_kind[0], ev_target[0], ev_s[0] = 2, ball.gravity - ball.K1 * xs / ball.mass, 1.0
+    ev_kind[1], ev_target[1], ev_s[1] = 2, ball.gravity - ball.K_sep * xs / ball.mass, -1.0
     return 2
 
 
 @njit(cache=True, nogil=True)
-def _turn_b(x, acc0, Q, leaving_load):
+def _turn_b(x, acc0, ball, leaving_load):
     """Law B at ``x' = 0``: the branch that moves the ball away, or STUCK if neither does."""
-    q_load = acc0 + Q[_GB] - Q[_K1] * x / Q[_MB]
-    q_sep = acc0 + Q[_GB] - Q[_KS] * x / Q[_MB]
+    q_load = acc0 + ball.gravity - ball.K1 * x / ball.mass
+    q_sep = acc0 + ball.gravity - ball.K_sep * x / ball.mass
     if leaving_load:
         return UNLOAD if q_sep < 0.0 else STUCK
     return LOAD if q_load > 0.0 else STUCK
 
 
 @njit(cache=True, nogil=True)
-def _classify(x, xd, acc0, st, Q):
+def _classify(x, xd, acc0, ball_state, ball):
     """The mode of a state met at a segment start (or a fresh start)."""
     if x <= 0.0:
-        st[_AMAX] = 0.0
+        ball_state[_AMAX] = 0.0
         return FREE
-    if Q[_LAW] == _LAW_WB:
-        a_max = st[_AMAX]
-        if x < a_max * (1.0 - Q[_K1] / Q[_K2]):
+    if ball.law == _LAW_WB:
+        a_max = ball_state[_AMAX]
+        if x < a_max * (1.0 - ball.K1 / ball.K2):
             return FREE_H
         if x < a_max or xd < 0.0:
             return UNLOAD
-        if xd > 0.0 or acc0 + Q[_GB] - Q[_K1] * x / Q[_MB] > 0.0:
-            return _loading(x, Q)
-        st[_AMAX] = x
+        if xd > 0.0 or acc0 + ball.gravity - ball.K1 * x / ball.mass > 0.0:
+            return _loading(x, ball)
+        ball_state[_AMAX] = x
         return UNLOAD
     if xd > 0.0:
-        return _loading(x, Q)
+        return _loading(x, ball)
     if xd < 0.0:
         return UNLOAD
-    mode = _turn_b(x, acc0, Q, True)
+    mode = _turn_b(x, acc0, ball, True)
     if mode == STUCK:
-        mode = _turn_b(x, acc0, Q, False)
-    return _loading(x, Q) if mode == LOAD else mode
+        mode = _turn_b(x, acc0, ball, False)
+    return _loading(x, ball) if mode == LOAD else mode
 
 
 @njit(cache=True, nogil=True)
-def _force(mode, x, acc0, st, Q):
+def _force(mode, x, acc0, ball_state, ball):
     if mode == STUCK:
-        return Q[_MB] * (acc0 + Q[_GB])
-    k, xo = _spring(mode, st, Q)
+        return ball.mass * (acc0 + ball.gravity)
+    k, xo = _spring(mode, ball_state, ball)
     return k * (x - xo)
 
 
 @njit(cache=True, nogil=True)
-def _work(pc, mode, tau_end, pulse, st, Q):
+def _work(pc, mode, tau_end, pulse, ball_state, ball):
     """Floor work ``int F v0 dt`` over the piece (Gauss-Legendre), and its absolute value."""
     if not pulse or mode == FREE or mode == FREE_H or tau_end <= 0.0:
         return 0.0, 0.0
-    om, a = Q[_OM], Q[_A]
+    om, a = ball.omega, ball.a
     n = math.ceil(tau_end * max(pc[6], om) / 0.5)
     hw = 0.5 * tau_end / n
     W = 0.0
@@ -360,52 +368,52 @@ def _work(pc, mode, tau_end, pulse, st, Q):
             tau = mid + hw * _GL_X[q]
             x = _x(pc, tau, om)[0]
             _, v0, acc0 = segment_floor(True, pc[7] + tau, a, om)
-            part += _GL_W[q] * _force(mode, x, acc0, st, Q) * v0
+            part += _GL_W[q] * _force(mode, x, acc0, ball_state, ball) * v0
         W += hw * part
         Wabs += abs(hw * part)
     return W, Wabs
 
 
 @njit(cache=True, nogil=True)
-def _dissipate(mode, x_start, x_end, Q):
+def _dissipate(mode, x_start, x_end, ball):
     """Loss on a loading piece: law A the area between the K1 and K2 lines, law B
     ``kappa eps (x_end^2 - x_start^2)``."""
     if mode != LOAD:
         return 0.0
-    K1 = Q[_K1]
-    if Q[_LAW] == _LAW_WB:
-        return 0.5 * (1.0 - K1 / Q[_K2]) * K1 * (x_end * x_end - x_start * x_start)
-    return 0.5 * (K1 - Q[_KS]) * (x_end * x_end - x_start * x_start)
+    K1 = ball.K1
+    if ball.law == _LAW_WB:
+        return 0.5 * (1.0 - K1 / ball.K2) * K1 * (x_end * x_end - x_start * x_start)
+    return 0.5 * (K1 - ball.K_sep) * (x_end * x_end - x_start * x_start)
 
 
 @njit(cache=True, nogil=True)
-def _loading(x, Q):
+def _loading(x, ball):
     """LOAD, or PEN once the overlap is past the penalty onset (penalty on)."""
-    return PEN if Q[_PEN] > 0.0 and x >= Q[_SP] * Q[_R] else LOAD
+    return PEN if ball.penalty > 0.0 and x >= ball.s_p * ball.r else LOAD
 
 
 @njit(cache=True, nogil=True)
-def _pen_rhs(x, xd, u, pulse, Q):
+def _pen_rhs(x, xd, u, pulse, ball):
     """Eq. 10 with the penalty of ``tapcore.contact`` (approach on the K1 line): ``x''``, the
     penalty's extra power (dissipated) and the floor's power."""
-    r, sp, K1 = Q[_R], Q[_SP], Q[_K1]
-    _, v0, acc0 = segment_floor(pulse, u, Q[_A], Q[_OM])
+    r, sp, K1 = ball.r, ball.s_p, ball.K1
+    _, v0, acc0 = segment_floor(pulse, u, ball.a, ball.omega)
     s = x / r
     z = (s - sp) / (1.0 - s) if s > sp else 0.0
     F = K1 * x * (1.0 + z * z)
-    return acc0 + Q[_GB] - F / Q[_MB], K1 * x * z * z * xd, F * v0
+    return acc0 + ball.gravity - F / ball.mass, K1 * x * z * z * xd, F * v0
 
 
 @njit(cache=True, nogil=True)
-def _rk4(x, xd, D, W, u, h, pulse, Q):
+def _rk4(x, xd, D, W, u, h, pulse, ball):
     """One classical Runge-Kutta step of ``(x, x', D, W)``."""
-    a1, d1, w1 = _pen_rhs(x, xd, u, pulse, Q)
+    a1, d1, w1 = _pen_rhs(x, xd, u, pulse, ball)
     x2, v2 = x + 0.5 * h * xd, xd + 0.5 * h * a1
-    a2, d2, w2 = _pen_rhs(x2, v2, u + 0.5 * h, pulse, Q)
+    a2, d2, w2 = _pen_rhs(x2, v2, u + 0.5 * h, pulse, ball)
     x3, v3 = x + 0.5 * h * v2, xd + 0.5 * h * a2
-    a3, d3, w3 = _pen_rhs(x3, v3, u + 0.5 * h, pulse, Q)
+    a3, d3, w3 = _pen_rhs(x3, v3, u + 0.5 * h, pulse, ball)
     x4, v4 = x + h * v3, xd + h * a3
-    a4, d4, w4 = _pen_rhs(x4, v4, u + h, pulse, Q)
+    a4, d4, w4 = _pen_rhs(x4, v4, u + h, pulse, ball)
     return (x + h * (xd + 2.0 * v2 + 2.0 * v3 + v4) / 6.0,
             xd + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0,
             D + h * (d1 + 2.0 * d2 + 2.0 * d3 + d4) / 6.0,
@@ -413,100 +421,101 @@ def _rk4(x, xd, D, W, u, h, pulse, Q):
 
 
 @njit(cache=True, nogil=True)
-def _pen_step(x, u, pulse, Q):
+def _pen_step(x, u, pulse, ball):
     """RK4 step inside the penalty region: 1/50 of the local period (and of the pulse's)."""
-    r, sp, K1 = Q[_R], Q[_SP], Q[_K1]
+    r, sp, K1 = ball.r, ball.s_p, ball.K1
     s = min(x / r, 1.0 - 1e-12)
     z = max(s - sp, 0.0) / (1.0 - s)
     k_loc = K1 * (1.0 + z * z) + K1 * x * 2.0 * z * (1.0 - sp) / ((1.0 - s) ** 2 * r)
-    h = 0.02 / math.sqrt(k_loc / Q[_MB])
+    h = 0.02 / math.sqrt(k_loc / ball.mass)
     if pulse:
-        h = min(h, 0.02 / Q[_OM])
+        h = min(h, 0.02 / ball.omega)
     return h
 
 
 @njit(cache=True, nogil=True)
-def _pen_piece(st, Q, acc, pulse, u, u_end, x, xd, rec_u, rec_Y, jr):
+def _pen_piece(ball_state, ball, tally, pulse, u, u_end, x, xd, rec_u, rec_Y, jr):
     """Integrate the approach inside the penalty region (RK4, no closed form) until ``x' = 0``
     (located by bisection on the step length) or ``u_end``.  Returns ``(status, u, x, x', jr,
     turned)``."""
-    r, a, om = Q[_R], Q[_A], Q[_OM]
+    r, a, om = ball.r, ball.a, ball.omega
     D = 0.0
     W = 0.0
     x0 = x
     for _ in range(10_000_000):
-        h = min(_pen_step(x, u, pulse, Q), u_end - u)
-        x1, v1, D1, W1 = _rk4(x, xd, D, W, u, h, pulse, Q)
+        h = min(_pen_step(x, u, pulse, ball), u_end - u)
+        x1, v1, D1, W1 = _rk4(x, xd, D, W, u, h, pulse, ball)
         turned = v1 <= 0.0
         if turned:
             lo, hi = 0.0, h
             for _ in range(100):
                 mid = 0.5 * (lo + hi)
-                if _rk4(x, xd, D, W, u, mid, pulse, Q)[1] <= 0.0:
+                if _rk4(x, xd, D, W, u, mid, pulse, ball)[1] <= 0.0:
                     hi = mid
                 else:
                     lo = mid
                 if hi - lo <= 4e-16 * (u + h):
                     break
             h = hi
-            x1, v1, D1, W1 = _rk4(x, xd, D, W, u, h, pulse, Q)
+            x1, v1, D1, W1 = _rk4(x, xd, D, W, u, h, pulse, ball)
         if x1 >= r or not math.isfinite(x1):
             return _LIMIT, u + h, x1, v1, jr, False
         while jr < rec_u.shape[0] and rec_u[jr] <= u + h:
-            xr = _rk4(x, xd, D, W, u, rec_u[jr] - u, pulse, Q)[0]
+            xr = _rk4(x, xd, D, W, u, rec_u[jr] - u, pulse, ball)[0]
             rec_Y[jr] = r + segment_floor(pulse, rec_u[jr], a, om)[0] - xr
             jr += 1
         x, xd, D, W, u = x1, v1, D1, W1, u + h
         if turned or u >= u_end:
             break
-    acc[_DISS] += D + _dissipate(LOAD, x0, x, Q)
-    acc[_W] += W
-    acc[_WABS] += abs(W)
-    acc[_NPIECE] += 1.0
-    acc[_XMAX] = max(acc[_XMAX], x)
-    st[_AMAX] = max(st[_AMAX], x)
+    tally[_DISS] += D + _dissipate(LOAD, x0, x, ball)
+    tally[_W] += W
+    tally[_WABS] += abs(W)
+    tally[_NPIECE] += 1.0
+    tally[_XMAX] = max(tally[_XMAX], x)
+    ball_state[_AMAX] = max(ball_state[_AMAX], x)
     return _OK, u, x, xd, jr, turned
 
 
 @njit(cache=True, nogil=True)
-def _segment(st, Q, acc, pulse, u_from, u_end, fresh, t_base, rec_u, rec_Y, jr, imp, nimp):
-    """Advance ``st`` from tap time ``u_from`` to ``u_end`` within one segment.
+def _segment(ball_state, ball, tally, pulse, u_from, u_end, fresh, t_base, rec_u, rec_Y, jr,
+             imp, nimp):
+    """Advance ``ball_state`` from tap time ``u_from`` to ``u_end`` within one segment.
 
     Samples ``rec_Y[j] = Y(rec_u[j])`` for ``rec_u`` in ``(u, u_end]`` from index ``jr``;
     floor contacts that open go to ``imp``.  Returns ``(status, u, jr, nimp)``; status
     ``_FULL`` means ``imp`` is full: call again from ``u`` with ``fresh=False``.
     """
-    r, om, a = Q[_R], Q[_OM], Q[_A]
+    r, om, a = ball.r, ball.omega, ball.a
     pc = np.empty(9)
     ev_kind = np.empty(2, np.int64)
     ev_target = np.empty(2)
     ev_s = np.empty(2)
     u = u_from
     y0, v0, acc0 = segment_floor(pulse, u, a, om)
-    x, xd = r - (st[_Y] - y0), v0 - st[_V]
-    mode = int(st[_MODE])
+    x, xd = r - (ball_state[_Y] - y0), v0 - ball_state[_V]
+    mode = int(ball_state[_MODE])
     if fresh:
-        mode = _classify(x, xd, acc0, st, Q)
+        mode = _classify(x, xd, acc0, ball_state, ball)
         if mode == STUCK:
-            st[_XS] = x
+            ball_state[_XS] = x
     for _ in range(MAX_PIECES_PER_SEGMENT):
         if mode == PEN:
-            status, u, x, xd, jr, turned = _pen_piece(st, Q, acc, pulse, u, u_end, x, xd,
-                                                      rec_u, rec_Y, jr)
+            status, u, x, xd, jr, turned = _pen_piece(ball_state, ball, tally, pulse, u, u_end,
+                                                      x, xd, rec_u, rec_Y, jr)
             y0, v0, acc0 = segment_floor(pulse, u, a, om)
-            st[_Y], st[_V] = r + y0 - x, v0 - xd
+            ball_state[_Y], ball_state[_V] = r + y0 - x, v0 - xd
             if status != _OK or not turned:
-                st[_MODE] = mode
+                ball_state[_MODE] = mode
                 return status, u, jr, nimp
-            mode, status = _transition(LOAD, 0, x, acc0, st, Q)
-            st[_MODE] = mode
+            mode, status = _transition(LOAD, 0, x, acc0, ball_state, ball)
+            ball_state[_MODE] = mode
             continue
-        _piece(mode, x, xd, u, pulse, st, Q, pc)
+        _piece(mode, x, xd, u, pulse, ball_state, ball, pc)
         w = pc[6]
         fast = max(w, om if pulse else 0.0)
         ts = 0.25 / fast if fast > 0.0 else u_end - u
         tau_max = u_end - u
-        ne = _events(mode, st, Q, ev_kind, ev_target, ev_s)
+        ne = _events(mode, ball_state, ball, ev_kind, ev_target, ev_s)
         # search every event over a growing horizon, so that one that never fires is not
         # scanned across the whole segment before one that fires soon
         horizon = min(tau_max, 64.0 * ts)
@@ -525,78 +534,79 @@ def _segment(st, Q, acc, pulse, u_from, u_end, fresh, t_base, rec_u, rec_Y, jr, 
             xr = _x(pc, rec_u[jr] - u, om)[0]
             rec_Y[jr] = r + segment_floor(pulse, rec_u[jr], a, om)[0] - xr
             jr += 1
-        dW, dWabs = _work(pc, mode, tau, pulse, st, Q)
-        acc[_W] += dW
-        acc[_WABS] += dWabs
-        acc[_NPIECE] += 1.0
+        dW, dWabs = _work(pc, mode, tau, pulse, ball_state, ball)
+        tally[_W] += dW
+        tally[_WABS] += dWabs
+        tally[_NPIECE] += 1.0
         if mode == LOAD:
-            acc[_DISS] += _dissipate(mode, x if Q[_LAW] == _LAW_B else st[_AMAX], x1, Q)
-            if Q[_LAW] == _LAW_WB:
-                st[_AMAX] = max(st[_AMAX], x1)
-        acc[_XMAX] = max(acc[_XMAX], x1)
+            x_from = x if ball.law == _LAW_B else ball_state[_AMAX]
+            tally[_DISS] += _dissipate(mode, x_from, x1, ball)
+            if ball.law == _LAW_WB:
+                ball_state[_AMAX] = max(ball_state[_AMAX], x1)
+        tally[_XMAX] = max(tally[_XMAX], x1)
         y0, v0, acc0 = segment_floor(pulse, u1, a, om)
-        st[_Y], st[_V] = r + y0 - x1, v0 - xd1
+        ball_state[_Y], ball_state[_V] = r + y0 - x1, v0 - xd1
         x, xd, u = x1, xd1, u1
         if which < 0:
-            st[_MODE] = mode
+            ball_state[_MODE] = mode
             return _OK, u, jr, nimp
-        mode, status = _transition(mode, which, x, acc0, st, Q)
+        mode, status = _transition(mode, which, x, acc0, ball_state, ball)
         if status != _OK:
-            st[_MODE] = mode
+            ball_state[_MODE] = mode
             return status, u, jr, nimp
-        if mode == FREE and (st[_MODE] < 0.0):
+        if mode == FREE and (ball_state[_MODE] < 0.0):
             imp[nimp, 0] = t_base + u
             imp[nimp, 1] = om * u
-            imp[nimp, 2] = st[_V]
+            imp[nimp, 2] = ball_state[_V]
             nimp += 1
-            st[_MODE] = 0.0
+            ball_state[_MODE] = 0.0
             if nimp == imp.shape[0]:
-                st[_MODE] = mode
+                ball_state[_MODE] = mode
                 return _FULL, u, jr, nimp
-        st[_MODE] = mode
+        ball_state[_MODE] = mode
     return _STALL, u, jr, nimp
 
 
 @njit(cache=True, nogil=True)
-def _transition(mode, which, x, acc0, st, Q):
+def _transition(mode, which, x, acc0, ball_state, ball):
     """The mode after event ``which`` of ``mode``; marks an opened contact by
-    ``st[_MODE] = -1``.  Returns ``(mode, status)``."""
-    wb = Q[_LAW] == _LAW_WB
+    ``ball_state[_MODE] = -1``.  Returns ``(mode, status)``."""
+    wb = ball.law == _LAW_WB
     if mode == FREE:
-        st[_AMAX] = 0.0
+        ball_state[_AMAX] = 0.0
         return LOAD, _OK
     if mode == LOAD:
         if which == 1:
-            return (PEN, _OK) if Q[_PEN] > 0.0 else (LOAD, _LIMIT)
+            return (PEN, _OK) if ball.penalty > 0.0 else (LOAD, _LIMIT)
         if wb:
-            st[_AMAX] = x
+            ball_state[_AMAX] = x
             return UNLOAD, _OK
-        nxt = _turn_b(x, acc0, Q, True)
-        st[_XS] = x
+        nxt = _turn_b(x, acc0, ball, True)
+        ball_state[_XS] = x
         return nxt, _OK
     if mode == UNLOAD and wb:
         if which == 0:
-            return _loading(x, Q), _OK
-        if st[_AMAX] * (1.0 - Q[_K1] / Q[_K2]) <= 0.0:  # e = 1: no residual overlap
-            st[_AMAX] = 0.0
-            st[_MODE] = -1.0
+            return _loading(x, ball), _OK
+        if ball_state[_AMAX] * (1.0 - ball.K1 / ball.K2) <= 0.0:  # e = 1: no residual overlap
+            ball_state[_AMAX] = 0.0
+            ball_state[_MODE] = -1.0
             return FREE, _OK
         return FREE_H, _OK
     if mode == UNLOAD:
         if which == 0:
-            st[_MODE] = -1.0
+            ball_state[_MODE] = -1.0
             return FREE, _OK
-        st[_XS] = x
-        nxt = _turn_b(x, acc0, Q, False)
-        return (_loading(x, Q) if nxt == LOAD else nxt), _OK
+        ball_state[_XS] = x
+        nxt = _turn_b(x, acc0, ball, False)
+        return (_loading(x, ball) if nxt == LOAD else nxt), _OK
     if mode == FREE_H:
         if which == 0:
             return UNLOAD, _OK
-        st[_AMAX] = 0.0
-        st[_MODE] = -1.0
+        ball_state[_AMAX] = 0.0
+        ball_state[_MODE] = -1.0
         return FREE, _OK
     # STUCK: freed by the floor's acceleration
-    return (_loading(x, Q) if which == 0 else UNLOAD), _OK
+    return (_loading(x, ball) if which == 0 else UNLOAD), _OK
 
 
 # ----------------------------------------------------------------------------- the driver
@@ -613,23 +623,19 @@ class ReducedExactState(TapState):
     x_stuck: float = 0.0
 
 
-def _q_vector(p: ColumnParams) -> np.ndarray:
+def _q_vector(p: ColumnParams) -> Ball:
     N = p.N
-    Q = np.zeros(12)
-    Q[_MB], Q[_GB], Q[_R], Q[_K1] = N * N * p.m, p.g / N, p.r, p.K1
-    Q[_K2], Q[_KS] = p.K2_floor, p.K1 * p.e_f**2
-    Q[_LAW] = _LAW_WB if p.contact_law == "walton-braun" else _LAW_B
-    Q[_A], Q[_OM] = p.a, p.omega
-    Q[_XLIM] = (config.PENALTY_ONSET if p.penalty else 1.0) * p.r
-    Q[_PEN] = 1.0 if p.penalty else 0.0
-    Q[_SP] = config.PENALTY_ONSET
-    return Q
+    return Ball(mass=N * N * p.m, gravity=p.g / N, r=p.r, K1=p.K1, K2=p.K2_floor,
+                K_sep=p.K1 * p.e_f**2,
+                law=float(_LAW_WB if p.contact_law == "walton-braun" else _LAW_B), a=p.a,
+                omega=p.omega, x_limit=(config.PENALTY_ONSET if p.penalty else 1.0) * p.r,
+                penalty=1.0 if p.penalty else 0.0, s_p=config.PENALTY_ONSET)
 
 
-def _check_resonance(p: ColumnParams, Q: np.ndarray) -> None:
+def _check_resonance(p: ColumnParams, ball: np.ndarray) -> None:
     """The spring pieces' particular solution needs ``w != omega``."""
-    for k in {Q[_K1], Q[_K2] if Q[_LAW] == _LAW_WB else Q[_KS]}:
-        w2 = k / Q[_MB]
+    for k in {ball.K1, ball.K2 if ball.law == _LAW_WB else ball.K_sep}:
+        w2 = k / ball.mass
         if abs(w2 - p.omega**2) <= 1e-9 * w2:
             raise ValueError(f"integrator 'exact': the contact frequency sqrt(k/(N^2 m)) = "
                              f"{math.sqrt(w2):.6g} rad/s equals omega = {p.omega:.6g} rad/s "
@@ -654,26 +660,26 @@ def _start(p: ColumnParams, state) -> ReducedExactState:
     return state
 
 
-def _energy(Y, V, mode, a_max, x, Q):
-    E = 0.5 * Q[_MB] * V * V + Q[_MB] * Q[_GB] * Y
+def _energy(Y, V, mode, a_max, x, ball):
+    E = 0.5 * ball.mass * V * V + ball.mass * ball.gravity * Y
     if x <= 0.0 or mode in (FREE, FREE_H):
         return E
-    if Q[_LAW] == _LAW_WB:
-        xr = x - a_max * (1.0 - Q[_K1] / Q[_K2])
-        return E + (0.5 * Q[_K2] * xr * xr if xr > 0.0 else 0.0)
-    return E + 0.5 * Q[_KS] * x * x
+    if ball.law == _LAW_WB:
+        xr = x - a_max * (1.0 - ball.K1 / ball.K2)
+        return E + (0.5 * ball.K2 * xr * xr if xr > 0.0 else 0.0)
+    return E + 0.5 * ball.K_sep * x * x
 
 
-def _run(params: ColumnParams, Q: np.ndarray, taps: int, record: tuple, record_dt: float,
+def _run(params: ColumnParams, ball: np.ndarray, taps: int, record: tuple, record_dt: float,
          state: ReducedExactState, fresh: bool) -> Result:
     """Advance ``state`` in place by ``taps`` taps (the driver's ``run``)."""
     wall0 = time.perf_counter()
     N = params.N
     segs = [(pulse, u0, u1) for pulse, u0, u1, _ in tap_segments(params)]
-    st = np.array([state.Y, state.V, float(state.mode), state.a_max, state.x_stuck])
-    acc = np.array([state.floor_work, 0.0, state.dissipated, max(0.0, params.r - state.Y), 0.0])
-    acc0 = acc.copy()
-    E0 = _energy(state.Y, state.V, state.mode, state.a_max, params.r - state.Y, Q)
+    ball_state = np.array([state.Y, state.V, float(state.mode), state.a_max, state.x_stuck])
+    tally = np.array([state.floor_work, 0.0, state.dissipated, max(0.0, params.r - state.Y), 0.0])
+    tally0 = tally.copy()
+    E0 = _energy(state.Y, state.V, state.mode, state.a_max, params.r - state.Y, ball)
     grids = [np.linspace(u0, u1, max(1, math.ceil((u1 - u0) / record_dt)) + 1)[1:]
              for _, u0, u1 in segs]
     taps_out = [(state.k, state.t, N * state.Y, N * state.V)] if fresh else []
@@ -686,27 +692,29 @@ def _run(params: ColumnParams, Q: np.ndarray, taps: int, record: tuple, record_d
         t_base = k * params.T
         for (pulse, u0, u1), grid in zip(segs, grids):
             ys = np.empty(grid.shape[0]) if record else np.empty(0)
-            _advance_segment(params, st, Q, acc, pulse, u0, u1, t_base,
+            _advance_segment(params, ball_state, ball, tally, pulse, u0, u1, t_base,
                              grid if record else np.empty(0), ys, imp, impacts)
             if record:
                 rec_t.append(t_base + grid)
                 rec_Y.append(ys)
-        taps_out.append((k + 1, (k + 1) * params.T, N * st[_Y], N * st[_V]))
+        taps_out.append((k + 1, (k + 1) * params.T, N * ball_state[_Y], N * ball_state[_V]))
     state.k += taps
     state.t = state.k * params.T
-    state.Y, state.V, state.mode = float(st[_Y]), float(st[_V]), int(st[_MODE])
-    state.a_max, state.x_stuck = float(st[_AMAX]), float(st[_XS])
-    state.dissipated, state.floor_work = float(acc[_DISS]), float(acc[_W])
-    return _result(params, state, Q, E0, acc, acc0, taps_out, impacts, record, rec_t, rec_Y,
+    state.Y, state.V = float(ball_state[_Y]), float(ball_state[_V])
+    state.mode = int(ball_state[_MODE])
+    state.a_max, state.x_stuck = float(ball_state[_AMAX]), float(ball_state[_XS])
+    state.dissipated, state.floor_work = float(tally[_DISS]), float(tally[_W])
+    return _result(params, state, ball, E0, tally, tally0, taps_out, impacts, record, rec_t, rec_Y,
                    time.perf_counter() - wall0)
 
 
-def _advance_segment(params, st, Q, acc, pulse, u0, u1, t_base, grid, ys, imp, impacts):
+def _advance_segment(params, ball_state, ball, tally, pulse, u0, u1, t_base, grid, ys, imp,
+                     impacts):
     """One segment of a tap, calling the kernel again whenever its impact buffer fills."""
     u, fresh_seg, jr, nimp = u0, True, 0, 0
     while True:
-        status, u, jr, nimp = _segment(st, Q, acc, pulse, u, u1, fresh_seg, t_base, grid, ys,
-                                       jr, imp, nimp)
+        status, u, jr, nimp = _segment(ball_state, ball, tally, pulse, u, u1, fresh_seg, t_base,
+                                       grid, ys, jr, imp, nimp)
         fresh_seg = False
         if nimp and status in (_OK, _FULL):
             impacts.append(imp[:nimp].copy())
@@ -715,14 +723,14 @@ def _advance_segment(params, st, Q, acc, pulse, u0, u1, t_base, grid, ys, imp, i
             break
         if status != _FULL:
             raise SimulationError(_message(params, status, t_base + u))
-    if not np.isfinite(st).all():
+    if not np.isfinite(ball_state).all():
         raise SimulationError(f"reduced (exact): NaN or inf by t = {t_base + u:.9g} s")
 
 
 def _setup(params: ColumnParams):
-    Q = _q_vector(params)
-    _check_resonance(params, Q)
-    return partial(_run, params, Q), partial(_start, params)
+    ball = _q_vector(params)
+    _check_resonance(params, ball)
+    return partial(_run, params, ball), partial(_start, params)
 
 
 def simulate_reduced_exact(params: ColumnParams, taps: int, *, record=("ybar",), record_dt=None,
@@ -760,13 +768,13 @@ def _message(p: ColumnParams, status: int, t: float) -> str:
             f"t = {t:.9g} s (stalled)")
 
 
-def _result(p, state, Q, E0, acc, acc0, taps_out, impacts, record, rec_t, rec_Y, wall):
+def _result(p, state, ball, E0, tally, tally0, taps_out, impacts, record, rec_t, rec_Y, wall):
     N = p.N
-    E1 = _energy(state.Y, state.V, state.mode, state.a_max, p.r - state.Y, Q)
-    D, W = acc[_DISS] - acc0[_DISS], acc[_W] - acc0[_W]
-    stats = {"steps": int(acc[_NPIECE]), "wall_s": wall, "dt": None,
-             "max_overlap": float(acc[_XMAX]) / p.d,
-             **energy_stats(E1 - E0 + D - W, D, W, float(acc[_WABS]), N * p.m * p.g * p.d),
+    E1 = _energy(state.Y, state.V, state.mode, state.a_max, p.r - state.Y, ball)
+    D, W = tally[_DISS] - tally0[_DISS], tally[_W] - tally0[_W]
+    stats = {"steps": int(tally[_NPIECE]), "wall_s": wall, "dt": None,
+             "max_overlap": float(tally[_XMAX]) / p.d,
+             **energy_stats(E1 - E0 + D - W, D, W, float(tally[_WABS]), N * p.m * p.g * p.d),
              "integrator": "exact"}
     t = (np.concatenate(rec_t) if rec_t else np.empty(0)) if record else None
     Y = (np.concatenate(rec_Y) if rec_Y else np.empty(0)) if record else None
