@@ -15,7 +15,7 @@ dt=...)``); analysis verbs that work on every model are in ``tapcore.analysis``;
 import importlib
 
 # Imported on first use (PEP 562), so that ``from tapcore.dem import simulate_dem`` in a fresh
-# process loads only the DEM's modules (issue 2: the first DEM result in under 1 s).
+# process loads only the DEM's modules and its first result stays under a second.
 _WHERE = {
     "ColumnParams": "params", "DEMState": "dem", "HardBallState": "hard_ball", "Result": "result",
     "SimulationError": "errors", "equilibrium": "dem", "impact_map_jacobian": "impact_map",
@@ -25,7 +25,8 @@ _WHERE = {
     "MODELS": "models", "preset_dt": "presets",
 }
 __all__ = [
-    "MODELS", "ColumnParams", "DEMState", "HardBallState", "Result", "SimulationError", "equilibrium",
+    "MODELS", "ColumnParams", "DEMState", "HardBallState", "Result", "SimulationError",
+    "equilibrium",
     "impact_map_jacobian", "impact_map_lyapunov", "impact_map_orbit", "iter_dem",
     "iter_hard_ball", "iter_reduced", "model", "preset_dt", "simulate_dem", "simulate_hard_ball",
     "simulate_reduced",

@@ -5,8 +5,9 @@ y_0)`` or a pair's ``alpha_i = d - (y_{i+1} - y_i)``) and its increment ``dalpha
 step, which sets the sign ``hbar`` of eqs. 3-4 (approach: ``dalpha > 0``).
 
 Law A, Walton-Braun (``LAW_WB``): ``F = max(0, min(K1 a, K2 (a - a_res)))``,
-``a_res = a_max (1 - K1/K2)``.  Open rule of physics.md: ``a_max`` is kept until the contact
-opens (``a <= 0``), so an unloaded contact with ``0 < a < a_res`` carries no force, and reloading
+``a_res = a_max (1 - K1/K2)``.  The project's choice (``docs/physics.md``, "Contact law A"):
+``a_max`` is kept until the contact opens (``a <= 0``), so an unloaded contact with
+``0 < a < a_res`` carries no force, and reloading
 from there follows the ``K2`` line from ``a_res``.
 
 Law B, bilinear through the origin (``LAW_BILINEAR``, eqs. 3-4 with eq. 3's sign):

@@ -1,9 +1,10 @@
-"""The discrete element model of the tapped column, eqs. 1-7 (issue 2, part 2).
+"""The discrete element model of the tapped column, eqs. 1-7.
 
 ``N`` spheres on a floor moving as eq. 1, forces from law A (Walton-Braun) or law B (bilinear,
 eqs. 3-4) with the penalty F (see ``tapcore.contact``), integrated by velocity Verlet.
 
-Choices (physics.md and the lead's design):
+Choices (``docs/physics.md``, "Contact law A", "Contact law B", "The penalty F", "Time step and
+presets"):
 
 - Velocity Verlet, kick-drift-kick, second order.  Law B's approach/separate sign, and the
   penalty's "approaching", come from the overlap change over the step, i.e. the half-step relative

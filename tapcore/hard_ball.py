@@ -1,4 +1,4 @@
-"""The exact hard ball on the tapped floor (physics.md "Exact hard ball"; issue 2, part 4).
+"""The exact hard ball on the tapped floor (``docs/physics.md``, "The exact integrators").
 
 The ``K1 -> inf`` limit of the reduced model (eqs. 8-11): one rigid ball, centre ``Y``, on the
 floor of eq. 1, under gravity ``g_b``.  With ``gravity="g/N"`` (default) it is the reduced model's
@@ -31,7 +31,7 @@ minus at the start, minus the floor's work (impulses ``J U`` at impacts, the wor
 sticking ball), plus the dissipation (``(1 - e^2)(V - U)^2/2`` per impact, the relative kinetic
 energy ``w^2/2`` of a summed chatter), over the total absolute floor work.  The ball is placed on
 the floor at every located landing, so the residual measures the landing error and the
-bookkeeping of every event kind (it is what exposed a wrong floor state at the tap end).  It does
+bookkeeping of every event kind (a wrong floor state at an event shows in it).  It does
 not measure the pulse chatter's approximation: that is booked consistently (the floor's work to
 first order in the chatter's duration), with a relative error of order ``CHATTER_PHASE``.
 """
@@ -280,7 +280,8 @@ def _next_landing(t, Y, V, t_free, k, ball):
             return t_land, True
     t0 = max(t, t_pend)
     s0 = t0 - t
-    return _landing_rest(Y + V * s0 - 0.5 * g * s0 * s0, V - g * s0, t0, (k + 1) * ball.T, ball), True
+    Y0, V0 = Y + V * s0 - 0.5 * g * s0 * s0, V - g * s0
+    return _landing_rest(Y0, V0, t0, (k + 1) * ball.T, ball), True
 
 
 @njit(cache=True, nogil=True)
@@ -352,8 +353,8 @@ def _one_tap(k, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j, nrec, j_end
                 t = t_leave
                 V = _impact(t, -a * omega, 0.0, e, tally)
                 nimp = _push(imp, nimp, t, math.pi, V)
-                t, Y, V, mode, t_free, j, nrec = _after_takeoff(t, V, 0.0, 0.0, k, ball, tally, rec_t,
-                                                                rec_Y, j, nrec, j_end)
+                t, Y, V, mode, t_free, j, nrec = _after_takeoff(t, V, 0.0, 0.0, k, ball, tally,
+                                                                rec_t, rec_Y, j, nrec, j_end)
             elif t_leave >= t_next:
                 t, Y, V = t_next, ball.r, 0.0
             else:
@@ -381,7 +382,8 @@ def _one_tap(k, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j, nrec, j_end
 
 
 @njit(cache=True, nogil=True)
-def _run_taps(k0, ntaps, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j, nrec, j_end, taps_out, nt):
+def _run_taps(k0, ntaps, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j, nrec, j_end,
+              taps_out, nt):
     """Run whole taps; stops early (status ``_FULL``) before a tap that overflowed ``imp``."""
     events = 0
     save = ball_state.copy()
@@ -390,8 +392,8 @@ def _run_taps(k0, ntaps, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j, nr
         save[:] = ball_state
         tally_save[:] = tally
         n0, j0, r0 = nimp, j, nrec
-        status, nimp, j, nrec, ev = _one_tap(k0 + i, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j,
-                                             nrec, j_end)
+        status, nimp, j, nrec, ev = _one_tap(k0 + i, ball_state, ball, tally, imp, nimp, rec_t,
+                                             rec_Y, j, nrec, j_end)
         if status == _OK and nimp > imp.shape[0]:
             status = _FULL
         if status != _OK:
@@ -454,8 +456,8 @@ def _run(params, gravity, taps, record, record_dt, state, fresh) -> Result:
     nimp, done, events = 0, 0, 0
     while done < taps:
         status, n_done, nimp, j, nrec, ev, nt = _run_taps(
-            state.k + done, taps - done, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j, nrec, j_end,
-            taps_out, nt)
+            state.k + done, taps - done, ball_state, ball, tally, imp, nimp, rec_t, rec_Y, j, nrec,
+            j_end, taps_out, nt)
         done += n_done
         events += ev
         if status == _FULL:
@@ -466,11 +468,13 @@ def _run(params, gravity, taps, record, record_dt, state, fresh) -> Result:
         raise SimulationError(f"hard_ball: NaN or inf in the state by tap {state.k + done}")
     state.k += taps
     state.t = state.k * params.T
-    state.Y, state.V, state.stuck = float(ball_state[0]), float(ball_state[1]), bool(ball_state[2] == STUCK)
+    state.Y, state.V = float(ball_state[0]), float(ball_state[1])
+    state.stuck = bool(ball_state[2] == STUCK)
     state.floor_work, state.floor_work_abs, state.dissipated = (float(x) for x in tally)
     state.params = params.values()
     return _result(params, gravity, ball.g, state, taps_out[:nt], imp[:nimp], record,
-                   rec_t[:nrec], rec_Y[:nrec], E0, tally - tally0, events, time.perf_counter() - wall0)
+                   rec_t[:nrec], rec_Y[:nrec], E0, tally - tally0, events,
+                   time.perf_counter() - wall0)
 
 
 def _message(status, ball_state, tap) -> str:

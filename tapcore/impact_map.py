@@ -6,8 +6,7 @@ velocity ``v = 2 omega V / g``.  One iterate (eq. 13)::
     theta' = theta + v  (mod omega T),    v' = e v + gamma W(theta'),
     W(s) = cos(s)  on [0, pi],  0 on (pi, omega T)                     (eq. 14)
 
-The printed map lacks three rules, which this module adds (decided by the lead, physics.md
-"Impact map"):
+The printed map lacks three rules, which this module adds (``docs/physics.md``, "Impact map"):
 
 * Rest (kind 1).  After an impact in the rest window the floor is still, so the following
   impacts have velocities ``v e^k`` and accumulate at ``theta + v/(1 - e)``.  If that point falls

@@ -140,7 +140,7 @@ class Model:
 
     def coords(self, state) -> np.ndarray:
         """A tap-start state as one vector: positions over ``d``, then velocities over
-        ``sqrt(g d)``, both times ``ybar_scale`` (so the reduced model's are ``z`` and ``dz/dt``)."""
+        ``sqrt(g d)``, both times ``ybar_scale`` (the reduced model's are ``z`` and ``dz/dt``)."""
         y, v = self._yv(state)
         p, s = self.params, self.ybar_scale
         return np.concatenate((np.atleast_1d(y) * s / p.d,

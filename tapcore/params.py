@@ -156,7 +156,8 @@ class ColumnParams(param.Parameterized):
 
     @property
     def omega_max(self) -> float:
-        """Gershgorin bound on the column's highest frequency (physics.md, "Time step").
+        """Gershgorin bound on the column's highest frequency (``docs/physics.md``, "Time step
+        and presets").
 
         Row sums of the stiffness matrix over ``m``: sphere 1 feels the floor and one pair,
         interior spheres two pairs.  For long chains this tends to ``2 sqrt(k/m)``.

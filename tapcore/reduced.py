@@ -1,6 +1,7 @@
-"""The reduced mass-centre model, eqs. 8-11 (issue 2, part 3).
+"""The reduced mass-centre model, eqs. 8-11 (``docs/physics.md``, "The reduced mass-centre
+model").
 
-With ``z = ybar``, ``M = N m`` and ``z* = z/N - y0``, eq. 10 (with eq. 3's sign, physics.md) is
+With ``z = ybar``, ``M = N m`` and ``z* = z/N - y0``, eq. 10 (with eq. 3's sign) is
 one ball of mass ``N M = N^2 m`` under gravity ``g/N`` on the moving floor, touching it through
 the same floor spring as a sphere (``K1``, ``e_f``, the chosen law, the penalty) at height ``r``.
 So it reuses the DEM kernel with ``N = 1``, ``m' = N^2 m``, ``g' = g/N``; the ball's lab height is

@@ -1,4 +1,5 @@
-"""The reduced model (eqs. 10-11) integrated piecewise exactly: no time step (issue 5, part 3).
+"""The reduced model (eqs. 10-11) integrated piecewise exactly: no time step (``docs/physics.md``,
+"The exact integrators").
 
 Eq. 10 is one ball (mass ``Mb = N^2 m``, gravity ``gb = g/N``) on the floor spring.  In the
 overlap ``x = r - (Y - y0)`` it reads ``x'' = y0''(t) + gb - F/Mb``, and ``F`` is piecewise

@@ -1,6 +1,6 @@
 """Slow, obvious reference implementations (stumpy's tests/naive.py style).
 
-Written from physics.md and the docstrings of tapcore.contact / tapcore.dem, without importing
+Written from docs/physics.md and the docstrings of tapcore.contact / tapcore.dem, without importing
 them, so that a shared mistake is unlikely.
 """
 

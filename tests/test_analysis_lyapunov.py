@@ -12,11 +12,11 @@ from tapcore.analysis import classify_taps, lyapunov, period1_state
 from tapcore.analysis.lyapunov import map_lyapunov
 from tapcore.impact_map import impact_map_lyapunov
 
-OMEGA_T = 28.274333882308138  # f = 10 Hz, tau_r = 0.4 s (physics.md's example)
+OMEGA_T = 28.274333882308138  # f = 10 Hz, tau_r = 0.4 s (docs/physics.md's example)
 
 
 def _period1(gamma, e, omega_T=OMEGA_T):
-    """physics.md: v* = omega T, cos theta* = omega T (1 - e)/gamma; Jacobian eigenvalues."""
+    """docs/physics.md: v* = omega T, cos theta* = omega T (1 - e)/gamma; Jacobian eigenvalues."""
     theta = math.acos(omega_T * (1 - e) / gamma)
     k = -gamma * math.sin(theta)
     J = np.array([[1.0, 1.0], [k, e + k]])
@@ -117,7 +117,7 @@ def test_dem_benettin_sign_agrees_with_classify_at_figs_1_and_2():
 
 
 def test_hard_ball_on_its_period_1_orbit_is_periodic_with_a_negative_exponent():
-    """Seeded on the map's v = omega T orbit (N = 1, f = 10 Hz, gamma = 2.5 inside physics.md's
+    """Seeded on the map's v = omega T orbit (N = 1, f = 10 Hz, gamma = 2.5 inside docs/physics.md's
     window 1.41-4.15), the exact ball settles on one bounce per tap; the exponent is negative
     (measured ~ -0.045 per tap; the high-bounce map gives ln sqrt(e) = -0.026)."""
     p = ColumnParams(N=1, f=10.0, a_over_d=0.16)

@@ -1,5 +1,5 @@
-"""Orbit diagrams: the map's period-1 -> period-2 transition at physics.md's threshold when seeded
-near v = omega T, the sample layout against the map's own orbits, continuation, streaming, and
+"""Orbit diagrams: the map's period-1 -> period-2 transition at docs/physics.md's threshold when
+seeded near v = omega T, the sample layout against the map's own orbits, continuation, streaming, and
 the simulated models' parallel columns against serial runs."""
 
 import math
@@ -14,7 +14,7 @@ from tapcore.reduced import reduced_model, simulate_reduced
 
 
 def _threshold(e, omega_T, m=1):
-    """physics.md: period 1 stable for c_m < gamma < sqrt(c_m^2 + 4 (1 + e)^2)."""
+    """docs/physics.md: period 1 stable for c_m < gamma < sqrt(c_m^2 + 4 (1 + e)^2)."""
     c = m * omega_T * (1 - e)
     return c, math.sqrt(c * c + 4 * (1 + e) ** 2)
 

@@ -83,8 +83,8 @@ def test_walton_braun_keeps_a_max_until_the_contact_opens():
 
 
 def test_geometric_contact_outlasts_the_force_by_the_residual_crossing():
-    # physics.md: force for (pi/2)(sqrt(m/K1) + sqrt(m/K2)); the overlap lasts sqrt(m/K1)(1-e^2)/e
-    # longer.  Moving the residual overlap with the sphere instead would end both together.
+    # docs/physics.md: force for (pi/2)(sqrt(m/K1) + sqrt(m/K2)); the overlap lasts
+    # sqrt(m/K1)(1-e^2)/e longer.  Moving the residual overlap with the sphere instead would end both together.
     e = 0.5
     p = ColumnParams(N=1, e_f=e, g=1e-6, a_over_d=0.0, tau_r=0.01)
     gap, v_in = 1e-5, 0.1

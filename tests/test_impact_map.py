@@ -16,13 +16,13 @@ from tapcore.impact_map import (
     map_step,
 )
 
-# (e, omega T, m): physics.md's example first (f = 10 Hz, tau_r = 0.4 s), then others.
+# (e, omega T, m): docs/physics.md's example first (f = 10 Hz, tau_r = 0.4 s), then others.
 CASES = [(0.95, 28.274, 1), (0.8, 28.274, 1), (0.95, 2 * math.pi * 15 * (1 / 30 + 0.4), 2),
          (0.5, 12.0, 1), (0.9, 20.0, 3)]
 
 
 def period1(e, omega_T, m, gamma):
-    """physics.md: v = m omega T, cos theta* = m omega T (1 - e)/gamma."""
+    """docs/physics.md: v = m omega T, cos theta* = m omega T (1 - e)/gamma."""
     v = m * omega_T
     return math.acos(v * (1 - e) / gamma), v
 

@@ -16,9 +16,9 @@ def test_defaults_are_the_papers():
 
 def test_derived_quantities():
     p = ColumnParams(f=10.0, tau_r=0.4, e_f=0.95)
-    assert p.m == pytest.approx(6.283e-4, rel=1e-3)  # physics.md: m = 6.28e-4 kg
+    assert p.m == pytest.approx(6.283e-4, rel=1e-3)  # docs/physics.md: m = 6.28e-4 kg
     assert math.sqrt(p.m / p.K1) == pytest.approx(4.74e-5, rel=1e-3)
-    assert p.omega_T == pytest.approx(28.274, abs=1e-3)  # physics.md's example
+    assert p.omega_T == pytest.approx(28.274, abs=1e-3)  # docs/physics.md's example
     assert p.K2_floor == pytest.approx(p.K1 / 0.95**2)
     assert p.gamma == pytest.approx(2 * p.a * p.omega**2 * 1.95 / p.g)
     assert p.gamma_N == pytest.approx(20 * p.gamma)

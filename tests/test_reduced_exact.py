@@ -42,7 +42,7 @@ def test_exact_restitution_of_one_impact(law, e):
 
 @pytest.mark.parametrize("e", (0.3, 0.95))
 def test_exact_contact_lasts_force_time_plus_residual_crossing(e):
-    # physics.md: force acts (pi/2)(sqrt(m/K1) + sqrt(m/K2)); the overlap lasts longer by
+    # docs/physics.md: force acts (pi/2)(sqrt(m/K1) + sqrt(m/K2)); the overlap lasts longer by
     # sqrt(m/K1)(1 - e^2)/e, the crossing of the residual overlap at speed e v_in.
     p = ColumnParams(N=1, e_f=e, g=1e-9, a_over_d=0.0, f=1000.0, tau_r=1e-3)
     gap, v_in = 1e-5, 0.1

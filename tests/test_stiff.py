@@ -1,4 +1,4 @@
-"""Stiff and extreme cases (issue 5, part 4): each ends in a result whose diagnostics are within
+"""Stiff and extreme cases: each ends in a result whose diagnostics are within
 the bounds below, or in a clear error.
 
 Documented bounds for a finished DEM run:

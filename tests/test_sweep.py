@@ -347,7 +347,7 @@ def test_regime_slice_and_point_setup(client, tmp_path):
 
 
 def test_shipped_atlas_of_the_papers_studies():
-    """assets/atlas_paper_dem.zarr: complete, from its grid file, and it shows physics.md's
+    """assets/atlas_paper_dem.zarr: complete, from its grid file, and it shows docs/physics.md's
     findings at d = 0.01 m: Fig. 1 (f = 15, a/d = 0.5) settles to the same state every tap,
     Figs. 2 (a/d = 1.5) and 4 (f = 30, a/d = 1) are irregular."""
     store = os.path.join(ROOT, "assets", "atlas_paper_dem.zarr")

@@ -144,8 +144,8 @@ def verdict(report: dict) -> str:
         lines.append(f"  {c['case']} {c['law']}: interactive {i['first_tap']:.2g} d over the "
                      f"first tap, {i['pulse']:.2g} d over the pulse, {i['wall_per_tap']:.3g} "
                      f"s/tap; paper {p_['first_tap']:.2g} d / {p_['pulse']:.2g} d, "
-                     f"{p_['wall_per_tap']:.3g} s/tap ({p_['wall_per_tap'] / i['wall_per_tap']:.0f}x"
-                     f" the cost){note}")
+                     f"{p_['wall_per_tap']:.3g} s/tap "
+                     f"({p_['wall_per_tap'] / i['wall_per_tap']:.0f}x the cost){note}")
     lines.append("measured order of the DEM's launch (pulse) error in dt, above 10x the "
                  "reference's own change:")
     for d in report["dem"]:

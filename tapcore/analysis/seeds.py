@@ -1,4 +1,5 @@
-"""Initial states on the map's period-1 orbits ``v = m omega T`` (physics.md, "Impact map").
+"""Initial states on the map's period-1 orbits ``v = m omega T`` (``docs/physics.md``, "Impact
+map").
 
 From rest the dissipative map never reaches these orbits, which coexist with locked and chaotic
 sets; seeding next to them reveals the windows.  The period-1 orbit takes off at phase

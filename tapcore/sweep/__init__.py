@@ -1,4 +1,4 @@
-"""Parameter sweeps at scale (issue 6): a grid of points run on Dask into a resumable Zarr store.
+"""Parameter sweeps at scale: a grid of points run on Dask into a resumable Zarr store.
 
     from tapcore.sweep import GridSpec, run_sweep, open_atlas
     spec = GridSpec("dem", {"a_over_d": [0.25, 0.5, 1.0], "f": [10, 15, 20]}, taps=50,

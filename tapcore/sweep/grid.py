@@ -251,7 +251,8 @@ def _check_options(spec):
 def _check_axes(spec):
     if not spec.axes:
         raise ValueError("the grid has no axes; give at least one (e.g. a_over_d=0.25,0.5)")
-    known = _NUMERIC + tuple(AXIS_ALIASES) + (() if models.MODELS[spec.model].simulated else MAP_ONLY_AXES)
+    own = () if models.MODELS[spec.model].simulated else MAP_ONLY_AXES
+    known = _NUMERIC + tuple(AXIS_ALIASES) + own
     for name, values in spec.axes.items():
         if name not in known:
             raise ValueError(f"axis {name!r} is not a parameter of model {spec.model!r}; "
