@@ -60,11 +60,9 @@ from .driver import (
 from .driver import result as driver_result
 from .errors import SimulationError
 from .floor import pulse_end, tap_floor, tap_floor_left
-from .models import HardBall
+from .options import GRAVITIES
 from .params import ColumnParams
 from .result import Result
-
-GRAVITIES = HardBall.OPTIONS["gravity"]
 
 #: A landing is located when the gap is below this fraction of ``r``.
 H_TOL_OVER_R = 1e-12

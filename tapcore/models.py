@@ -22,35 +22,14 @@ modules are imported on first use, so that importing the registry costs nothing.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import ClassVar
 
 import numpy as np
 
 from . import checks
+from .options import GAMMA_KINDS, GRAVITIES, INTEGRATORS, Free, Step, reduced_integrator
 from .params import ColumnParams
-
-
-@dataclass(frozen=True)
-class Free:
-    """An option that takes an open value (checked by ``check``), not one from a list."""
-
-    default: object = None
-    doc: str = ""
-
-    def check(self, name, value):
-        return value
-
-
-@dataclass(frozen=True)
-class Step(Free):
-    """A Verlet step ``dt`` in seconds: ``None`` (the model's default) or a number > 0 (its
-    stability limit is checked when the model runs)."""
-
-    doc: str = "Verlet step (s); None: the model's default"
-
-    def check(self, name, value):
-        return None if value is None else checks.number(name, value, 0, lo_open=True)
 
 
 class Model:
@@ -197,16 +176,12 @@ class Reduced(Model):
     ``dt`` without an integrator means Verlet."""
 
     name = "reduced"
-    OPTIONS: ClassVar[dict] = {"integrator": ("exact", "verlet"), "dt": Step()}
+    OPTIONS: ClassVar[dict] = {"integrator": INTEGRATORS, "dt": Step()}
 
     @classmethod
     def check_options(cls, given):
-        if given.get("integrator") is None and given.get("dt") is not None:
-            given = {**given, "integrator": "verlet"}
-        out = super().check_options(given)
-        if out["integrator"] == "exact" and out["dt"] is not None:
-            raise ValueError(f"dt = {out['dt']!r}: the exact integrator takes no step; give "
-                             "integrator='verlet' to run with a step")
+        out = super().check_options({**given, "integrator": None})
+        out["integrator"] = reduced_integrator(given.get("integrator"), out["dt"])
         return out
 
     @property
@@ -258,7 +233,7 @@ class HardBall(Model):
     under ``gravity`` ``"g/N"`` (the reduced model's ball: ``ybar = N Y``) or ``"g"``."""
 
     name = "hard_ball"
-    OPTIONS: ClassVar[dict] = {"gravity": ("g/N", "g")}
+    OPTIONS: ClassVar[dict] = {"gravity": GRAVITIES}
     NO_STEP = "the hard ball is event-driven and takes no step"
 
     @property
@@ -298,7 +273,7 @@ class ImpactMap(Model):
     (``gamma_kind="gamma"``) or ``g/N`` (``"gamma_N"``, the reduced model's own), ``e = e_f``."""
 
     name = "map"
-    OPTIONS: ClassVar[dict] = {"gamma_kind": ("gamma", "gamma_N")}
+    OPTIONS: ClassVar[dict] = {"gamma_kind": GAMMA_KINDS}
     NO_STEP = "the impact map has no time step"
     simulated = False
 

@@ -24,13 +24,11 @@ from __future__ import annotations
 
 from . import presets
 from .dem import VerletColumn, equilibrium, iterate_column, simulate_column, verlet_column
-from .models import Reduced
+from .options import INTEGRATORS, reduced_integrator
 from .params import ColumnParams
 from .reduced_exact import ReducedExactState, iter_reduced_exact, simulate_reduced_exact
 
-#: ``"exact"`` (the default): piecewise-exact closed forms between located events
-#: (``tapcore.reduced_exact``; no step); ``"verlet"``: the DEM kernel with N = 1 (steps ``dt``).
-INTEGRATORS = Reduced.OPTIONS["integrator"]
+__all__ = ["INTEGRATORS", "iter_reduced", "reduced_model", "simulate_reduced"]
 
 
 def reduced_model(params: ColumnParams) -> VerletColumn:
@@ -55,7 +53,7 @@ def _resolve(integrator, dt, state):
     """
     if integrator is None and state is not None:
         integrator = "exact" if isinstance(state, ReducedExactState) else "verlet"
-    return Reduced.check_options({"integrator": integrator, "dt": dt})["integrator"]
+    return reduced_integrator(integrator, dt)
 
 
 def simulate_reduced(params: ColumnParams, taps: int, *, dt=None, record=("ybar",),
@@ -82,6 +80,3 @@ def iter_reduced(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), 
         return iter_reduced_exact(params, taps, record=record, record_dt=record_dt, state=state)
     return iterate_column(reduced_model(params), taps, dt=dt, record=record,
                           record_dt=record_dt, state=state)
-
-
-__all__ = ["INTEGRATORS", "iter_reduced", "reduced_model", "simulate_reduced"]

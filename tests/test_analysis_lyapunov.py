@@ -81,6 +81,7 @@ def _classified(model, a):
     return p, classify_taps(model, p, tail)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["hard_ball", "reduced"])
 def test_benettin_sign_agrees_with_classify(model):
     p, c = _classified(model, REST)
@@ -102,6 +103,7 @@ def test_benettin_separation_is_checked():
         lyapunov("reduced", ColumnParams(N=1), delta0=2.0)
 
 
+@pytest.mark.slow
 def test_dem_benettin_sign_agrees_with_classify_at_figs_1_and_2():
     """The paper's claim at N = 20: Fig. 1 (a/d = 0.5) periodic, Fig. 2 (a/d = 1.5) irregular.
     Measured: Fig. 1 settles before every tap (rest, period 1); after the alignment tap (~ +5:

@@ -104,6 +104,7 @@ def test_exact_continuation_is_bitwise(law):
     np.testing.assert_array_equal(whole.ybar, np.concatenate([c.ybar for c in chunks]))
 
 
+@pytest.mark.slow
 def test_verlet_converges_to_exact_at_second_order():
     # Law A: force continuous (kinks only), floor jumps on step boundaries, so Verlet is second
     # order; its tap sample must approach the exact one as h^2.  Where a kink falls inside a

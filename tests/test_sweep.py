@@ -181,6 +181,7 @@ def test_interrupted_sweep_resumes_computing_only_the_rest(client, tmp_path):
     assert run_sweep(spec, store, client=client, progress=False).computed == []
 
 
+@pytest.mark.slow
 def test_killed_sweep_process_resumes(client, tmp_path):
     """SIGKILL `tapcore sweep` mid-sweep (no cleanup at all), resume: nothing lost or redone."""
     store = tmp_path / "k.zarr"
@@ -211,6 +212,7 @@ def test_killed_sweep_process_resumes(client, tmp_path):
                                       impact_map_orbit(g, 0.95, omega_T, 500032)[1][-32:])
 
 
+@pytest.mark.slow
 def test_killed_worker_loses_only_its_batch(tmp_path):
     """Kill a worker process while it holds a batch: Dask reruns that batch elsewhere, every
     batch is stored exactly once, and the store equals the points run directly."""
