@@ -34,6 +34,10 @@ the floor at every located landing, so the residual measures the landing error a
 bookkeeping of every event kind (a wrong floor state at an event shows in it).  It does
 not measure the pulse chatter's approximation: that is booked consistently (the floor's work to
 first order in the chatter's duration), with a relative error of order ``CHATTER_PHASE``.
+
+A kernel module over 400 lines: landings, impacts, chatter sums, sticking and the tap's kicks are
+one numba event loop (``_one_tap``) over the ball's constants, and the recording and energy
+bookkeeping run inside it.
 """
 
 from __future__ import annotations

@@ -31,6 +31,10 @@ bisection on the step length.  Reaching ``x = r`` (the ball through the floor) r
 ``SimulationError``.  Floor work is integrated by 8-point Gauss-Legendre on
 sub-intervals of ``0.5/max(w, omega)`` (error far below round-off), so ``energy_residual`` checks
 the closed forms independently.  Cost: a handful of events per bounce, whatever the stiffness.
+
+A kernel module over 400 lines: the closed-form pieces, the event functions of each contact
+mode, their transitions, the penalty region's RK4 and the floor-work quadrature are one numba
+kernel (``_segment``) over one piece layout and the ball's constants.
 """
 
 from __future__ import annotations
