@@ -14,13 +14,14 @@ presets"):
   ``n2 = ceil(tau_r/dt)`` equal steps (none when ``tau_r = 0``).  Times are ``kT + offset + j h``,
   never accumulated, so tap samples fall on step boundaries and a run continued from
   ``final_state`` equals one long run bit for bit.  ``stats["dt"]`` is the largest step used.
-- One numba kernel (``_advance``) integrates a bounded chunk of one segment in place; Python loops
-  over taps, segments and chunks, flushes the floor-impact buffer when it fills and checks for
-  NaN after every chunk.  Nothing per step is stored.
+- One numba kernel (``tapcore.dem_kernel.advance``, two layouts) integrates a bounded chunk of
+  one segment in place; Python loops over taps, segments and chunks, flushes the floor-impact
+  buffer when it fills and checks for NaN after every chunk.  Nothing per step is stored.
 - Start (the paper's linear solve): ``a_0 = N m g / k``, ``a_i = (N - i) m g / k`` with ``k = K1``
   (law A, on its loading branch: ``a_max = a``) or ``kappa`` (law B), velocities zero.
 - Energy balance: ``E = sum(m v^2/2 + m g y) + recoverable elastic energy``, ``D`` the energy
-  dissipated by the laws and the penalty (accumulated step by step), ``W`` the floor's work
+  dissipated by the laws and the penalty (law B's and the penalty's accumulated step by step,
+  law A's read from the contacts' histories, see ``tapcore.dem_kernel``), ``W`` the floor's work
   ``int F_floor v0 dt`` (trapezoid on step boundaries); ``residual = E(t) - E(0) + D - W``.
   Measured (tests/test_dem.py): second order in ``dt`` for law A, forced or not; first order for
   law B, whose force jumps at every turning point, so long law-B columns need a smaller ``dt``
@@ -42,18 +43,19 @@ from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
-from numba import njit
 
 from . import config
-from .contact import (
-    LAW_BILINEAR,
-    LAW_WB,
-    PASSED_THROUGH,
-    PENALTY_OMEGA_H,
-    bilinear,
-    elastic_energy,
-    penalty,
-    walton_braun,
+from .contact import LAW_BILINEAR, LAW_WB, PASSED_THROUGH, PENALTY_OMEGA_H
+from .dem_kernel import (
+    RESIDUAL_KEEP,
+    RESIDUAL_RULES,
+    KernelParams,
+    advance,
+    energy,
+    history_loss,
+    mean,
+    new_accumulators,
+    static_accelerations,
 )
 from .driver import (
     TapState,
@@ -68,7 +70,7 @@ from .driver import (
 )
 from .driver import result as driver_result
 from .errors import SimulationError
-from .floor import step_floor, tap_segments
+from .floor import tap_segments
 from .params import ColumnParams
 from .result import Result
 
@@ -97,177 +99,6 @@ __all__ = [
     "verlet_column",
 ]
 
-# Layout of the parameter vector P handed to the kernel.
-_M, _G, _R, _D, _K1, _K2F, _K2P, _KAPF, _EPSF, _KAPP, _EPSP, _A, _OMEGA, _SP, _VDB = range(15)
-# Layout of the scalar accumulators sc.
-(_SC_FFLOOR, _SC_DISS, _SC_WORK, _SC_WABS, _SC_MAXA,
- _SC_E0, _SC_D0, _SC_W0, _SC_RESMAX) = range(9)
-_NSC = 9
-
-
-# ----------------------------------------------------------------------------- numba kernels
-@njit(cache=True, nogil=True)
-def _energy(y, v, a_max, y0, P, law):
-    """Kinetic + gravitational + recoverable elastic energy of the column."""
-    N = y.shape[0]
-    m, g, r, d = P[_M], P[_G], P[_R], P[_D]
-    E = 0.0
-    for i in range(N):
-        E += m * (0.5 * v[i] * v[i] + g * y[i])
-    E += elastic_energy(r - (y[0] - y0), a_max[0], law, P[_K1], P[_K2F], P[_KAPF], P[_EPSF])
-    for i in range(N - 1):
-        E += elastic_energy(d - (y[i + 1] - y[i]), a_max[i + 1], law, P[_K1], P[_K2P],
-                            P[_KAPP], P[_EPSP])
-    return E
-
-
-@njit(cache=True, nogil=True)
-def _static_accelerations(y, a_max, y0, P, law, acc):
-    """Accelerations at zero relative velocities (no penalty); returns the floor force."""
-    N = y.shape[0]
-    m, g, r, d, K1 = P[_M], P[_G], P[_R], P[_D], P[_K1]
-    f_floor = _static_force(r - (y[0] - y0), a_max[0], law, K1, P[_K2F], P[_KAPF])
-    fb = f_floor
-    for i in range(1, N):
-        F = _static_force(d - (y[i] - y[i - 1]), a_max[i], law, K1, P[_K2P], P[_KAPP])
-        acc[i - 1] = (fb - F) / m - g
-        fb = F
-    acc[N - 1] = fb / m - g
-    return f_floor
-
-
-@njit(cache=True, nogil=True)
-def _static_force(a, a_max, law, K1, K2, kappa):
-    if law == LAW_WB:
-        return walton_braun(a, max(a_max, a), K1, K2)[0]
-    return kappa * a if a > 0.0 else 0.0
-
-
-@njit(cache=True, nogil=True)
-def _mean(y):
-    """``ybar`` (one summation order for samples and tap samples alike)."""
-    s = 0.0
-    for i in range(y.shape[0]):
-        s += y[i]
-    return s / y.shape[0]
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _contact(a, a_old, a_max, law, K1, K2, kappa, eps, band, L, s_p, k_branch, m_eff, h, pen):
-    """One contact's force: the law, then the penalty beyond its onset ``s_p L``.
-
-    Returns ``(F, a_max, dD, status, omega_loc h)``; ``a - a_old`` gives the approach sign.
-    """
-    if law == LAW_WB:
-        F, a_max, dD = walton_braun(a, a_max, K1, K2)
-    else:
-        F, dD = bilinear(a, a_old, a - a_old, band, kappa, eps)
-    if a > s_p * L:
-        F, dP, st, wh = penalty(F, a, a - a_old, band, L, s_p, k_branch, m_eff, h, pen)
-        return F, a_max, dD + dP, st, wh
-    return F, a_max, dD, 0, 0.0
-
-
-@njit(cache=True, nogil=True)
-def _sample(y, nrec, rec_t, rec_ybar, rec_pos, t):
-    rec_t[nrec] = t
-    rec_ybar[nrec] = _mean(y)
-    if rec_pos.shape[0] > 0:
-        rec_pos[nrec, :] = y
-
-
-@njit(cache=True, nogil=True)
-def _advance(y, v, acc, a_max, sc, P, law, pen, pulse, n, j0, j1, h, t0, u0, stride,
-             rec_t, rec_ybar, rec_pos, nrec, imp, nimp, err):
-    """Integrate steps ``j0+1 .. j1`` of one segment of ``n`` steps of length ``h``, in place.
-
-    The segment starts at time ``t0`` (``u0 = t0 - kT``); the floor is a pulse if ``pulse``.
-    Samples (t, ybar, positions if ``rec_pos`` has rows, energy residual) are taken when
-    ``j % stride == 0`` or ``j == n``.  Returns ``(status, j, nrec, nimp)``: status 0 done,
-    1 impact buffer full (resume at ``j``), 2 error (details in ``err``).
-
-    One fused pass per step: the drift of sphere ``i + 1``, the force of pair ``(i, i + 1)``,
-    then the kick of sphere ``i``, so each force is computed once and nothing is stored.
-    (Separate vectorisable passes were 3x slower at N = 20 and only 1.3x faster at N = 2000.)
-    """
-    N = y.shape[0]
-    m, g, r, d, K1 = P[_M], P[_G], P[_R], P[_D], P[_K1]
-    K2f, K2p, kapf, epsf, kapp, epsp = P[_K2F], P[_K2P], P[_KAPF], P[_EPSF], P[_KAPP], P[_EPSP]
-    amp, omega, s_p = P[_A], P[_OMEGA], P[_SP]
-    band = P[_VDB] * h
-    inv_m, hh, m_pair = 1.0 / m, 0.5 * h, 0.5 * m
-    kbf = K2f if law == LAW_WB else K1  # the stiffest branch, for the penalty's stability
-    kbp = K2p if law == LAW_WB else K1
-    f_old, D, W, Wabs, amx = sc[_SC_FFLOOR], sc[_SC_DISS], sc[_SC_WORK], sc[_SC_WABS], sc[_SC_MAXA]
-    y0o, v0o = step_floor(pulse, j0, n, h, amp, omega)
-    status = 0
-    j = j0
-    while j < j1:
-        j += 1
-        y0n, v0n = step_floor(pulse, j, n, h, amp, omega)
-        yo = y[0]
-        vh = v[0] + hh * acc[0]
-        yn = yo + h * vh
-        af_n = r - (yn - y0n)
-        af_o = r - (yo - y0o)
-        F, a_max[0], dD, st, wh = _contact(af_n, af_o, a_max[0], law, K1, K2f, kapf, epsf, band,
-                                           r, s_p, kbf, m, h, pen)
-        if st != 0:
-            err[0], err[1], err[2], err[3] = st, 0, t0 + j * h, wh
-            status = 2
-            break
-        D += dD
-        amx = max(amx, af_n)
-        f_floor = F
-        fb = F  # force on sphere i from below
-        for i in range(N - 1):
-            yo2 = y[i + 1]
-            vh2 = v[i + 1] + hh * acc[i + 1]
-            yn2 = yo2 + h * vh2
-            an = d - (yn2 - yn)
-            F, a_max[i + 1], dD, st, wh = _contact(an, d - (yo2 - yo), a_max[i + 1], law, K1, K2p,
-                                                   kapp, epsp, band, d, s_p, kbp, m_pair, h, pen)
-            if st != 0:
-                err[0], err[1], err[2], err[3] = st, i + 1, t0 + j * h, wh
-                status = 2
-                break
-            D += dD
-            amx = max(amx, an)
-            ai = (fb - F) * inv_m - g
-            acc[i] = ai
-            v[i] = vh + hh * ai
-            y[i] = yn
-            fb, yo, yn, vh = F, yo2, yn2, vh2
-        if status == 2:
-            break
-        ai = fb * inv_m - g
-        acc[N - 1] = ai
-        v[N - 1] = vh + hh * ai
-        y[N - 1] = yn
-        dW = hh * (f_old * v0o + f_floor * v0n)  # floor work, trapezoid
-        W += dW
-        Wabs += abs(dW)
-        f_old, y0o, v0o = f_floor, y0n, v0n
-        if af_o > 0.0 and af_n <= 0.0:  # sphere 1 leaves the floor
-            frac = af_o / (af_o - af_n)
-            imp[nimp, 0] = t0 + (j - 1 + frac) * h
-            imp[nimp, 1] = omega * (u0 + (j - 1 + frac) * h)
-            imp[nimp, 2] = v[0]
-            nimp += 1
-        if j % stride == 0 or j == n:
-            if rec_t.shape[0] > 0:
-                _sample(y, nrec, rec_t, rec_ybar, rec_pos, t0 + j * h)
-                nrec += 1
-            res = _energy(y, v, a_max, y0n, P, law) - sc[_SC_E0] + (D - sc[_SC_D0]) \
-                - (W - sc[_SC_W0])
-            sc[_SC_RESMAX] = max(sc[_SC_RESMAX], abs(res))
-        if nimp == imp.shape[0]:
-            status = 1
-            break
-    sc[_SC_FFLOOR], sc[_SC_DISS], sc[_SC_WORK], sc[_SC_WABS], sc[_SC_MAXA] = f_old, D, W, Wabs, amx
-    return status, j, nrec, nimp
-
-
 # ----------------------------------------------------------------------------- state and set-up
 @dataclass(kw_only=True)
 class DEMState(TapState):
@@ -294,15 +125,15 @@ class DEMState(TapState):
 class VerletColumn:
     """A column for the Verlet kernel: the DEM's ``N`` spheres, or the reduced model's one ball.
 
-    ``P`` is the kernel's parameter vector, ``law`` its contact-law code, ``n`` the number of
-    bodies; ``ybar_scale`` multiplies the mean centre in the results (the reduced model reports
+    ``kernel`` is the kernel's view of it (``KernelParams``), ``law`` its contact-law code,
+    ``n`` the number of bodies; ``ybar_scale`` multiplies the mean centre in the results (the reduced model reports
     ``z = N Y``); ``start`` is the ``(y, v)`` a fresh run starts from; ``extra`` goes to its
     results.
     """
 
     name: str
     params: ColumnParams
-    P: np.ndarray
+    kernel: KernelParams
     law: int
     n: int
     dt_stable: float
@@ -314,18 +145,36 @@ class VerletColumn:
 
 def verlet_column(params: ColumnParams, *, name: str, mass: float, gravity: float, n: int,
                   dt_stable: float, dt_default: float, start, ybar_scale=1.0,
-                  extra=None) -> VerletColumn:
+                  extra=None, residual=None) -> VerletColumn:
     """``n`` bodies of ``mass`` under ``gravity`` on the floor spring (and, for ``n > 1``, the
-    pair springs) of ``params``."""
-    return VerletColumn(name, params, _param_vector(params, mass, gravity), _law_code(params), n,
-                        dt_stable, dt_default, start, ybar_scale, dict(extra or {}))
+    pair springs) of ``params``; ``residual`` is law A's residual-overlap rule
+    (``residual_code``)."""
+    kernel = _kernel_params(params, mass, gravity, residual_code(params, residual))
+    return VerletColumn(name, params, kernel, _law_code(params), n, dt_stable, dt_default, start,
+                        ybar_scale, dict(extra or {}))
 
 
-def dem_column(params: ColumnParams) -> VerletColumn:
+def dem_column(params: ColumnParams, residual=None) -> VerletColumn:
     """The DEM's column: ``N`` spheres of mass ``m`` under ``g``, from ``equilibrium``."""
     return verlet_column(params, name="dem", mass=params.m, gravity=params.g, n=params.N,
                          dt_stable=params.dt_stable, dt_default=params.dt_default,
-                         start=equilibrium(params))
+                         start=equilibrium(params), residual=residual)
+
+
+def residual_code(params: ColumnParams, residual) -> int:
+    """The kernel's code of law A's residual-overlap rule ``residual`` (``RESIDUAL_RULES``:
+    ``"keep"``, the default, holds ``a_max`` until the contact opens; ``"lower"``, LIGGGHTS'
+    ``edinburgh/stiffness`` rule, lowers the residual overlap to the current overlap whenever
+    the unloading force reaches zero while the bodies still overlap).  A rule other than the
+    default needs law A: law B has no residual overlap."""
+    if residual is None:
+        residual = RESIDUAL_RULES[0]
+    if not isinstance(residual, str) or residual not in RESIDUAL_RULES:
+        raise ValueError(f"residual = {residual!r} is not one of {RESIDUAL_RULES}")
+    if residual != RESIDUAL_RULES[0] and params.contact_law != "walton-braun":
+        raise ValueError(f"residual = {residual!r} needs contact_law = 'walton-braun' (law B, "
+                         f"{params.contact_law!r}, has no residual overlap)")
+    return RESIDUAL_RULES.index(residual)
 
 
 def _law_code(params: ColumnParams) -> int:
@@ -338,16 +187,17 @@ def kappa_eps(K1: float, e: float) -> tuple[float, float]:
     return K1 / (1.0 + eps), eps
 
 
-def _param_vector(params: ColumnParams, m: float, g: float) -> np.ndarray:
+def _kernel_params(params: ColumnParams, m: float, g: float,
+                   residual: int = RESIDUAL_KEEP) -> KernelParams:
+    """The kernel's view of the column: bodies of mass ``m`` under gravity ``g``."""
     kapf, epsf = kappa_eps(params.K1, params.e_f)
     kapp, epsp = kappa_eps(params.K1, params.e_p)
-    P = np.zeros(15)
-    P[[_M, _G, _R, _D, _K1, _K2F, _K2P]] = (m, g, params.r, params.d, params.K1,
-                                            params.K2_floor, params.K2_pair)
-    P[[_KAPF, _EPSF, _KAPP, _EPSP]] = kapf, epsf, kapp, epsp
-    P[[_A, _OMEGA, _SP, _VDB]] = (params.a, params.omega, config.PENALTY_ONSET,
-                                  DEAD_BAND * math.sqrt(params.g * params.d))
-    return P
+    return KernelParams(
+        m=m, g=g, r=params.r, d=params.d, K1=params.K1, K2_floor=params.K2_floor,
+        K2_pair=params.K2_pair, kappa_floor=kapf, eps_floor=epsf, kappa_pair=kapp,
+        eps_pair=epsp, a=params.a, omega=params.omega, penalty_onset=config.PENALTY_ONSET,
+        v_band=DEAD_BAND * math.sqrt(params.g * params.d), law=_law_code(params),
+        penalty=1 if params.penalty else 0, residual=residual)
 
 
 def _rest_stiffness(params: ColumnParams) -> tuple[float, float]:
@@ -375,8 +225,8 @@ def equilibrium(params: ColumnParams) -> tuple[np.ndarray, np.ndarray]:
 
 def _overlaps(column: VerletColumn, y: np.ndarray, y0: float = 0.0) -> np.ndarray:
     """Floor overlap then pair overlaps (index as ``DEMState.a_max``)."""
-    P = column.P
-    return np.concatenate(([P[_R] - (y[0] - y0)], P[_D] - np.diff(y)))
+    kp = column.kernel
+    return np.concatenate(([kp.r - (y[0] - y0)], kp.d - np.diff(y)))
 
 
 def make_state(column: VerletColumn, y, v, k: int = 0, a_max=None) -> DEMState:
@@ -391,7 +241,7 @@ def make_state(column: VerletColumn, y, v, k: int = 0, a_max=None) -> DEMState:
         a_max = np.maximum(_overlaps(column, y), 0.0)
     a_max = np.array(a_max, dtype=float)
     acc = np.empty(column.n)
-    f_floor = _static_accelerations(y, a_max, 0.0, column.P, column.law, acc)
+    f_floor = static_accelerations(y, a_max, 0.0, column.kernel, acc)
     return DEMState(model=column.name, k=int(k), t=k * column.params.T, y=y, v=v, acc=acc,
                     a_max=a_max, f_floor=float(f_floor), params=column.params.values())
 
@@ -411,8 +261,8 @@ def _start(column: VerletColumn, state) -> DEMState:
         raise ValueError(f"state has {state.y.shape[0]} spheres, the model {column.n}")
     if state.params != column.params.values():
         # Changed parameters: forces of the old ones no longer apply.
-        state.f_floor = float(_static_accelerations(state.y, state.a_max, 0.0, column.P,
-                                                    column.law, state.acc))
+        state.f_floor = float(static_accelerations(state.y, state.a_max, 0.0, column.kernel,
+                                                   state.acc))
         state.params = column.params.values()
         state.t = state.k * column.params.T
     return state
@@ -450,7 +300,7 @@ class _Recorder:
         self.pos = np.empty((nsamp if "positions" in record else 0, column.n))
         self.n = 0
         if record and fresh:
-            self.t[0], self.ybar[0] = state.t, _mean(state.y)
+            self.t[0], self.ybar[0] = state.t, mean(state.y)
             if self.pos.shape[0]:
                 self.pos[0] = state.y
             self.n = 1
@@ -460,36 +310,45 @@ def _run(column: VerletColumn, dt: float, taps: int, record: tuple, record_dt: f
          state: DEMState, fresh: bool) -> Result:
     """Integrate ``taps`` whole taps, advancing ``state`` in place (the driver's ``run``)."""
     wall0 = time.perf_counter()
-    p, P = column.params, column.P
+    p, kp = column.params, column.kernel
     segs = _segments(p, dt) if taps > 0 else []
     strides = [max(1, int(record_dt / h)) for _, _, h, _ in segs]
     rec = _Recorder(column, taps, segs, strides, record, state, fresh)
     y, v, a_max = state.y, state.v, state.a_max
-    sc = np.zeros(_NSC)
-    E0 = _energy(y, v, a_max, 0.0, P, column.law)
-    sc[[_SC_FFLOOR, _SC_DISS, _SC_WORK, _SC_E0, _SC_D0, _SC_W0]] = (
-        state.f_floor, state.dissipated, state.floor_work, E0, state.dissipated,
-        state.floor_work)
-    sc[_SC_MAXA] = max(0.0, _overlaps(column, y).max())
-    taps_out = [(state.k, state.t, _mean(y), _mean(v))] if fresh else []
+    accum = new_accumulators()
+    acc0 = accum[0]
+    E0 = energy(y, v, a_max, 0.0, kp)
+    acc0["floor_force"], acc0["floor_work"], acc0["floor_work0"] = (
+        state.f_floor, state.floor_work, state.floor_work)
+    acc0["dissipated_closed"] = state.dissipated - history_loss(a_max, kp)
+    acc0["energy0"], acc0["dissipated0"] = E0, state.dissipated
+    acc0["max_overlap"] = max(0.0, _overlaps(column, y).max())
+    taps_out = [(state.k, state.t, mean(y), mean(v))] if fresh else []
     impacts, steps, res_end = [], 0, 0.0
     for _ in range(taps):
         for seg, stride in zip(segs, strides):
-            _advance_segment(column, state, seg, stride, sc, rec, impacts)
+            _advance_segment(column, state, seg, stride, accum, rec, impacts)
             steps += seg[1]
-            res_end = _energy(y, v, a_max, 0.0, P, column.law) - E0 \
-                + (sc[_SC_DISS] - sc[_SC_D0]) - (sc[_SC_WORK] - sc[_SC_W0])
-            sc[_SC_RESMAX] = max(sc[_SC_RESMAX], abs(res_end))
+            res_end = energy(y, v, a_max, 0.0, kp) - E0 \
+                + (_dissipated(accum, a_max, kp) - acc0["dissipated0"]) \
+                - (acc0["floor_work"] - acc0["floor_work0"])
+            acc0["residual_max"] = max(acc0["residual_max"], abs(res_end))
         state.k += 1
         state.t = state.k * p.T
-        taps_out.append((state.k, state.t, _mean(y), _mean(v)))
-    state.f_floor = float(sc[_SC_FFLOOR])
-    state.dissipated, state.floor_work = float(sc[_SC_DISS]), float(sc[_SC_WORK])
-    return _result(column, state, taps_out, impacts, record, rec, sc, steps, segs, res_end,
+        taps_out.append((state.k, state.t, mean(y), mean(v)))
+    state.f_floor = float(acc0["floor_force"])
+    state.dissipated = _dissipated(accum, a_max, kp)
+    state.floor_work = float(acc0["floor_work"])
+    return _result(column, state, taps_out, impacts, record, rec, acc0, steps, segs, res_end,
                    time.perf_counter() - wall0)
 
 
-def _advance_segment(column, state, seg, stride, sc, rec, impacts) -> None:
+def _dissipated(accum, a_max, kp) -> float:
+    """``D``: what ended histories and the penalty dissipated plus what open ones hold."""
+    return float(accum[0]["dissipated_closed"] + history_loss(a_max, kp))
+
+
+def _advance_segment(column, state, seg, stride, accum, rec, impacts) -> None:
     """One segment of the current tap, in chunks of ``CHUNK_SPHERE_STEPS``; NaN is checked and
     the impact buffer emptied after each."""
     pulse, n, h, u0 = seg
@@ -497,13 +356,11 @@ def _advance_segment(column, state, seg, stride, sc, rec, impacts) -> None:
     t0 = state.k * column.params.T + u0
     imp, err = np.empty((IMPACT_BUFFER, 3)), np.zeros(4)
     chunk = max(1, CHUNK_SPHERE_STEPS // column.n)
-    pen = 1 if column.params.penalty else 0
     j, nimp = 0, 0
     while j < n:
-        status, j, rec.n, nimp = _advance(
-            y, v, state.acc, state.a_max, sc, column.P, column.law, pen, pulse, n, j,
-            min(n, j + chunk), h, t0, u0, stride, rec.t, rec.ybar, rec.pos, rec.n, imp, nimp,
-            err)
+        status, j, rec.n, nimp = advance(
+            y, v, state.acc, state.a_max, accum, column.kernel, pulse, n, j, min(n, j + chunk),
+            h, t0, u0, stride, rec.t, rec.ybar, rec.pos, rec.n, imp, nimp, err)
         if status == 2:
             raise SimulationError(_error_message(column, err, h))
         if not (np.isfinite(y).all() and np.isfinite(v).all()):
@@ -515,21 +372,22 @@ def _advance_segment(column, state, seg, stride, sc, rec, impacts) -> None:
             nimp = 0
 
 
-def _result(column, state, taps_out, impacts, record, rec, sc, steps, segs, res_end,
+def _result(column, state, taps_out, impacts, record, rec, acc0, steps, segs, res_end,
             wall) -> Result:
     p, s = column.params, column.ybar_scale
     k, t, ybar, w = zip(*taps_out) if taps_out else ((), (), (), ())
     samples = tap_samples(k, t, np.array(ybar) * s, np.array(w) * s)
     stats = {
         "steps": int(steps), "wall_s": wall, "dt": max((h for _, _, h, _ in segs), default=0.0),
-        "max_overlap": float(sc[_SC_MAXA]) / p.d,
-        **energy_stats(res_end, sc[_SC_DISS] - sc[_SC_D0], sc[_SC_WORK] - sc[_SC_W0],
-                       float(sc[_SC_WABS]), p.N * p.m * p.g * p.d),
+        "max_overlap": float(acc0["max_overlap"]) / p.d,
+        **energy_stats(res_end, state.dissipated - float(acc0["dissipated0"]),
+                       float(acc0["floor_work"] - acc0["floor_work0"]),
+                       float(acc0["floor_work_abs"]), p.N * p.m * p.g * p.d),
         "sphere_steps": int(steps) * column.n,
     }
     scale = stats["energy_scale"]
-    stats["energy_residual_max"] = float(sc[_SC_RESMAX]) / scale
-    stats["energy_residual_max_abs"] = float(sc[_SC_RESMAX])
+    stats["energy_residual_max"] = float(acc0["residual_max"]) / scale
+    stats["energy_residual_max_abs"] = float(acc0["residual_max"])
     n = rec.n
     return driver_result(column.name, p, samples, floor_impacts(impacts), state, stats, record,
                          t=rec.t[:n], ybar=rec.ybar[:n] * s, positions=rec.pos[:n],
@@ -554,7 +412,7 @@ def iterate_column(column: VerletColumn, taps=None, *, dt=None, record=("ybar",)
 
 
 def simulate_dem(params: ColumnParams, taps: int, *, dt=None, record=("ybar",), record_dt=None,
-                 state=None) -> Result:
+                 state=None, residual="keep") -> Result:
     """Run the DEM for ``taps`` whole taps and return a ``Result`` (model ``"dem"``).
 
     ``dt=None`` uses ``params.dt_default``; a ``dt`` above ``params.dt_stable`` is a
@@ -566,19 +424,20 @@ def simulate_dem(params: ColumnParams, taps: int, *, dt=None, record=("ybar",), 
     used), ``max_overlap`` (over ``d``), ``energy_residual`` (``|E - E0 + D - W|`` at the end
     over ``energy_scale``, the total absolute floor work or ``N m g d`` if none) and the absolute
     values.  ``floor_impacts.v`` is sphere 1's lab-frame velocity after the step that opened the
-    floor contact.  Raises ``SimulationError`` on NaN, a sphere passing through, or an unstable
-    penalty step.
+    floor contact.  ``residual`` is law A's residual-overlap rule, ``"keep"`` or ``"lower"``
+    (``residual_code``).  Raises ``SimulationError`` on NaN, a sphere passing through, or an
+    unstable penalty step.
     """
-    return simulate_column(dem_column(params), taps, dt=dt, record=record, record_dt=record_dt,
-                           state=state)
+    return simulate_column(dem_column(params, residual), taps, dt=dt, record=record,
+                           record_dt=record_dt, state=state)
 
 
 def iter_dem(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), record_dt=None,
-             state=None):
+             state=None, residual="keep"):
     """Yield one ``Result`` per tap (forever if ``taps`` is None); see ``simulate_dem``.
 
     Each chunk's ``final_state`` continues into the next, and the chunks concatenate to the one
     long run (only the first, when started fresh, holds the ``t = 0`` samples).
     """
-    return iterate_column(dem_column(params), taps, dt=dt, record=record, record_dt=record_dt,
-                          state=state)
+    return iterate_column(dem_column(params, residual), taps, dt=dt, record=record,
+                          record_dt=record_dt, state=state)

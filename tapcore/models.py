@@ -147,7 +147,8 @@ class DEM(Model):
     """The whole column, eqs. 1-7 (``tapcore.dem``)."""
 
     name = "dem"
-    OPTIONS: ClassVar[dict] = {"dt": Step()}
+    #: ``residual``: law A's residual-overlap rule (``tapcore.dem.residual_code``).
+    OPTIONS: ClassVar[dict] = {"dt": Step(), "residual": ("keep", "lower")}
 
     def _call(self, verb):
         from . import dem

@@ -15,9 +15,13 @@ def kappa_eps(K1, e):
     return K1 / (1 + eps), eps
 
 
-def contact_force(a, a_old, a_max, law, K1, e, L, penalty_on, s_p, band):
+def contact_force(a, a_old, a_max, law, K1, e, L, penalty_on, s_p, band, residual="keep"):
     """Force of one contact with overlap ``a`` (was ``a_old`` one step before).
 
+    ``residual`` (law A): ``"keep"`` holds ``a_max`` until the contact opens; ``"lower"`` is
+    LIGGGHTS' ``edinburgh/stiffness`` (``fixKc``, no adhesion): the unloading line is
+    ``K2 (a - a_max) + K1 a_max``, and where it would pull, the force is zero and ``a_max`` is
+    set to ``K2 a / (K2 - K1)``, the history whose unloading line passes through ``a``.
     Returns ``(force, new a_max, energy dissipated in this step)``.
     """
     if a <= 0:
@@ -29,8 +33,18 @@ def contact_force(a, a_old, a_max, law, K1, e, L, penalty_on, s_p, band):
         new_max = max(a_max, a)
         # area between the K1 and K2 lines swept while a_max grows
         dissipated += 0.5 * K1 * (1 - K1 / K2) * (new_max**2 - a_max**2)
-        a_res = new_max * (1 - K1 / K2)
-        force = max(0.0, min(K1 * a, K2 * (a - a_res)))
+        if residual == "keep":
+            a_res = new_max * (1 - K1 / K2)
+            force = max(0.0, min(K1 * a, K2 * (a - a_res)))
+        else:
+            unloading = K2 * (a - new_max) + K1 * new_max
+            if unloading >= K1 * a:
+                force = K1 * a
+            elif unloading > 0:
+                force = unloading
+            else:
+                force = 0.0
+                new_max = K2 * a / (K2 - K1)
     else:
         kappa, eps = kappa_eps(K1, e)
         new_max = a_max  # law B has no history
@@ -59,7 +73,8 @@ def overlaps(y, y0, r, d):
 def step(y, v, acc, a_max, h, y0_old, y0_new, c):
     """One kick-drift-kick velocity-Verlet step of the column (eqs. 2-7).
 
-    ``c`` is a dict with m, g, r, d, K1, e_f, e_p, law, penalty, s_p, v_band.
+    ``c`` is a dict with m, g, r, d, K1, e_f, e_p, law, penalty, s_p, v_band (and optionally
+    residual).
     Returns ``(y, v, acc, a_max, floor_force, dissipated)``.
     """
     N = len(y)
@@ -74,7 +89,7 @@ def step(y, v, acc, a_max, h, y0_old, y0_new, c):
         e, L = (c["e_f"], c["r"]) if k == 0 else (c["e_p"], c["d"])
         forces[k], new_max[k], dd = contact_force(
             new[k], old[k], a_max[k], c["law"], c["K1"], e, L, c["penalty"], c["s_p"],
-            c["v_band"] * h)
+            c["v_band"] * h, c.get("residual", "keep"))
         dissipated += dd
     # contact k pushes sphere k up (k = 0: the floor) and sphere k-1 down
     net = forces.copy()

@@ -10,16 +10,8 @@ import pytest
 
 from tapcore import ColumnParams, dem
 from tapcore.contact import walton_braun
-from tapcore.dem import (
-    _SC_DISS,
-    _SC_FFLOOR,
-    _advance,
-    dem_column,
-    dem_state,
-    equilibrium,
-    iter_dem,
-    simulate_dem,
-)
+from tapcore.dem import dem_column, dem_state, equilibrium, iter_dem, simulate_dem
+from tapcore.dem_kernel import _advance_fused, _advance_vector, history_loss, new_accumulators
 from tapcore.errors import SimulationError
 
 LAWS = ("walton-braun", "bilinear")
@@ -187,6 +179,27 @@ def test_chunking_and_impact_buffer_flushes_change_nothing(monkeypatch):
     assert np.array_equal(small.final_state.y, ref.final_state.y)
 
 
+@pytest.mark.parametrize("kw", [{"N": 20}, {"N": 7, "K1": 50.0, "a_over_d": 2.0, "tau_r": 0.1}],
+                         ids=["fig1", "penalty"])
+def test_layouts_give_the_same_trajectory_bit_for_bit(monkeypatch, kw):
+    # The scalar and the vector layouts perform the same operations in the same order; the
+    # second case reaches the penalty region (the vector layout's scalar pass).
+    p = ColumnParams(**kw)
+    runs = {}
+    for layout in (_advance_fused, _advance_vector):
+        monkeypatch.setattr(dem, "advance", layout)
+        runs[layout] = simulate_dem(p, 2, record=("positions",))
+    fused, vector = runs.values()
+    assert fused.stats["max_overlap"] > (0.1 if "K1" in kw else 0.0)
+    assert len(fused.floor_impacts) > 2
+    assert np.array_equal(fused.positions, vector.positions)
+    assert np.array_equal(fused.floor_impacts, vector.floor_impacts)
+    for name in ("y", "v", "acc", "a_max"):
+        assert np.array_equal(getattr(fused.final_state, name), getattr(vector.final_state, name))
+    assert vector.stats["energy_residual_max"] == pytest.approx(
+        fused.stats["energy_residual_max"], rel=1e-6)
+
+
 def test_floor_impact_phase_and_tap_samples_are_consistent():
     p = ColumnParams(N=3, a_over_d=1.0, f=15.0, tau_r=0.1)
     res = simulate_dem(p, 4, record=("ybar",), record_dt=p.T / 2000)
@@ -207,37 +220,102 @@ def _random_state(p, rng, y0):
     for i in range(1, N):
         y[i] = y[i - 1] + p.d - a[i]
     v = rng.normal(0.0, 0.3, N)
-    a_max = np.maximum(a, 0.0) * rng.uniform(0.5, 1.5, N)
+    a_max = np.maximum(a, 0.0) * rng.uniform(0.5, 4.0, N)  # some below their residual overlap
     acc = rng.normal(0.0, 50.0, N)
     return y, v, acc, a_max
 
 
-@pytest.mark.parametrize("law", LAWS)
-def test_kernel_step_equals_naive_step(law):
+LAYOUTS = [("walton-braun", "keep", _advance_fused), ("walton-braun", "keep", _advance_vector),
+           ("walton-braun", "lower", _advance_fused), ("walton-braun", "lower", _advance_vector),
+           ("bilinear", "keep", _advance_fused)]
+
+
+@pytest.mark.parametrize("law,residual,layout", LAYOUTS,
+                         ids=["A-fused", "A-vector", "A-lower-fused", "A-lower-vector", "B-fused"])
+def test_kernel_step_equals_naive_step(law, residual, layout):
     rng = np.random.default_rng(7)
     p = ColumnParams(N=6, e_p=0.6, e_f=0.8, a_over_d=0.7, f=12.0, contact_law=law)
-    model = dem_column(p)
+    model = dem_column(p, residual)
     n = math.ceil(p.pulse_duration / p.dt_default)
     h = p.pulse_duration / n
     consts = {"m": p.m, "g": p.g, "r": p.r, "d": p.d, "K1": p.K1, "e_f": p.e_f, "e_p": p.e_p,
-              "law": law, "penalty": True, "s_p": 0.2, "v_band": 1e-9 * math.sqrt(p.g * p.d)}
-    penalised = 0
+              "law": law, "penalty": True, "s_p": 0.2, "v_band": 1e-9 * math.sqrt(p.g * p.d),
+              "residual": residual}
+    penalised = lowered = 0
     for _ in range(40):
         j = int(rng.integers(0, n - 1))
         y0_old, _ = naive.floor(j * h, p.a, p.omega)
         y, v, acc, a_max = _random_state(p, rng, y0_old)
+        a_max_in = a_max.copy()
         y0_new, _ = naive.floor((j + 1) * h, p.a, p.omega)
         want = naive.step(y, v, acc, a_max, h, y0_old, y0_new, consts)
-        sc, err = np.zeros(9), np.zeros(4)
-        status, j_end, _, _ = _advance(y, v, acc, a_max, sc, model.P, model.law, 1, True, n, j,
-                                       j + 1, h, 0.0, 0.0, 1, np.empty(0), np.empty(0),
-                                       np.empty((0, p.N)), 0, np.empty((4, 3)), 0, err)
+        accum, err = new_accumulators(), np.zeros(4)
+        held = history_loss(a_max, model.kernel)
+        status, j_end, _, _ = layout(y, v, acc, a_max, accum, model.kernel, True, n, j, j + 1, h,
+                                     0.0, 0.0, 1, np.empty(0), np.empty(0), np.empty((0, p.N)),
+                                     0, np.empty((4, 3)), 0, err)
         assert (status, j_end) == (0, j + 1), err
-        for got, ref in zip((y, v, acc, a_max, sc[_SC_FFLOOR], sc[_SC_DISS]), want):
+        dissipated = accum[0]["dissipated_closed"] + history_loss(a_max, model.kernel) - held
+        for got, ref in zip((y, v, acc, a_max, accum[0]["floor_force"]), want):
             np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-12 * np.max(np.abs(ref)))
-        penalised += np.any(naive.overlaps(want[0], y0_new, p.r, p.d)
-                            / np.r_[p.r, np.full(p.N - 1, p.d)] > 0.2)
+        # law A's step dissipation is a difference of the histories' held losses
+        assert dissipated == pytest.approx(want[5], rel=1e-10, abs=1e-13 * held)
+        new = naive.overlaps(want[0], y0_new, p.r, p.d)
+        penalised += np.any(new / np.r_[p.r, np.full(p.N - 1, p.d)] > 0.2)
+        if law == "walton-braun":  # histories below max(a_max, a): lowered by the rule
+            lowered += np.sum((new > 0) & (want[3] < np.maximum(a_max_in, new) * (1 - 1e-12)))
     assert penalised > 10  # the penalty region was exercised
+    assert (lowered > 10) == (residual == "lower")
+
+
+def _naive_run(p, state, dt, residual):
+    """Whole taps of the naive step with the floor at rest (``a = 0``), segments as the DEM's."""
+    consts = {"m": p.m, "g": p.g, "r": p.r, "d": p.d, "K1": p.K1, "e_f": p.e_f, "e_p": p.e_p,
+              "law": p.contact_law, "penalty": True, "s_p": 0.2,
+              "v_band": 1e-9 * math.sqrt(p.g * p.d), "residual": residual}
+    y, v, acc, a_max = state.y.copy(), state.v.copy(), state.acc.copy(), state.a_max.copy()
+    for length in (p.pulse_duration, p.tau_r):
+        n = math.ceil(length / dt)
+        for _ in range(n):
+            y, v, acc, a_max, _, _ = naive.step(y, v, acc, a_max, length / n, 0.0, 0.0, consts)
+    return y, v, a_max
+
+
+def test_residual_lower_run_equals_naive_liggghts_rule():
+    # Four soft-restitution spheres, slightly apart, dropped onto the floor: contacts unload
+    # into their residual overlaps and reload there, where the two rules differ.
+    p = ColumnParams(N=4, e_p=0.5, e_f=0.5, a_over_d=0.0, f=60.0, tau_r=0.004)
+    y, v = equilibrium(p)
+    start = dem_state(p, y + (0.1 + 0.02 * np.arange(p.N)) * p.d, v - 0.3)
+    dt = 0.02 * p.dt_stable
+    runs = {rule: simulate_dem(p, 1, dt=dt, state=start, residual=rule, record=("positions",))
+            for rule in ("keep", "lower")}
+    for rule, res in runs.items():
+        y_ref, v_ref, a_ref = _naive_run(p, start, dt, rule)
+        np.testing.assert_allclose(res.final_state.y, y_ref, rtol=0, atol=1e-9 * p.d)
+        np.testing.assert_allclose(res.final_state.v, v_ref, rtol=1e-7, atol=1e-9)
+        np.testing.assert_allclose(res.final_state.a_max, a_ref, rtol=1e-7, atol=1e-12 * p.d)
+        assert res.stats["energy_residual_max"] < 1e-3  # the balance holds under either rule
+    gap = np.abs(runs["keep"].positions - runs["lower"].positions).max()
+    assert gap > 1e-4 * p.d  # the rules differ on this run
+
+
+def test_residual_rule_is_checked():
+    p = ColumnParams(N=2)
+    with pytest.raises(ValueError, match=r"residual = 'liggghts' is not one of \('keep', 'lower'\)"):
+        simulate_dem(p, 1, residual="liggghts")
+    with pytest.raises(ValueError, match="needs contact_law = 'walton-braun'"):
+        simulate_dem(p.copy(contact_law="bilinear"), 1, residual="lower")
+    with pytest.raises(ValueError, match="residual = 3 is not one of"):
+        next(iter_dem(p, 1, residual=3))
+    # the registry's DEM carries the option; an unknown value lists the known ones
+    from tapcore.models import model
+    m = model("dem", p, residual="lower")
+    assert m.options["residual"] == "lower" and model("dem", p).options["residual"] == "keep"
+    assert np.array_equal(m.simulate(1).final_state.y,
+                          simulate_dem(p, 1, residual="lower").final_state.y)
+    with pytest.raises(ValueError, match="keep.*lower"):
+        model("dem", p, residual="liggghts")
 
 
 # ----------------------------------------------------------------------------- errors
