@@ -63,8 +63,9 @@ def _stl(half: float) -> str:
     return "\n".join(out + ["endsolid floor", ""])
 
 
-def deck(p: ColumnParams, segs, steps: list[int]) -> str:
-    """The LIGGGHTS input: the column at its equilibrium, one pulse, one rest."""
+def deck(p: ColumnParams, segs, steps: list[int], every_step: bool = True) -> str:
+    """The LIGGGHTS input: the column at its equilibrium, one pulse, one rest; neighbour lists
+    rebuilt every step (``every_step``) or when an atom moved half the skin (the default)."""
     y = [float(v) for v in equilibrium(p)[0]]
     (n1, h1), (n2, h2) = segs
     K1, ratio_p, ratio_f = p.K1, p.K2_pair / p.K1, p.K2_floor / p.K1
@@ -78,7 +79,7 @@ def deck(p: ColumnParams, segs, steps: list[int]) -> str:
         "atom_style granular", "atom_modify map array", "boundary f f f", "newton off",
         "communicate single vel yes", "units si",
         f"region domain block {-half!r} {half!r} {-half!r} {half!r} {-p.d!r} {top!r} units box",
-        "create_box 2 domain", f"neighbor {0.1 * p.d!r} bin", "neigh_modify delay 0",
+        "create_box 2 domain", f"neighbor {0.1 * p.d!r} bin", "neigh_modify delay 0 every 1 check " + ("no" if every_step else "yes"),
         "fix m1 all property/global youngsModulus peratomtype 1e7 1e7",
         "fix m2 all property/global poissonsRatio peratomtype 0.3 0.3",
         f"fix m3 all property/global coefficientRestitution peratomtypepair {pair2(1.0, 1.0)}",
@@ -122,11 +123,12 @@ def deck(p: ColumnParams, segs, steps: list[int]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_liggghts(p: ColumnParams, segs, steps, workdir: str) -> dict:
+def run_liggghts(p: ColumnParams, segs, steps, workdir: str, every_step: bool) -> dict:
+    os.makedirs(workdir, exist_ok=True)
     with open(os.path.join(workdir, "floor.stl"), "w") as fh:
         fh.write(_stl(2 * p.d))
     with open(os.path.join(workdir, "in.column"), "w") as fh:
-        fh.write(deck(p, segs, steps))
+        fh.write(deck(p, segs, steps, every_step))
     t0 = time.perf_counter()
     out = subprocess.run(["liggghts", "-in", "in.column", "-echo", "none", "-log", "log.lammps"],
                          cwd=workdir, capture_output=True, text=True, check=False)
@@ -146,6 +148,7 @@ def run_liggghts(p: ColumnParams, segs, steps, workdir: str) -> dict:
 
 
 def run_tapcolumn(p: ColumnParams, segs, steps, residual: str) -> dict:
+    """tapcolumn on LIGGGHTS' steps and samples (``segs``, ``steps``)."""
     simulate_dem(p.copy(tau_r=0.001), 1, dt=DT, residual=residual)  # load the kernels
     record_dt = steps[0] * segs[0][1] * (1 + 1e-12)
     res = simulate_dem(p, 1, dt=DT, record=("ybar", "positions"), record_dt=record_dt,
@@ -186,6 +189,8 @@ def main(argv=None) -> dict:
           f" pulse {segs[0][0]} steps of {segs[0][1]:.6e} s, rest {segs[1][0]} of "
           f"{segs[1][1]:.6e} s; samples every {steps} steps")
     tc = {rule: run_tapcolumn(p, segs, steps, rule) for rule in ("lower", "keep")}
+    # the chaos floor: tapcolumn against itself with K1 one ulp larger (rounding-level change)
+    ulp = run_tapcolumn(p.copy(K1=float(np.nextafter(p.K1, 2 * p.K1))), segs, steps, "lower")
     out = {"params": p.values(), "dt": DT, "segments": segs,
            "tapcolumn_wall_s": {k: v["wall_s"] for k, v in tc.items()}}
     if shutil.which("liggghts") is None:
@@ -194,28 +199,41 @@ def main(argv=None) -> dict:
               + ", ".join(f"{k} {v['wall_s']:.3f} s" for k, v in tc.items()))
         return out
     work = tempfile.mkdtemp(prefix="peer_liggghts_")
-    lg = run_liggghts(p, segs, steps, work)
-    ratio = lg["loop_s"] / tc["lower"]["wall_s"]
-    print(f"LIGGGHTS loop {lg['loop_s']:.2f} s (process {lg['process_s']:.2f} s); tapcolumn "
+    fast = run_liggghts(p, segs, steps, os.path.join(work, "default"), every_step=False)
+    lg = run_liggghts(p, segs, steps, os.path.join(work, "every_step"), every_step=True)
+    ratio = fast["loop_s"] / tc["lower"]["wall_s"]
+    print(f"LIGGGHTS loop {fast['loop_s']:.2f} s with its default neighbour lists "
+          f"({lg['loop_s']:.2f} s rebuilding them every step); tapcolumn "
           f"{tc['lower']['wall_s']:.3f} s: {ratio:.0f}x faster")
+    tc["lower, LIGGGHTS default lists"] = {"ybar": tc["lower"]["ybar"]}
     ph = phases(p, tc["lower"])
     rows = {}
-    print(f"{'phase':<18} {'samples':>8} " + " ".join(f"{'max |dybar|/d, ' + k:>24}"
-                                                       for k in tc))
+    print(f"{'phase':<18} {'samples':>8} " + " ".join(f"{k:>24}" for k in tc)
+          + f" {'1-ulp floor':>12}")
     for name, sl, seg in [("pulse", slice(None), 1)] + [(k, v, 2) for k, v in ph.items()]:
         ref = np.asarray(lg["ybar"][seg])
         row = {}
         for rule, r in tc.items():
+            peer = fast if rule.endswith("default lists") else lg
+            ref = np.asarray(peer["ybar"][seg])
             mine = np.asarray(r["ybar"][seg])
             n = min(len(ref), len(mine))
             row[rule] = float(np.max(np.abs(mine[:n][sl] - ref[:n][sl]), initial=0.0) / p.d)
-        count = len(range(*sl.indices(min(len(ref), len(tc["lower"]["ybar"][seg])))))
+        mine = np.asarray(tc["lower"]["ybar"][seg])
+        row["ulp_floor"] = float(np.max(np.abs(np.asarray(ulp["ybar"][seg])[sl] - mine[sl]),
+                                        initial=0.0) / p.d)
+        count = len(range(*sl.indices(min(len(ref), len(mine)))))
         rows[name] = row
-        print(f"{name:<18} {count:>8} " + " ".join(f"{row[k]:>24.2e}" for k in tc))
+        print(f"{name:<18} {count:>8} " + " ".join(f"{row[k]:>24.2e}" for k in tc)
+              + f" {row['ulp_floor']:>12.2e}")
     worst = max(r["lower"] for r in rows.values())
+    floor = max(r["ulp_floor"] for r in rows.values())
     print(f"whole tap, residual='lower': {worst:.2e} d (target {TARGET:g} d: "
-          f"{'met' if worst <= TARGET else 'MISSED'})")
-    out.update({"liggghts_loop_s": lg["loop_s"], "liggghts_process_s": lg["process_s"],
+          f"{'met' if worst <= TARGET else 'MISSED'}); tapcolumn against itself with K1 one ulp "
+          f"larger: {floor:.2e} d (below the floor, agreement is limited by rounding, not by "
+          f"the model)")
+    out.update({"liggghts_loop_s": fast["loop_s"], "liggghts_loop_every_step_s": lg["loop_s"],
+                "liggghts_process_s": fast["process_s"],
                 "speed_ratio": ratio, "max_dybar_over_d": rows, "workdir": work})
     if not args.keep:
         shutil.rmtree(work, ignore_errors=True)
