@@ -5,10 +5,13 @@ y_0)`` or a pair's ``alpha_i = d - (y_{i+1} - y_i)``) and its increment ``dalpha
 step, which sets the sign ``hbar`` of eqs. 3-4 (approach: ``dalpha > 0``).
 
 Law A, Walton-Braun (``LAW_WB``): ``F = max(0, min(K1 a, K2 (a - a_res)))``,
-``a_res = a_max (1 - K1/K2)``.  The project's choice (``docs/physics.md``, "Contact law A"):
-``a_max`` is kept until the contact opens (``a <= 0``), so an unloaded contact with
-``0 < a < a_res`` carries no force, and reloading
-from there follows the ``K2`` line from ``a_res``.
+``a_res = a_max (1 - K1/K2)``.  The open rule (``docs/physics.md``, "Contact law A") is an
+option (``RESIDUAL_RULES``): ``"keep"`` (the default) keeps ``a_max`` until the contact opens (``a <= 0``), so an unloaded
+contact with ``0 < a < a_res`` carries no force, and reloading from there follows the ``K2``
+line from ``a_res``; ``"lower"`` (LIGGGHTS' ``edinburgh/stiffness``) moves ``a_res`` down to
+``a`` whenever the ``K2`` line reaches zero force while the contact still overlaps, so reloading
+follows the ``K2`` line from there.  The loading loss is not returned per step: it is
+``K1 (1 - K1/K2) a_max^2 / 2`` (the area between the two lines), read from the history.
 
 Law B, bilinear through the origin (``LAW_BILINEAR``, eqs. 3-4 with eq. 3's sign):
 ``F = kappa (1 - eps hbar(-dalpha/dt)) a``, i.e. ``kappa (1 + eps) a = K1 a`` on approach,
@@ -31,6 +34,12 @@ from numba import njit
 LAW_WB = 0
 LAW_BILINEAR = 1
 
+#: The residual-overlap rules of law A (docs/physics.md, "Contact law A"): ``"keep"`` holds ``a_max``
+#: until the contact opens; ``"lower"`` (LIGGGHTS' ``edinburgh/stiffness``) lowers the residual
+#: overlap to the current one whenever the unloading force reaches zero while still overlapping.
+RESIDUAL_RULES = ("keep", "lower")
+RESIDUAL_KEEP, RESIDUAL_LOWER = 0, 1
+
 #: Status codes of the slow path (the penalty region ``s > s_p``).
 OK = 0
 PASSED_THROUGH = 1
@@ -41,20 +50,35 @@ PENALTY_UNSTABLE = 2
 PENALTY_OMEGA_H = 1.0
 
 
-@njit(cache=True, nogil=True)
-def walton_braun(a, a_max, K1, K2):
-    """Law A force and the updated ``a_max``; returns ``(F, a_max, dD)``.
+@njit(cache=True, nogil=True, inline="always")
+def unload_ratio(K1, K2):
+    """``1 - K1/K2``: ``a_res = a_max (1 - K1/K2)``."""
+    return 1.0 - K1 / K2
 
-    ``dD = (1 - K1/K2) K1 (a_max_new^2 - a_max_old^2)/2`` is the energy lost on the loading
-    branch (the area between the K1 and K2 lines).
+
+@njit(cache=True, nogil=True, inline="always")
+def wb_force(a, a_max, K1, K2, res):
+    """Law A with the history not yet forgotten: ``(F, max(a, a_max))``.  For ``a <= 0`` the
+    force is 0 and ``a_max`` comes back unchanged (``wb_history`` forgets it)."""
+    new_max = max(a, a_max)
+    return max(0.0, min(K1 * a, K2 * (a - new_max * res))), new_max
+
+
+@njit(cache=True, nogil=True, inline="always")
+def wb_history(a, new_max, K2, res, loss, rule):
+    """The history after a step, and the loss it gives up: ``(a_max, dD_closed)``.
+
+    The contact opens (``a <= 0``): the history ends, its loss ``loss a_max^2`` is closed.
+    Rule "lower" with ``0 < a`` and no force on the ``K2`` line: ``a_res`` moves down to ``a``,
+    ``a_max = a/res``; the loss between the two histories is closed (no energy changes hands:
+    the force is zero on both).
     """
     if a <= 0.0:
-        return 0.0, 0.0, 0.0
-    # branch-free: at rest a hovers at a_max by rounding, and a branch there mispredicts
-    new_max = max(a, a_max)
-    dD = 0.5 * (1.0 - K1 / K2) * K1 * (new_max * new_max - a_max * a_max)
-    F = max(0.0, min(K1 * a, K2 * (a - new_max * (1.0 - K1 / K2))))
-    return F, new_max, dD
+        return 0.0, loss * new_max * new_max
+    if rule == RESIDUAL_LOWER and K2 * (a - new_max * res) <= 0.0:
+        lowered = a / res
+        return lowered, loss * (new_max * new_max - lowered * lowered)
+    return new_max, 0.0
 
 
 @njit(cache=True, nogil=True)

@@ -45,10 +45,15 @@ from functools import partial
 import numpy as np
 
 from . import config
-from .contact import LAW_BILINEAR, LAW_WB, PASSED_THROUGH, PENALTY_OMEGA_H
-from .dem_kernel import (
+from .contact import (
+    LAW_BILINEAR,
+    LAW_WB,
+    PASSED_THROUGH,
+    PENALTY_OMEGA_H,
     RESIDUAL_KEEP,
     RESIDUAL_RULES,
+)
+from .dem_kernel import (
     KernelParams,
     advance,
     energy,

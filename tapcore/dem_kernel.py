@@ -37,7 +37,16 @@ import numpy as np
 from numba import njit
 
 from ._numba_startup import defer_blas_probe
-from .contact import LAW_WB, bilinear, elastic_energy, penalty
+from .contact import (
+    LAW_WB,
+    RESIDUAL_LOWER,
+    bilinear,
+    elastic_energy,
+    penalty,
+    unload_ratio,
+    wb_force,
+    wb_history,
+)
 from .floor import step_floor
 
 defer_blas_probe()
@@ -46,11 +55,6 @@ defer_blas_probe()
 #: scalar pass is ~20% faster at N = 1-2, even at 4, 2x slower at 20).
 VECTOR_MIN_N = 4
 
-#: The residual-overlap rules of law A (physics.md, "Contact law A"): ``"keep"`` holds ``a_max``
-#: until the contact opens; ``"lower"`` (LIGGGHTS' ``edinburgh/stiffness``) lowers the residual
-#: overlap to the current one whenever the unloading force reaches zero while still overlapping.
-RESIDUAL_RULES = ("keep", "lower")
-RESIDUAL_KEEP, RESIDUAL_LOWER = 0, 1
 
 
 class KernelParams(NamedTuple):
@@ -95,47 +99,16 @@ def new_accumulators() -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- small helpers
-@njit(cache=True, nogil=True, inline="always")
-def _unload_ratio(K1, K2):
-    """``1 - K1/K2``: ``a_res = a_max (1 - K1/K2)``."""
-    return 1.0 - K1 / K2
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _wb_force(a, a_max, K1, K2, res):
-    """Law A with the history not yet forgotten: ``(F, max(a, a_max))``.  For ``a <= 0`` the
-    force is 0 and ``a_max`` comes back unchanged (``_wb_history`` forgets it)."""
-    new_max = max(a, a_max)
-    return max(0.0, min(K1 * a, K2 * (a - new_max * res))), new_max
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _wb_history(a, new_max, K2, res, loss, rule):
-    """The history after a step, and the loss it gives up: ``(a_max, dD_closed)``.
-
-    The contact opens (``a <= 0``): the history ends, its loss ``loss a_max^2`` is closed.
-    Rule "lower" with ``0 < a`` and no force on the ``K2`` line: ``a_res`` moves down to ``a``,
-    ``a_max = a/res``; the loss between the two histories is closed (no energy changes hands:
-    the force is zero on both).
-    """
-    if a <= 0.0:
-        return 0.0, loss * new_max * new_max
-    if rule == RESIDUAL_LOWER and K2 * (a - new_max * res) <= 0.0:
-        lowered = a / res
-        return lowered, loss * (new_max * new_max - lowered * lowered)
-    return new_max, 0.0
-
-
 @njit(cache=True, nogil=True)
 def history_loss(a_max, prm):
     """``sum loss a_max^2``: law A's dissipation still held in the open histories (0 for B)."""
     if prm.law != LAW_WB:
         return 0.0
-    lp = 0.5 * prm.K1 * _unload_ratio(prm.K1, prm.K2_pair)
+    lp = 0.5 * prm.K1 * unload_ratio(prm.K1, prm.K2_pair)
     s = 0.0
     for i in range(1, a_max.shape[0]):
         s += a_max[i] * a_max[i]
-    return 0.5 * prm.K1 * _unload_ratio(prm.K1, prm.K2_floor) * a_max[0] * a_max[0] + lp * s
+    return 0.5 * prm.K1 * unload_ratio(prm.K1, prm.K2_floor) * a_max[0] * a_max[0] + lp * s
 
 
 @njit(cache=True, nogil=True)
@@ -159,7 +132,7 @@ def _static_force(a, a_max, prm, K2, kappa):
     if prm.law == LAW_WB:
         if a <= 0.0:
             return 0.0
-        return _wb_force(a, a_max, prm.K1, K2, _unload_ratio(prm.K1, K2))[0]
+        return wb_force(a, a_max, prm.K1, K2, unload_ratio(prm.K1, K2))[0]
     return kappa * a if a > 0.0 else 0.0
 
 
@@ -196,9 +169,9 @@ def _contact(a, a_old, a_max, prm, K2, kappa, eps, L, k_branch, m_eff, h):
     """
     band = prm.v_band * h
     if prm.law == LAW_WB:
-        res = _unload_ratio(prm.K1, K2)
-        F, new_max = _wb_force(a, a_max, prm.K1, K2, res)
-        a_max, dD = _wb_history(a, new_max, K2, res, 0.5 * prm.K1 * res, prm.residual)
+        res = unload_ratio(prm.K1, K2)
+        F, new_max = wb_force(a, a_max, prm.K1, K2, res)
+        a_max, dD = wb_history(a, new_max, K2, res, 0.5 * prm.K1 * res, prm.residual)
     else:
         F, dD = bilinear(a, a_old, a - a_old, band, kappa, eps)
     if a > prm.penalty_onset * L:
@@ -421,7 +394,7 @@ def _pair_rare(new, old, a_max, f, prm, h, amx, err, t):
     """The scalar pass over the pairs of one flagged step: penalty, largest overlap, histories
     that end or are lowered.  Returns ``(dD_closed, amx, status)``."""
     d, K1, K2 = prm.d, prm.K1, prm.K2_pair
-    res = _unload_ratio(K1, K2)
+    res = unload_ratio(K1, K2)
     loss = 0.5 * K1 * res
     onset = prm.penalty_onset * d
     band = prm.v_band * h
@@ -438,7 +411,7 @@ def _pair_rare(new, old, a_max, f, prm, h, amx, err, t):
             f[k] = F
             closed += dP
         amx = max(amx, a)
-        a_max[k], dD = _wb_history(a, a_max[k], K2, res, loss, prm.residual)
+        a_max[k], dD = wb_history(a, a_max[k], K2, res, loss, prm.residual)
         closed += dD
     return closed, amx, 0
 
@@ -451,7 +424,7 @@ def _advance_vector(y, v, acc, a_max, accum, prm, pulse, n, j0, j1, h, t0, u0, s
     N = y.shape[0]
     m, g, r, d, K1 = prm.m, prm.g, prm.r, prm.d, prm.K1
     K2f, K2p = prm.K2_floor, prm.K2_pair
-    resp = _unload_ratio(K1, K2p)
+    resp = unload_ratio(K1, K2p)
     inv_m, hh = 1.0 / m, 0.5 * h
     onset = prm.penalty_onset * d
     lower = prm.residual == RESIDUAL_LOWER

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tapcore import ColumnParams, dem
-from tapcore.contact import walton_braun
+from tapcore.contact import RESIDUAL_KEEP, RESIDUAL_LOWER, unload_ratio, wb_force, wb_history
 from tapcore.dem import dem_column, dem_state, equilibrium, iter_dem, simulate_dem
 from tapcore.dem_kernel import _advance_fused, _advance_vector, history_loss, new_accumulators
 from tapcore.errors import SimulationError
@@ -59,19 +59,38 @@ def test_restitution_pair(law, e):
 
 
 # ----------------------------------------------------------------------------- the a_max rule
+def _wb(a, a_max, K1, K2, rule=RESIDUAL_KEEP):
+    """One law-A evaluation as the kernels do it: ``(F, a_max, loss closed)``."""
+    res = unload_ratio(K1, K2)
+    F, new_max = wb_force(a, a_max, K1, K2, res)
+    a_max, closed = wb_history(a, new_max, K2, res, 0.5 * K1 * res, rule)
+    return F, a_max, closed
+
+
 def test_walton_braun_keeps_a_max_until_the_contact_opens():
     K1, K2 = 1.0, 4.0  # e = 0.5, a_res = a_max (1 - K1/K2) = 0.75 a_max
-    F, a_max, dD = walton_braun(2.0, 0.0, K1, K2)
-    assert (F, a_max) == (2.0, 2.0) and dD == pytest.approx(0.5 * 0.75 * 4.0)
+    assert _wb(2.0, 0.0, K1, K2) == (2.0, 2.0, 0.0)
+    a_max = 2.0
     for a in (1.4, 1.0, 0.2):  # unloaded below a_res = 1.5: no force, history kept
-        F, a_max, dD = walton_braun(a, a_max, K1, K2)
-        assert (F, a_max, dD) == (0.0, 2.0, 0.0)
-    F, a_max, _ = walton_braun(1.8, a_max, K1, K2)  # reloading climbs the K2 line from a_res
+        F, a_max, closed = _wb(a, a_max, K1, K2)
+        assert (F, a_max, closed) == (0.0, 2.0, 0.0)
+    F, a_max, _ = _wb(1.8, a_max, K1, K2)  # reloading climbs the K2 line from a_res
     assert F == pytest.approx(K2 * (1.8 - 1.5)) and a_max == 2.0
-    F, a_max, _ = walton_braun(0.0, a_max, K1, K2)  # the contact opens: history forgotten
-    assert (F, a_max) == (0.0, 0.0)
-    F, a_max, _ = walton_braun(0.2, a_max, K1, K2)  # a new contact loads on K1
+    F, a_max, closed = _wb(0.0, a_max, K1, K2)  # the contact opens: history forgotten, and
+    assert (F, a_max) == (0.0, 0.0)             # its loss (the area between the lines) closed
+    assert closed == pytest.approx(0.5 * 0.75 * 4.0)
+    F, a_max, _ = _wb(0.2, a_max, K1, K2)  # a new contact loads on K1
     assert F == pytest.approx(0.2) and a_max == 0.2
+
+
+def test_walton_braun_lower_rule_moves_the_residual_overlap_with_the_spheres():
+    K1, K2 = 1.0, 4.0
+    F, a_max, closed = _wb(1.4, 2.0, K1, K2, RESIDUAL_LOWER)  # below a_res = 1.5: no force
+    assert F == 0.0 and a_max == pytest.approx(1.4 / 0.75)    # a_res moved down to a = 1.4
+    assert closed == pytest.approx(0.5 * 0.75 * (4.0 - a_max**2))
+    F, a_max2, closed = _wb(1.5, a_max, K1, K2, RESIDUAL_LOWER)  # reloading from a = 1.4
+    assert F == pytest.approx(K2 * (1.5 - 1.4)) and (a_max2, closed) == (a_max, 0.0)
+    assert _wb(1.5, 2.0, K1, K2)[0] == 0.0  # the default rule still carries no force there
 
 
 def test_geometric_contact_outlasts_the_force_by_the_residual_crossing():
