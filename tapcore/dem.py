@@ -29,10 +29,9 @@ presets"):
   ``EPS_REF/eps`` for law B: residual 1e-2 of the floor work at e = 0.95, 5e-2 at e = 0.8).
 - Law B's zero-velocity dead band is ``DEAD_BAND sqrt(g d)`` (see ``tapcore.contact``).
 
-A kernel module over 400 lines: the numba kernel (``_advance`` and its helpers) and the Python
-that drives it (the parameter vector, the state, the chunked loop over segments) share one
-layout of the kernel's vectors, which must change together; the driving that every model shares
-is ``tapcore.driver``.
+Over 400 lines: the Verlet column's set-up (``KernelParams``, the residual rule), its state and
+the chunked loop over segments, which the reduced model's Verlet ball shares; the numba kernel
+is ``tapcore.dem_kernel``, the driving that every model shares ``tapcore.driver``.
 """
 
 from __future__ import annotations
