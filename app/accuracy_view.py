@@ -1,4 +1,4 @@
-"""The Accuracy scene's panel (issue 5): the shipped work-precision report, log-log, with the
+"""The Accuracy scene's panel: the shipped work-precision report, log-log, with the
 presets as markers and the current step as a vertical line, and the error estimated for the
 current settings (``tapcore.accuracy``: a table look-up, no model is run).
 
@@ -122,9 +122,9 @@ def accuracy_figure(sources: dict, axis: str, current_x: float):
 class AccuracyView(pn.viewable.Viewer):
     """Redraws when the parameters, the preset or the x axis change, while the scene shows it."""
 
-    def __init__(self, state, report: dict | None = None, **params):
+    def __init__(self, session, report: dict | None = None, **params):
         super().__init__(**params)
-        self.state = state
+        self.state = state = session.state
         self._report = report
         self.axis = "dt"
         self.summary = None

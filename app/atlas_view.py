@@ -1,4 +1,4 @@
-"""The Atlas scene's panel (issue 6): a shipped sweep store's regime map (period class or largest
+"""The Atlas scene's panel: a shipped sweep store's regime map (period class or largest
 Lyapunov exponent) over two chosen axes, the other axes fixed by sliders; a click on a cell loads
 that point into the explorer.
 
@@ -22,9 +22,9 @@ from bokeh.palettes import RdBu11
 
 from tapcore.sweep import REGIME_CODES, open_atlas, point_setup, regime_slice
 
+from . import ASSETS
 from .plotting import LiveText, clone_source, new_figure
 
-ASSETS = Path(__file__).resolve().parents[1] / "assets"
 #: The stores the page may open: label -> path (the shipped atlases).
 ATLAS_STORES = {
     "paper DEM: a/d x f (N = 20, tau_r = 0.4 s)": ASSETS / "atlas_paper_dem.zarr",
@@ -177,9 +177,9 @@ def atlas_figure(source, x_label="x", y_label="y"):
 class AtlasView(pn.viewable.Viewer):
     """Opens its store the first time the scene shows it (other scenes never read it)."""
 
-    def __init__(self, state, stores: dict | None = None, **params):
+    def __init__(self, session, stores: dict | None = None, **params):
         super().__init__(**params)
-        self.state = state
+        self.state = state = session.state
         self.browser = AtlasBrowser(stores)
         self.source = ColumnDataSource(cell_data(_EMPTY, "regime"), name="atlas-cells")
         self.header = LiveText("", name="atlas-header", margin=(0, 10))

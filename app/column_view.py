@@ -12,7 +12,8 @@ from bokeh.models import ColumnDataSource
 
 from tapcore.floor import floor_position
 
-from .plotting import SPHERE_COLORS, LiveText, clone_source, new_figure
+from .events import DemTap, RunStarted
+from .plotting import SPHERE_COLORS, clone_source, new_figure
 
 #: One mass-centre dot per this many recorded samples (a dotted line, as in the paper).
 DOT_EVERY = 10
@@ -35,17 +36,15 @@ def column_figure(sources: dict, n_spheres: int):
 
 
 class ColumnView(pn.viewable.Viewer):
-    def __init__(self, state, **params):
+    def __init__(self, session, **params):
         super().__init__(**params)
-        self.state = state
         self.n_spheres = 0
         self.params = None
         self._fresh = True
         self.sources = {}
-        self.note = LiveText("", margin=(0, 10))
         self.pane = pn.pane.Bokeh(sizing_mode="stretch_width")
-        self._reset(state.N, None, 0)
-        state.listeners.append(self.on_event)
+        self._reset(session.state.N, None, 0)
+        session.outbox.listeners.append(self.on_event)
 
     def _reset(self, n_spheres, params, taps):
         taps_t = [k * params.T for k in range(taps)] if params is not None else []
@@ -61,14 +60,13 @@ class ColumnView(pn.viewable.Viewer):
             self.n_spheres = n_spheres
             self.pane.object = column_figure(self.sources, n_spheres)
 
-    def on_event(self, event, payload):
-        if event == "run_start":
-            self.params = payload["params"]
-            self._reset(self.params.N, self.params, payload["taps"])
-            missing = "dem" in payload["missing"]
-            self.note.object = "*The DEM is not available yet.*" if missing else ""
-        elif event == "dem_chunk" and payload.positions is not None:
-            self._append(payload)
+    def on_event(self, event):
+        match event:
+            case RunStarted(params=p, taps=taps):
+                self.params = p
+                self._reset(p.N, p, taps)
+            case DemTap(chunk=chunk) if chunk.positions is not None:
+                self._append(chunk)
 
     def _append(self, chunk):
         p = self.params
@@ -89,4 +87,4 @@ class ColumnView(pn.viewable.Viewer):
                              self.n_spheres)
 
     def __panel__(self):
-        return pn.Column(self.note, self.pane, sizing_mode="stretch_width")
+        return pn.Column(self.pane, sizing_mode="stretch_width")

@@ -6,7 +6,8 @@ import panel as pn
 from bokeh.core.property.vectorization import value
 from bokeh.models import ColumnDataSource
 
-from .plotting import LiveText, clone_source, new_figure
+from .events import Fig5Taps, RunStarted
+from .plotting import clone_source, new_figure
 
 
 def fig5_figure(sources: dict, labels: dict):
@@ -20,20 +21,19 @@ def fig5_figure(sources: dict, labels: dict):
 
 
 class Fig5View(pn.viewable.Viewer):
-    def __init__(self, state, **params):
+    def __init__(self, session, **params):
         super().__init__(**params)
-        self.state = state
+        self.state = session.state
         self.sources = {k: ColumnDataSource({"t": [], "y": []}, name=f"fig5-{k}")
                         for k in ("f", "f2")}
         self.labels = {"f": "f", "f2": "f2"}
-        self.note = LiveText("", margin=(0, 10))
         self.pane = pn.pane.Bokeh(fig5_figure(self.sources, self.labels),
                                   sizing_mode="stretch_width")
-        state.listeners.append(self.on_event)
+        session.outbox.listeners.append(self.on_event)
 
-    def on_event(self, event, payload):
-        if event == "run_start":
-            self.d = payload["params"].d
+    def on_event(self, event):
+        if isinstance(event, RunStarted):
+            self.d = event.params.d
             for s in self.sources.values():
                 s.data = {"t": [], "y": []}
             labels = {"f": f"f = {self.state.f:g} Hz", "f2": f"f = {self.state.f2:g} Hz"}
@@ -41,14 +41,12 @@ class Fig5View(pn.viewable.Viewer):
                 self.labels = labels
                 for item, key in zip(self.pane.object.legend[0].items, ("f", "f2")):
                     item.label = value(labels[key])
-            missing = "dem" in payload["missing"]
-            self.note.object = "*The DEM is not available yet.*" if missing else ""
-        elif event == "fig5_chunk":
-            for key, chunk in payload.items():
+        elif isinstance(event, Fig5Taps):
+            for key, chunk in event.chunks.items():
                 self.sources[key].stream({"t": chunk.t, "y": chunk.ybar / self.d})
 
     def export_figure(self):
         return fig5_figure({k: clone_source(s) for k, s in self.sources.items()}, self.labels)
 
     def __panel__(self):
-        return pn.Column(self.note, self.pane, sizing_mode="stretch_width")
+        return pn.Column(self.pane, sizing_mode="stretch_width")

@@ -10,6 +10,7 @@ import math
 import panel as pn
 from bokeh.models import BoxAnnotation, ColumnDataSource, Range1d
 
+from .events import DemTap, MapOrbit, ModelRun, RunStarted
 from .plotting import MODEL_COLORS, LiveText, clone_source, new_figure
 
 
@@ -28,23 +29,19 @@ def map_figure(sources: dict, omega_T: float):
     return fig
 
 
-def describe(data: dict, mode: str) -> str:
+def describe(data: MapOrbit, mode: str) -> str:
     """The header line: which gamma, its value, the period and the largest exponent."""
     name = "γ" if mode == "gamma" else "γ_N = N γ (gravity g/N)"
-    parts = [f"{name} = **{data['gamma']:.4g}**", f"ωT = {data['omega_T']:.4g}",
-             f"e = {data['e']:.3g}"]
-    c, lam = data["period"], data["lyapunov"]
-    if c is None:
-        parts.append("period: *classify not available yet*")
-    elif c.kind == "periodic":
+    parts = [f"{name} = **{data.gamma:.4g}**", f"ωT = {data.omega_T:.4g}",
+             f"e = {data.e:.3g}"]
+    c, lam = data.period, data.lyapunov
+    if c.kind == "periodic":
         parts.append(f"period **{c.period}**")
     elif lam == -math.inf:  # periodic from the relaunch on: the window holds under two periods
-        parts.append(f"period **> {len(data['v']) // 2}**")
+        parts.append(f"period **> {len(data.v) // 2}**")
     else:
         parts.append(f"**{c.kind}**")
-    if lam is None:
-        parts.append("λ: *not available yet*")
-    elif lam == -math.inf:
+    if lam == -math.inf:
         parts.append("λ₁ = **−∞** (relaunched from rest: superstable)")
     else:
         parts.append(f"λ₁ = **{lam:.3g}** per impact")
@@ -52,45 +49,45 @@ def describe(data: dict, mode: str) -> str:
 
 
 class MapView(pn.viewable.Viewer):
-    def __init__(self, state, **params):
+    def __init__(self, session, **params):
         super().__init__(**params)
-        self.state = state
+        self.state = session.state
+        self.record = lambda: session.record
         self.sources = {k: ColumnDataSource({"theta": [], "v": []}, name=f"map-{k}")
                         for k in ("orbit", "dem", "reduced")}
         self.header = LiveText("", name="map-header", margin=(0, 10))
         self.omega_T = 2 * math.pi
         self.pane = pn.pane.Bokeh(map_figure(self.sources, self.omega_T),
                                   sizing_mode="stretch_width")
-        state.listeners.append(self.on_event)
+        session.outbox.listeners.append(self.on_event)
 
-    def on_event(self, event, payload):
-        if event == "map":
-            self._show_orbit(payload)
-            self._show_impacts("dem")
-            self._show_impacts("reduced")
-        elif event == "run_start":
-            for k in ("dem", "reduced"):
-                self.sources[k].data = {"theta": [], "v": []}
-        elif event == "dem_chunk":
-            self._show_impacts("dem")
-        elif event == "reduced":
-            self._show_impacts("reduced")
+    def on_event(self, event):
+        match event:
+            case MapOrbit():
+                self._show_orbit(event)
+                self._show_impacts("dem")
+                self._show_impacts("reduced")
+            case RunStarted():
+                for k in ("dem", "reduced"):
+                    self.sources[k].data = {"theta": [], "v": []}
+            case DemTap():
+                self._show_impacts("dem")
+            case ModelRun(kind="reduced"):
+                self._show_impacts("reduced")
 
-    def _show_orbit(self, data):
-        if data is None:
-            self.header.object = "*The impact map is not available yet.*"
-            self.sources["orbit"].data = {"theta": [], "v": []}
-            return
-        self.sources["orbit"].data = {"theta": data["theta"], "v": data["v"]}
+    def _show_orbit(self, data: MapOrbit):
+        self.sources["orbit"].data = {"theta": data.theta, "v": data.v}
         self.header.object = describe(data, self.state.gamma_mode)
         fig = self.pane.object
-        fig.x_range.start, fig.x_range.end = 0.0, data["omega_T"]
+        fig.x_range.start, fig.x_range.end = 0.0, data.omega_T
         fig.yaxis.axis_label = "v = 2ωV/g" if self.state.gamma_mode == "gamma" else \
             "v = 2ωV/(g/N)"
-        self.omega_T = data["omega_T"]
+        self.omega_T = data.omega_T
 
     def _show_impacts(self, kind):
-        theta, v = self.state.impacts_map_coords(kind)
+        record = self.record()
+        p = record.params
+        theta, v = record.impacts_map_coords(kind, 1.0 if p is None else self.state.g_eff(p))
         self.sources[kind].data = {"theta": theta, "v": v}
 
     def export_figure(self):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import panel as pn
 from bokeh.models import ColumnDataSource
 
+from .events import DemTap, ModelRun, RunStarted
 from .plotting import MODEL_COLORS, LiveText, clone_source, new_figure
 
 LABELS = {"dem": "DEM ybar/d", "reduced": "reduced model z/d", "hard_ball": "hard ball (g/N)",
@@ -33,43 +34,38 @@ def overlay_figure(sources: dict):
 
 
 class OverlayView(pn.viewable.Viewer):
-    def __init__(self, state, **params):
+    def __init__(self, session, **params):
         super().__init__(**params)
-        self.state = state
+        self.record = lambda: session.record
         self.params = None
-        self._missing = []
         self.sources = {k: ColumnDataSource({"t": [], "y": []},
                                             name=f"overlay-{k.replace(' ', '')}")
                         for k in LABELS}
         self.numbers = LiveText("", name="overlay-numbers", margin=(0, 10))
         self.pane = pn.pane.Bokeh(overlay_figure(self.sources), sizing_mode="stretch_width")
-        state.listeners.append(self.on_event)
+        session.outbox.listeners.append(self.on_event)
 
-    def on_event(self, event, payload):
-        if event == "run_start":
-            self.params = payload["params"]
-            for s in self.sources.values():
-                s.data = {"t": [], "y": []}
-            gone = [LABELS[k] for k in ("dem", "reduced", "hard_ball") if k in payload["missing"]]
-            self._missing = gone
-            self._show_numbers()
-        elif event == "dem_chunk":
-            d = self.params.d
-            self.sources["dem"].stream({"t": payload.t, "y": payload.ybar / d})
-            if payload.positions is not None:
-                n = self.params.N
-                self.sources["N y_1"].stream({"t": payload.t, "y": n * payload.positions[:, 0] / d})
-            self._show_numbers()
-        elif event in ("reduced", "hard_ball") and payload.t is not None:
-            self.sources[event].data = {"t": payload.t, "y": payload.ybar / self.params.d}
-            self._show_numbers()
+    def on_event(self, event):
+        match event:
+            case RunStarted(params=p):
+                self.params = p
+                for s in self.sources.values():
+                    s.data = {"t": [], "y": []}
+            case DemTap(chunk=c):
+                p = self.params
+                self.sources["dem"].stream({"t": c.t, "y": c.ybar / p.d})
+                if c.positions is not None:
+                    self.sources["N y_1"].stream({"t": c.t, "y": p.N * c.positions[:, 0] / p.d})
+            case ModelRun(kind=kind, result=r) if r.t is not None:
+                self.sources[kind].data = {"t": r.t, "y": r.ybar / self.params.d}
+            case _:
+                return
+        self._show_numbers()
 
     def _show_numbers(self):
-        gaps = self.state.discrepancy()
+        gaps = self.record().discrepancy()
         parts = [f"max |ybar − {GAP_LABELS[k]}| = **{v:.3g} d**"
                  for k, v in gaps.items() if v is not None]
-        if self._missing:
-            parts.append("not available yet: " + ", ".join(self._missing))
         self.numbers.object = " · ".join(parts) or "*waiting for the first tap…*"
 
     def export_figure(self):

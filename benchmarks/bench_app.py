@@ -22,11 +22,16 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT))
-from conftest import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, wait_for_http
-
-from app.state import SAMPLES_PER_TAP
+from app.runs import SAMPLES_PER_TAP
+from app.testing import (
+    CHROMIUM,
+    CHROMIUM_ARGS,
+    free_port,
+    start_server,
+    stop_server,
+    wait_for_http,
+)
 
 MODEL = "Bokeh.documents[0].get_model_by_name"
 READY = "window.Bokeh && Bokeh.documents.length > 0"

@@ -2,12 +2,12 @@
 
     python benchmarks/leak_sessions.py [--sessions 100] [--batch 10] [--json out.json]
 
-One ``panel serve app/explorer.py --plugins app.server`` on 127.0.0.1 (the plugin adds the
+One ``panel serve app/explorer.py --plugins app.stats`` on 127.0.0.1 (the plugin adds the
 ``/tapcolumn-stats`` route).  Warm-up: 2 batches opened and closed (imports, numba's cache,
 Bokeh's first documents), then the baseline.  Then ``--sessions`` sessions in batches of
 ``--batch`` browser contexts: each loads the Fig. 1 scene with a long run (200 taps), waits for
 its first tap and is closed mid-run.  After each batch, once the server has reaped the batch's
-sessions: the server's RSS and thread count (``/proc/PID/status``), and from the stats route the
+sessions: the server's RSS and thread count (psutil), and from the stats route the
 session states still in memory, jobs still running and compute slots held; at the end the
 server's CPU seconds over 3 s of quiet.  RSS is read as it is and after ``malloc_trim`` (the
 stats route's ``?trim=1``): glibc keeps freed heap, so the untrimmed figure swings by hundreds of
@@ -21,35 +21,35 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 import urllib.request
 from pathlib import Path
 
+import psutil
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
-from conftest import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, wait_for_http
+sys.path.insert(0, str(ROOT))  # run from a checkout
+from app.testing import (
+    CHROMIUM,
+    CHROMIUM_ARGS,
+    cpu_seconds,
+    free_port,
+    start_server,
+    stop_server,
+    wait_for_http,
+)
 
 MODEL = "Bokeh.documents[0].get_model_by_name"
 FIRST_TAP = (f"() => window.Bokeh && Bokeh.documents.length > 0 && {MODEL}('column-lines') && "
              f"{MODEL}('column-lines').data.t.length > 0")
 RSS_MARGIN_MB = 64
-JOB_THREADS = 64  # app.server.JOB_THREADS: the pool's threads idle between runs, bounded
+JOB_THREADS = 64  # app.workers.JOB_THREADS: the pool's threads idle between runs, bounded
 
 
 def proc_status(pid: int) -> dict:
-    out = {}
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        key, _, value = line.partition(":")
-        if key in ("VmRSS", "Threads"):
-            out[key] = int(value.split()[0])
-    return {"rss_mb": out["VmRSS"] / 1024, "threads": out["Threads"]}
-
-
-def cpu_seconds(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    proc = psutil.Process(pid)
+    return {"rss_mb": proc.memory_info().rss / 2**20, "threads": proc.num_threads()}
 
 
 def stats(root: str, types: bool = False, trim: bool = False) -> dict:
@@ -106,7 +106,7 @@ def main(argv=None) -> list[dict]:
     from playwright.sync_api import sync_playwright
 
     port = free_port()
-    proc = start_server(port, extra=["--plugins", "app.server"])
+    proc = start_server(port, extra=["--plugins", "app.stats"])
     root = f"http://127.0.0.1:{port}"
     rows = []
     try:

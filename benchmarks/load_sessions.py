@@ -36,11 +36,17 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT))
-from conftest import CHROMIUM, CHROMIUM_ARGS, free_port, start_server, stop_server, wait_for_http
-
-from app.state import SAMPLES_PER_TAP
+from app.runs import SAMPLES_PER_TAP
+from app.testing import (
+    CHROMIUM,
+    CHROMIUM_ARGS,
+    cpu_seconds,
+    free_port,
+    start_server,
+    stop_server,
+    wait_for_http,
+)
 
 MODEL = "Bokeh.documents[0].get_model_by_name"
 LINES = f"{MODEL}('column-lines')"
@@ -67,11 +73,6 @@ ARM = f"""() => {{
   }}
   window._t0 = performance.now();
 }}"""
-
-
-def cpu_seconds(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def server_first_taps(root: str, rounds: int, key: str) -> list[float]:
@@ -253,7 +254,7 @@ class Client:
 
 def measure(driver, k: int, rounds: int) -> dict:
     port = free_port()
-    proc = start_server(port, extra=["--plugins", "app.server"])
+    proc = start_server(port, extra=["--plugins", "app.stats"])
     root = f"http://127.0.0.1:{port}"
     url = root + "/explorer"
     try:

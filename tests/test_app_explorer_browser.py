@@ -12,8 +12,9 @@ from pathlib import Path
 
 import pytest
 
+from app.runs import SAMPLES_PER_TAP
 from app.scenes import SCENES
-from app.state import SAMPLES_PER_TAP
+from app.testing import cpu_seconds
 from tapcore import ColumnParams
 
 pytestmark = pytest.mark.browser
@@ -127,11 +128,6 @@ def test_bad_url_values_show_a_message_and_the_server_keeps_serving(app_server, 
     assert not page.locator(".app-message").is_visible()
 
 
-def cpu_seconds(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def test_the_downloads_hold_the_run_and_the_shown_figures(app_server, page):
     """Click both download buttons: the CSV holds the plotted run (every sample, every sphere,
     the parameters in its comment line), the HTML the shown scene's figures with their data."""
@@ -168,7 +164,7 @@ def test_no_work_continues_after_the_tab_closes(app_server, browser):
     n0 = page.evaluate(length)
     page.wait_for_function(f"() => ({length})() > {n0}", timeout=60000)  # the run is going
     context.close()
-    time.sleep(6.0)  # the server reaps the session after its unused lifetime (5 s, conftest)
+    time.sleep(6.0)  # the server reaps the session after its unused lifetime (5 s, app.testing)
     # Then the process goes quiet: an orphaned N = 100 run would take a core (or its share of a
     # loaded machine, still > 0.05 s a second) in every window.
     windows = [cpu_window(proc.pid) for _ in range(8)]

@@ -1,0 +1,221 @@
+"""A session's runs: what the scene's panels need, computed in the shared pool when a control
+changes, streamed to the views tap by tap, and superseded by the next change."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tapcore import ColumnParams
+
+from .events import DemTap, Fig5Taps, ModelRun, Problem, RunDone, RunStarted
+
+#: Samples recorded per tap for the plots (the kernel's own step is much finer).
+SAMPLES_PER_TAP = 400
+#: The controls a run depends on (any change starts a new one).
+RUN_INPUTS = ("a_over_d", "f", "e", "N", "tau_r", "e_f", "contact_law", "d", "K1", "taps",
+              "preset", "scene", "gamma_mode", "bif_axis", "bif_model", "f2")
+
+
+@dataclass
+class RunRecord:
+    """What the current run has produced so far, and the panels' numbers read from it."""
+
+    params: ColumnParams | None = None
+    dem: list = field(default_factory=list)  # one Result per tap
+    fig5: dict = field(default_factory=lambda: {"f": [], "f2": []})
+    light: dict = field(default_factory=dict)  # "reduced", "hard_ball" -> Result
+
+    def dem_series(self) -> dict | None:
+        """The DEM run so far, joined: ``t``, ``ybar`` and (if recorded) ``positions``, in SI."""
+        return join_chunks(self.dem)
+
+    def impacts_map_coords(self, kind: str, g_eff: float):
+        """Floor impacts of ``kind`` ("dem": sphere 1; "reduced": its ball) as map coordinates
+        ``(theta mod omega T, v = 2 omega V / g_eff)``."""
+        p = self.params
+        if kind == "dem":
+            impacts = np.concatenate([c.floor_impacts for c in self.dem]) if self.dem else None
+        else:
+            result = self.light.get(kind)
+            impacts = None if result is None else result.floor_impacts
+        if p is None or impacts is None or len(impacts) == 0:
+            return np.zeros(0), np.zeros(0)
+        return impacts["phase"], 2.0 * p.omega * impacts["v"] / g_eff
+
+    def discrepancy(self) -> dict:
+        """Largest gaps (over ``d``) between the mass-centre curves on the DEM's time grid."""
+        dem, p = self.dem_series(), self.params
+        out = {}
+        if dem is None or p is None:
+            return out
+        t, ybar = dem["t"], dem["ybar"]
+        for kind in ("reduced", "hard_ball"):
+            other = self.light.get(kind)
+            if other is not None and other.t is not None and len(t):
+                inside = t <= other.t[-1]
+                z = np.interp(t[inside], other.t, other.ybar)
+                out[kind] = float(np.max(np.abs(ybar[inside] - z)) / p.d) if inside.any() else None
+        if dem.get("positions") is not None and len(t):
+            out["N y_1"] = float(np.max(np.abs(p.N * dem["positions"][:, 0] - ybar)) / p.d)
+        return out
+
+
+def join_chunks(chunks) -> dict | None:
+    """Concatenate the recorded arrays of a list of ``Result`` chunks."""
+    if not chunks or chunks[0].t is None:
+        return None
+    out = {"t": np.concatenate([c.t for c in chunks]),
+           "ybar": np.concatenate([c.ybar for c in chunks])}
+    if chunks[0].positions is not None:
+        out["positions"] = np.concatenate([c.positions for c in chunks])
+    return out
+
+
+class Runs:
+    """Starts a run when a control changes (once ``start`` has been called) and runs it."""
+
+    def __init__(self, state, outbox, diagrams, runner, calls: Counter):
+        self.state, self.outbox, self.diagrams = state, outbox, diagrams
+        self.runner, self.calls = runner, calls
+        self.record = RunRecord()
+        self._started = False
+        self._idle = threading.Event()
+        self._idle.set()
+        state.param.watch(lambda *_: self.refresh(), list(RUN_INPUTS))
+
+    def start(self) -> None:
+        """The first computation of a new session (changes before it only set values)."""
+        self._started = True
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Recompute what the scene's panels show, in a worker; a refused control says why."""
+        s = self.state
+        if not self._started or self.runner.closed:
+            return
+        asked = time.monotonic()
+        try:
+            problem = s.problem()
+            if problem:
+                s.fail(problem)
+                return
+            s.message, s.sticky = s.sticky, ""  # the URL's complaints, until the next change
+            self._submit(s.column_params(), s.needs(), asked)
+        except Exception as exc:  # noqa: BLE001 -- shown in the page; the server lives on
+            s.fail(f"{type(exc).__name__}: {exc}")
+
+    def _submit(self, p: ColumnParams, wanted: set[str], asked: float) -> None:
+        if not wanted & {"dem", "reduced", "hard_ball", "map"}:
+            self.runner.cancel()
+            self._idle.set()
+            return
+        self._idle.clear()
+        gen = self.runner.submit(lambda alive, gen: self._run(alive, gen, p, wanted),
+                                 on_error=self._on_error)
+        self.outbox.clock.asked(gen, asked)
+
+    def _on_error(self, exc) -> None:
+        self.outbox.send(Problem(f"{type(exc).__name__}: {exc}"))
+
+    def wait_idle(self, timeout=60.0) -> bool:
+        """Block until the current run has finished (headless tests)."""
+        return self._idle.wait(timeout)
+
+    def close(self) -> None:
+        self.runner.close()
+        self._idle.set()
+
+    # -- in the worker ---------------------------------------------------------------------------
+    def _run(self, alive, gen, p, wanted) -> None:
+        try:
+            self._run_models(alive, gen, p, wanted)
+        finally:
+            if gen == self.runner.generation or self.runner.closed:
+                self._idle.set()
+
+    def _run_models(self, alive, gen, p, wanted) -> None:
+        s = self.state
+        record_dt = p.T / SAMPLES_PER_TAP
+        self.record = RunRecord(params=p)
+        positions = "dem_positions" in wanted
+        self.outbox.send(RunStarted(p, s.taps, positions), gen, flush=False)
+        if "fig5" in s.scene_obj.panels:
+            self._run_fig5(alive, gen, p)
+            return
+
+        def after_first():  # the map and the cheap models, once the first tap is shown
+            if "map" in wanted:
+                self._maps(alive, gen, p)
+            self._run_light(alive, gen, p, record_dt, [k for k in ("reduced", "hard_ball")
+                                                       if k in wanted])
+
+        if "dem" in wanted:
+            self._stream_dem(alive, gen, p, record_dt, positions, after_first)
+        else:
+            after_first()
+        if "bifurcation" in s.scene_obj.panels and s.bif_model != "map" and alive():
+            self.diagrams.stream_bifurcation(self.runner, alive, gen, p)  # last: it fills in
+        if alive():
+            self.outbox.send(RunDone(dict(self.calls)), gen)
+
+    def _maps(self, alive, gen, p) -> None:
+        self.runner.call(alive, self.diagrams.compute_map, p, gen)
+        if "bifurcation" in self.state.scene_obj.panels and self.state.bif_model == "map":
+            self.runner.call(alive, self.diagrams.compute_bifurcation, p, gen)
+
+    def _stream_dem(self, alive, gen, p, record_dt, positions, after_first) -> None:
+        record = ("ybar", "positions") if positions else ("ybar",)
+        self.calls["dem"] += 1
+        self.calls["dem_positions"] += positions
+        chunks = self.state.models.dem_taps(p, self.state.taps, dt=self.state.dt(p),
+                                            record=record, record_dt=record_dt)
+        try:
+            for k, chunk in enumerate(self.runner.gated(chunks, alive, settle=True)):
+                if not alive():
+                    return
+                self.calls["dem_taps"] += 1
+                self.record.dem.append(chunk)
+                self.outbox.send_chunk(DemTap(chunk), gen, first=k == 0)
+                if k == 0:  # the rest after the first tap, so that tap shows at once
+                    after_first()
+        finally:
+            chunks.close()
+
+    def _run_light(self, alive, gen, p, record_dt, kinds) -> None:
+        for kind in kinds:
+            if not alive():
+                return
+            self.calls[kind] += 1
+            result = self.runner.call(alive, self.state.models.simulate, kind, p,
+                                      self.state.taps, record=("ybar",), record_dt=record_dt)
+            if alive():
+                self.record.light[kind] = result
+                self.outbox.send(ModelRun(kind, result), gen)
+
+    def _run_fig5(self, alive, gen, p) -> None:
+        """Fig. 5: two DEM runs, at ``f`` and ``f2``, advanced tap by tap together."""
+        s = self.state
+        runs = {}
+        for label, q in (("f", p), ("f2", p.copy(f=s.f2))):
+            self.calls["dem"] += 1
+            runs[label] = s.models.dem_taps(q, s.taps, dt=s.dt(q), record=("ybar",),
+                                            record_dt=q.T / SAMPLES_PER_TAP)
+        try:
+            for k, pair in enumerate(self.runner.gated(zip(*runs.values()), alive,
+                                                       settle=True)):
+                if not alive():
+                    return
+                self.calls["dem_taps"] += 2
+                for label, chunk in zip(runs, pair):
+                    self.record.fig5[label].append(chunk)
+                self.outbox.send_chunk(Fig5Taps(dict(zip(runs, pair))), gen, first=k == 0)
+        finally:
+            for it in runs.values():
+                it.close()
+        if alive():
+            self.outbox.send(RunDone(dict(self.calls)), gen)
