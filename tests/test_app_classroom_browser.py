@@ -265,6 +265,7 @@ PROBES = ["/static/../app/state.py", "/static/%2e%2e/app/state.py",
           "/tests/conftest.py", "/autoload.js?file=app/state.py"]
 
 
+@pytest.mark.slow
 def test_no_route_serves_the_servers_files(classroom_server):
     _, root, _ = classroom_server
     secrets = [(ROOT / "app/state.py").read_text().splitlines()[0], "root:x:0:0"]
