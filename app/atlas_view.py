@@ -44,11 +44,11 @@ NATURAL_SCENE = {"dem": "Explore", "reduced": "Explore", "hard_ball": "Explore",
 class AtlasBrowser(param.Parameterized):
     """Which store, which map, which slice; and the explorer values of one cell."""
 
-    store = param.Selector(objects=list(ATLAS_STORES))
-    color_by = param.Selector(default="regime", objects=["regime", "lyapunov"],
-                              doc="period class or largest Lyapunov exponent")
-    x = param.Selector(default=None, objects=[], allow_None=True)
-    y = param.Selector(default=None, objects=[], allow_None=True)
+    store = param.Selector(objects=list(ATLAS_STORES), label="atlas")
+    color_by = param.Selector(default="regime", label="colour",
+                              objects={"period class": "regime", "largest exponent": "lyapunov"})
+    x = param.Selector(default=None, objects=[], allow_None=True, label="x axis")
+    y = param.Selector(default=None, objects=[], allow_None=True, label="y axis")
     fixed = param.Dict(default={}, doc="values of the axes other than x and y")
     message = param.String("", doc="why no map is shown (a missing or malformed store)")
 
@@ -59,6 +59,7 @@ class AtlasBrowser(param.Parameterized):
         super().__init__(**kw)
         self.ds = None
         self.axes: list[str] = []
+        self.param.watch(self._keep_apart, ["x", "y"])
 
     def open(self) -> bool:
         """Open the selected store; on failure ``message`` says why (no exception escapes)."""
@@ -78,23 +79,28 @@ class AtlasBrowser(param.Parameterized):
             self.message = f"The atlas “{self.store}” has one axis ({axes}); a map needs two."
             return False
         self.ds, self.axes = ds, axes
-        self.param.x.objects = self.param.y.objects = list(axes)
+        self.param.x.objects = self.param.y.objects = {AXIS_LABELS.get(a, a): a for a in axes}
         self.param.update(x=axes[0], y=axes[1], message="",
                           fixed={a: self.values(a)[0] for a in axes[2:]})
         return True
+
+    def _keep_apart(self, *events) -> None:
+        """An axis chosen for x that y shows (or the other way round): the two swap; the axes
+        left out keep (or take) a slider value."""
+        if self.ds is None:
+            return
+        old = {e.name: e.old for e in events}
+        if self.x == self.y:
+            other = "y" if "x" in old else "x"
+            setattr(self, other, old.get("x", old.get("y")))  # calls this again
+            return
+        self.fixed = {a: self.fixed.get(a, self.values(a)[0]) for a in self.others()}
 
     def values(self, axis: str) -> list:
         return [v.item() for v in self.ds[axis].values]
 
     def others(self) -> list[str]:
         return [a for a in self.axes if a not in (self.x, self.y)]
-
-    def set_axes(self, x: str, y: str) -> None:
-        """Choose the map's axes; the axes left out keep (or take) a slider value."""
-        if x == y:
-            raise ValueError(f"x and y are both {x!r}; choose two different axes")
-        fixed = {a: self.fixed.get(a, self.values(a)[0]) for a in self.axes if a not in (x, y)}
-        self.param.update(x=x, y=y, fixed=fixed)
 
     def slice(self) -> dict | None:
         """``tapcore.sweep.regime_slice`` of the current choice (``None`` with no store)."""
@@ -185,20 +191,17 @@ class AtlasView(pn.viewable.Viewer):
         self.header = LiveText("", name="atlas-header", margin=(0, 10))
         self.alert = pn.pane.Alert("", alert_type="warning", visible=False,
                                    css_classes=["atlas-message"])
-        self.store_select = pn.widgets.Select.from_param(self.browser.param.store, label="atlas")
-        self.color_toggle = pn.widgets.RadioButtonGroup(
-            label="colour", options={"period class": "regime", "largest exponent": "lyapunov"},
-            value="regime")
-        self.x_select = pn.widgets.Select(label="x axis", options=[], width=140)
-        self.y_select = pn.widgets.Select(label="y axis", options=[], width=140)
+        b = self.browser
+        self.store_select = pn.widgets.Select.from_param(b.param.store)
+        self.color_toggle = pn.widgets.RadioButtonGroup.from_param(b.param.color_by)
+        self.x_select = pn.widgets.Select.from_param(b.param.x, width=140)
+        self.y_select = pn.widgets.Select.from_param(b.param.y, width=140)
         self.sliders = pn.Column(sizing_mode="stretch_width")
         self.pane = pn.pane.Bokeh(sizing_mode="stretch_width")
         self._build_figure()
-        self._syncing = False
-        self.browser.param.watch(self._on_store, "store")
-        self.color_toggle.param.watch(self._on_color, "value")
-        for w in (self.x_select, self.y_select):
-            w.param.watch(self._on_axes, "value")
+        b.param.watch(self._on_store, "store")
+        b.param.watch(lambda *_: self.redraw(), ["color_by", "fixed"])
+        b.param.watch(self._on_axes, ["x", "y"])
         state.param.watch(self._on_scene, "scene")
         self.opened = False
         self._on_scene()
@@ -224,11 +227,6 @@ class AtlasView(pn.viewable.Viewer):
             self.source.data = cell_data(_EMPTY, "regime")
             self.header.object = ""
             return
-        self._syncing = True
-        labels = {AXIS_LABELS.get(a, a): a for a in self.browser.axes}
-        self.x_select.options = self.y_select.options = labels
-        self.x_select.value, self.y_select.value = self.browser.x, self.browser.y
-        self._syncing = False
         self._build_sliders()
         self.redraw()
 
@@ -243,29 +241,13 @@ class AtlasView(pn.viewable.Viewer):
             sliders.append(w)
         self.sliders.objects = sliders
 
-    def _on_color(self, event):
-        self.browser.color_by = event.new
-        self.redraw()
-
-    def _on_axes(self, event):
-        if self._syncing or self.browser.ds is None:
-            return
-        x, y = self.x_select.value, self.y_select.value
-        if x == y:  # one select took the other's axis: swap them
-            if event.obj is self.x_select:
-                y = self.browser.x
-            else:
-                x = self.browser.y
-        self.browser.set_axes(x, y)
-        self._syncing = True
-        self.x_select.value, self.y_select.value = self.browser.x, self.browser.y
-        self._syncing = False
-        self._build_sliders()
-        self.redraw()
+    def _on_axes(self, *_):
+        if self.browser.x != self.browser.y:  # not halfway through a swap
+            self._build_sliders()
+            self.redraw()
 
     def set_fixed(self, axis: str, value) -> None:
         self.browser.fixed = {**self.browser.fixed, axis: value}
-        self.redraw()
 
     def redraw(self) -> None:
         sl = self.browser.slice()
