@@ -4,7 +4,9 @@ that point into the explorer.
 
 Only the stores in ``ATLAS_STORES`` can be opened (no path widget: the page must not read
 arbitrary server files).  ``AtlasBrowser`` is the logic (``param``, no Panel); ``AtlasView``
-draws it.  Nothing here runs a model: reading a store is a look-up.
+draws it.  Nothing here runs a model: reading a store is a look-up.  The map is plain Bokeh: a
+new slice through HoloViews (``Rectangles`` and ``Labels``) costs ~9x more on the event loop
+that all sessions share (``benchmarks/bench_hv_panels.py``).
 """
 
 from __future__ import annotations

@@ -1,5 +1,9 @@
 """Panel 4: the impact map's orbit diagram over ``gamma``, ``a/d`` or ``f``, rasterised, with a
 marker at the current parameter.  Clicking the diagram sets the parameter.
+
+Plain Bokeh rather than HoloViews' ``DynamicMap`` + ``rasterize``: every update runs on the
+event loop all sessions share, and there a new diagram costs ~10x and a marker move ~100x more
+through HoloViews (``benchmarks/bench_hv_panels.py``).
 """
 
 from __future__ import annotations
