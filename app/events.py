@@ -150,8 +150,8 @@ class Outbox:
         """A streamed run's chunk: the first at once, later ones at most every
         ``CHUNK_INTERVAL_S`` (the chunks between go together, so thirty pages redraw a few
         times per run, not once per tap).  Then, backpressure: the run waits (holding no compute
-        slot) until the page has its last drain, instead of piling up chunks the loop cannot
-        send."""
+        slot) until the event loop runs the page's last drain, instead of piling up chunks the
+        loop cannot send."""
         due = first or time.monotonic() - self._flushed >= CHUNK_INTERVAL_S
         self.send(event, gen, flush=due)
         self._delivered.wait(BACKPRESSURE_S)
@@ -162,6 +162,7 @@ class Outbox:
             self._scheduled_at = None  # an event queued from now on dispatches a drain
             events = list(self._queue)
             self._queue.clear()
+        self._delivered.set()  # the run may compute its next chunk while these are delivered
         for event, gen in events:
             if gen is not None and gen != self.generation():
                 continue  # a newer run superseded this one
@@ -174,7 +175,6 @@ class Outbox:
                     log.exception("view failed on %s", type(event).__name__)
                     self.send(Problem(f"display error on {type(event).__name__}: "
                                       f"{type(exc).__name__}: {exc}"))
-        self._delivered.set()
 
     def _serial(self, fn) -> None:
         """Headless delivery: at once, one drain at a time (the worker and the caller may both
