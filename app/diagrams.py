@@ -12,6 +12,7 @@ import numpy as np
 from tapcore import ColumnParams
 
 from .events import Diagram, MapOrbit, Problem
+from .models import PRESET_STEPPED
 from .state import BIF_MODELS
 from .workers import PARALLEL
 
@@ -40,8 +41,8 @@ class Diagrams:
         self.calls["map"] += 1
         gamma = s.map_gamma(p)
         with PARALLEL:  # held only while a kernel runs: the event loop may wait
-            theta, v = models.map_orbit(gamma, p.e_f, p.omega_T, MAP_ITERATES)
-            lam = models.map_lyapunov(gamma, p.e_f, p.omega_T, MAP_ITERATES)
+            theta, v = models.map_orbit(p, s.gamma_mode, MAP_ITERATES)
+            lam = models.map_lyapunov(p, s.gamma_mode, MAP_ITERATES)
         # A locked orbit (relaunched from rest, lambda = -inf) is periodic from its relaunch
         # on, often beyond the usual 32: look up to the window's half.
         period = models.classify(v[-MAP_KEEP:], MAP_KEEP // 2 if lam == -math.inf else 32)
@@ -88,7 +89,7 @@ class Diagrams:
         x = np.linspace(lo, hi, BIF_VALUES)
         gamma, omega_T = self._map_parameters(p, x)
         with PARALLEL:
-            _, v = s.models.map_orbit(gamma, p.e_f, omega_T, BIF_ITERATES)
+            _, v = s.models.map_diagram(gamma, p.e_f, omega_T, BIF_ITERATES)
         return Diagram(np.repeat(x, BIF_KEEP), v[:, -BIF_KEEP:].ravel(), (lo, hi), s.bif_axis,
                        s.gamma_mode, self.marker(p), "map")
 
@@ -112,12 +113,11 @@ class Diagrams:
             self.bif_data = dataclasses.replace(self.bif_data, marker=self.marker(p))
             self.outbox.send(self.bif_data, gen)
             return
-        kind = "dem" if s.bif_model == "DEM" else "reduced"
-        n, transient, keep = BIF_MODELS[s.bif_model]
+        kind, n, transient, keep = BIF_MODELS[s.bif_model]
         lo, hi = self.range(p)
         x = np.linspace(lo, hi, n + 1)[1:] if lo == 0.0 else np.linspace(lo, hi, n)
         name, values = self._sim_axis(p, x)
-        dt = s.dt(p) if kind == "dem" else None
+        dt = s.dt(p) if kind in PRESET_STEPPED else None
         problem = s.limits.diagram_problem(p, n * (transient + keep), dt) if dt else None
         if problem:
             self.outbox.send(Problem(problem), gen)

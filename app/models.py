@@ -1,4 +1,5 @@
-"""The app's one door into tapcore: every model the explorer runs, called by name.
+"""The app's one door into tapcore: every model the explorer runs, through tapcore's registry
+(``tapcore.models``: models as values, each with its options).
 
 No Panel and no physics here.  ``Models`` is a value each session holds; a test hands in a
 stand-in (a slow or counting DEM) instead of patching a module.
@@ -6,16 +7,16 @@ stand-in (a slow or counting DEM) instead of patching a module.
 
 from __future__ import annotations
 
-from tapcore import analysis, impact_map
-from tapcore.accuracy import preset_dt
-from tapcore.dem import iter_dem
-from tapcore.hard_ball import simulate_hard_ball
-from tapcore.reduced import simulate_reduced
+from tapcore import analysis
+from tapcore.impact_map import impact_map_orbit
+from tapcore.models import model
+from tapcore.presets import preset_dt
 
-#: The simulated models the explorer shows, with the options it runs them at: the hard ball
-#: stands in for the reduced model's ball, so it feels the same gravity ``g/N``.
-SIMULATED = {"dem": {}, "reduced": {}, "hard_ball": {"gravity": "g/N"}}
-_SIMULATE = {"reduced": simulate_reduced, "hard_ball": simulate_hard_ball}
+#: The options the explorer runs each model at (the others: the registry's defaults). The hard
+#: ball stands in for the reduced model's ball, so it feels the same gravity ``g/N``.
+OPTIONS = {"dem": {}, "reduced": {}, "hard_ball": {"gravity": "g/N"}}
+#: The models run at the accuracy preset's step (the others at their own default).
+PRESET_STEPPED = ("dem",)
 
 
 class Models:
@@ -23,27 +24,31 @@ class Models:
 
     def dem_taps(self, p, taps: int, *, dt: float, record, record_dt: float):
         """The DEM, one ``Result`` per tap (a generator: close it to stop)."""
-        return iter_dem(p, taps, dt=dt, record=record, record_dt=record_dt)
+        return model("dem", p, **OPTIONS["dem"], dt=dt).iterate(taps, record=record,
+                                                                 record_dt=record_dt)
 
     def simulate(self, kind: str, p, taps: int, *, record, record_dt: float):
-        """A whole run of a cheap simulated model (``"reduced"`` or ``"hard_ball"``)."""
-        return _SIMULATE[kind](p, taps, record=record, record_dt=record_dt,
-                                    **SIMULATED[kind])
+        """A whole run of a simulated model at the explorer's options."""
+        return model(kind, p, **OPTIONS[kind]).simulate(taps, record=record, record_dt=record_dt)
 
-    def map_orbit(self, gamma, e, omega_T, n: int):
+    def map_orbit(self, p, gamma_kind: str, n: int):
         """``n`` impact-map iterates ``(theta, v)`` from rest at a tap start (eqs. 13-14)."""
-        return impact_map.impact_map_orbit(gamma, e, omega_T, n)
+        return model("map", p, gamma_kind=gamma_kind).orbit(n)
 
-    def map_lyapunov(self, gamma, e, omega_T, n: int) -> float:
+    def map_lyapunov(self, p, gamma_kind: str, n: int) -> float:
         """The map's largest Lyapunov exponent per iterate."""
-        return float(impact_map.impact_map_lyapunov(gamma, e, omega_T, n)[0])
+        return float(model("map", p, gamma_kind=gamma_kind).lyapunov(n)[0])
+
+    def map_diagram(self, gamma, e, omega_T, n: int):
+        """The map's iterates at many ``(gamma, omega T)`` at once (the orbit diagram)."""
+        return impact_map_orbit(gamma, e, omega_T, n)
 
     def classify(self, samples, max_period: int):
         return analysis.classify(samples, max_period=max_period)
 
     def step(self, p, preset: str) -> float:
-        """The DEM step of accuracy preset ``preset`` (``tapcore.accuracy.preset_dt``)."""
-        return preset_dt(p, preset)
+        """The DEM step of accuracy preset ``preset`` (``tapcore.presets``)."""
+        return preset_dt(p, preset, "dem")
 
     def diagram_columns(self, kind: str, name: str, values, *, base, transient: int,
                         keep: int, dt):

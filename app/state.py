@@ -22,8 +22,9 @@ PHYSICAL = ("a_over_d", "f", "e", "N", "tau_r", "e_f", "contact_law", "d", "K1")
 SLIDERS = ("a_over_d", "f", "e", "N", "tau_r", "taps")
 #: The advanced inputs, made from their parameters too.
 INPUTS = ("contact_law", "preset", "d", "K1", "f2")
-#: Diagram models: the map, or a simulated model's ``(values, transient taps, kept taps)``.
-BIF_MODELS = {"map": None, "reduced": (80, 40, 30), "DEM": (30, 10, 10)}
+#: Diagram models: the map, or a simulated model's ``(registry name, values, transient taps,
+#: kept taps)``.
+BIF_MODELS = {"map": None, "reduced": ("reduced", 80, 40, 30), "DEM": ("dem", 30, 10, 10)}
 
 
 class ExplorerState(param.Parameterized):

@@ -118,7 +118,7 @@ class CountedModels(Models):
         self.called = []
 
     def __getattribute__(self, name):
-        if name in ("dem_taps", "simulate", "map_orbit", "map_lyapunov", "classify",
+        if name in ("dem_taps", "simulate", "map_orbit", "map_lyapunov", "map_diagram", "classify",
                     "diagram_columns"):
             object.__getattribute__(self, "called").append(name)
         return object.__getattribute__(self, name)

@@ -81,7 +81,7 @@ def test_the_reduced_models_diagram_fills_in_and_is_tapcores_orbit_diagram():
                               else None)
     s.start()
     assert s.wait_idle(120)
-    n, transient, keep = BIF_MODELS["reduced"]
+    _, n, transient, keep = BIF_MODELS["reduced"]
     data = s.diagrams.bif_data
     assert data.model == "reduced" and data.filled == (n, n)
     assert 1 < len(seen) <= n and seen == sorted(seen)  # it filled in, in several messages
