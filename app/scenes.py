@@ -1,5 +1,5 @@
-"""Classroom scenes: a named preset, the panels it shows, and a few sentences (physics.md,
-design.md).
+"""Classroom scenes: a named preset, the panels it shows, and a few sentences (see
+docs/physics.md for the physics they show).
 
 A scene computes only what its panels need: ``needs(scene)`` says which models run, and the
 state counts the calls so tests can check it.

@@ -96,8 +96,6 @@ def test_relative_and_absolute_imports_are_edges(tmp_path):
     assert cycles(g) == [["pkg.a", "pkg.b"]]
 
 
-@pytest.mark.parametrize("top", ["tapcore", pytest.param("app", marks=pytest.mark.xfail(
-    strict=True, reason="app.compute, app.server and app.state import each other until the "
-    "app's restructure lands; remove this mark when this test passes"))])
+@pytest.mark.parametrize("top", ["tapcore", "app"])
 def test_no_import_cycle(top):
     assert cycles(graph(top)) == []
