@@ -14,6 +14,9 @@ INTEGRATORS = ("exact", "verlet")
 GRAVITIES = ("g/N", "g")
 #: The impact map's parameter: ``gamma`` (with ``g``) or ``gamma_N`` (with ``g/N``).
 GAMMA_KINDS = ("gamma", "gamma_N")
+#: The reduced model's closures (``tapcore.closures``), the default first: eq. 10's
+#: ``y_1 = ybar/N``, the rigid block, the column as one inelastic ball.
+CLOSURES = ("paper", "block", "column")
 
 
 @dataclass(frozen=True)

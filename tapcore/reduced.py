@@ -1,6 +1,12 @@
 """The reduced mass-centre model, eqs. 8-11 (``docs/physics.md``, "The reduced mass-centre
 model").
 
+``closure`` (``CLOSURES``, ``tapcore.closures``; derivation in docs/closures.md) says how
+``y_1`` follows from ``ybar`` and so which ball eq. 8 becomes; ``"paper"`` (eq. 10) is the
+default and is what the rest of this docstring describes.  Each closure's ball is run by both
+integrators, except that Verlet (the DEM kernel, one restitution per contact) refuses a ball with
+two (``"column"``).
+
 With ``z = ybar``, ``M = N m`` and ``z* = z/N - y0``, eq. 10 (with eq. 3's sign) is
 one ball of mass ``N M = N^2 m`` under gravity ``g/N`` on the moving floor, touching it through
 the same floor spring as a sphere (``K1``, ``e_f``, the chosen law, the penalty) at height ``r``.
@@ -22,25 +28,38 @@ the exact one (``tapcore.reduced_exact``); a ``dt`` selects Verlet.
 
 from __future__ import annotations
 
+import math
+
 from . import presets
-from .dem import VerletColumn, equilibrium, iterate_column, simulate_column, verlet_column
-from .options import INTEGRATORS, reduced_integrator
+from .closures import ball, check_closure
+from .dem import VerletColumn, iterate_column, simulate_column, verlet_column
+from .options import CLOSURES, INTEGRATORS, reduced_integrator
 from .params import ColumnParams
 from .reduced_exact import ReducedExactState, iter_reduced_exact, simulate_reduced_exact
 
-__all__ = ["INTEGRATORS", "iter_reduced", "reduced_model", "simulate_reduced"]
+__all__ = ["CLOSURES", "INTEGRATORS", "iter_reduced", "reduced_model", "simulate_reduced"]
 
 
-def reduced_model(params: ColumnParams) -> VerletColumn:
-    """The Verlet set-up of eq. 10: one ball, mass ``N^2 m``, gravity ``g/N``, starting at the
-    DEM's equilibrium mass centre ``Y = ybar_eq/N`` at rest (eq. 11)."""
-    N = params.N
-    y_eq, _v_eq = equilibrium(params)
-    return verlet_column(params, name="reduced", mass=N * N * params.m, gravity=params.g / N,
-                         n=1, dt_stable=presets.dt_stable(params, "reduced"),
-                         dt_default=presets.dt_default(params, "reduced"),
-                         start=([y_eq.mean() / N], [0.0]), ybar_scale=float(N),
-                         extra={"integrator": "verlet"})
+def reduced_model(params: ColumnParams, closure="paper") -> VerletColumn:
+    """The Verlet set-up of the ball of ``closure`` (eq. 10's by default: mass ``N^2 m``,
+    gravity ``g/N``, starting at the DEM's equilibrium mass centre ``Y = ybar_eq/N`` at rest,
+    eq. 11); ``extra["offset"]`` is added to ``ybar`` after the kernel's scaling."""
+    b = ball(params, closure)
+    if not b.one_restitution:
+        raise ValueError(f"closure = {b.closure!r} gives its contact two restitutions (kick "
+                         f"{b.e_kick:.4g}, landing {b.e_land:.4g}); integrator='verlet' runs the "
+                         f"DEM kernel, whose floor contact has one: use integrator='exact'")
+    # the Verlet closures (paper, block) keep the floor spring of params (K1, e_f)
+    if b.closure == "paper":
+        dt_stable = presets.dt_stable(params, "reduced")
+        dt_default = presets.dt_default(params, "reduced")
+    else:
+        dt_stable = 2.0 * math.sqrt(b.mass / params.stiffest()[0])
+        dt_default = presets.INTERACTIVE * dt_stable
+    return verlet_column(params, name="reduced", mass=b.mass, gravity=b.gravity, n=1,
+                         dt_stable=dt_stable, dt_default=dt_default, start=([b.Y0], [0.0]),
+                         ybar_scale=b.scale, extra={"integrator": "verlet", "offset": b.offset,
+                                                    "closure": b.closure})
 
 
 def _resolve(integrator, dt, state):
@@ -57,7 +76,7 @@ def _resolve(integrator, dt, state):
 
 
 def simulate_reduced(params: ColumnParams, taps: int, *, dt=None, record=("ybar",),
-                     record_dt=None, state=None, integrator=None):
+                     record_dt=None, state=None, integrator=None, closure="paper"):
     """Run eqs. 10-11 for ``taps`` whole taps; a ``Result`` with ``model="reduced"``.
 
     ``ybar`` and ``tap_samples`` hold ``z`` and ``dz/dt``.  ``integrator`` (see ``_resolve``):
@@ -65,18 +84,37 @@ def simulate_reduced(params: ColumnParams, taps: int, *, dt=None, record=("ybar"
     default) or ``"verlet"`` (the DEM kernel with one ball: same conventions as
     ``tapcore.dem.simulate_dem``, ``dt`` checked against the reduced model's own limit
     ``reduced_model(params).dt_stable``).  A ``final_state`` continues its own integrator.
+    ``closure``: one of ``CLOSURES`` (``ValueError`` otherwise); ``ybar`` is the closure's map
+    from the ball to the mass centre, ``stats["closure"]`` names it.
     """
+    check_closure(closure)
     if _resolve(integrator, dt, state) == "exact":
         return simulate_reduced_exact(params, taps, record=record, record_dt=record_dt,
-                                      state=state)
-    return simulate_column(reduced_model(params), taps, dt=dt, record=record,
-                           record_dt=record_dt, state=state)
+                                      state=state, closure=closure)
+    column = reduced_model(params, closure)
+    return _shifted(column, simulate_column(column, taps, dt=dt, record=record,
+                                            record_dt=record_dt, state=state))
 
 
 def iter_reduced(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), record_dt=None,
-                 state=None, integrator=None):
+                 state=None, integrator=None, closure="paper"):
     """Yield one ``Result`` per tap of the reduced model (see ``tapcore.dem.iter_dem``)."""
+    check_closure(closure)
     if _resolve(integrator, dt, state) == "exact":
-        return iter_reduced_exact(params, taps, record=record, record_dt=record_dt, state=state)
-    return iterate_column(reduced_model(params), taps, dt=dt, record=record,
-                          record_dt=record_dt, state=state)
+        return iter_reduced_exact(params, taps, record=record, record_dt=record_dt, state=state,
+                                  closure=closure)
+    column = reduced_model(params, closure)
+    return (_shifted(column, res) for res in
+            iterate_column(column, taps, dt=dt, record=record, record_dt=record_dt,
+                           state=state))
+
+
+def _shifted(column: VerletColumn, res):
+    """The Verlet result with the closure's ``ybar`` offset added (the kernel only scales)."""
+    off = column.extra["offset"]
+    if off:
+        res.tap_samples["ybar"] += off
+        if res.ybar is not None:
+            res.ybar = res.ybar + off
+    res.stats["closure"] = column.extra["closure"]
+    return res

@@ -1,9 +1,10 @@
 """The reduced model (eqs. 10-11) integrated piecewise exactly: no time step (``docs/physics.md``,
 "The exact integrators").
 
-Eq. 10 is one ball (mass ``Mb = N^2 m``, gravity ``gb = g/N``) on the floor spring.  In the
-overlap ``x = r - (Y - y0)`` it reads ``x'' = y0''(t) + gb - F/Mb``, and ``F`` is piecewise
-linear in ``x``: zero in flight, ``k (x - x_o)`` on a branch of the contact law.  Between events
+Eq. 10 is one ball (mass ``Mb = N^2 m``, gravity ``gb = g/N``) on the floor spring; the other
+closures of ``tapcore.closures`` give other balls (mass, gravity, spring).  In the overlap
+``x = r - (Y - y0)`` it reads ``x'' = y0''(t) + gb - F/Mb``, and ``F`` is piecewise linear in
+``x``: zero in flight, ``k (x - x_o)`` on a branch of the contact law.  Between events
 ``y0'' = -a omega^2 sin(omega u)`` (pulse) or ``0`` (rest), so each piece has a closed form::
 
     flight:  x = c0 + c1 tau + gb tau^2/2 + a sin(omega u)                  (P = a in the pulse)
@@ -23,6 +24,10 @@ Newton to round-off).  They are exactly the kinks that cost velocity Verlet an o
   ball sticks at that overlap and rides with the floor (Filippov sliding) until the floor's
   acceleration frees it; velocity Verlet reaches the same state through its dead band.
 - the floor's velocity jumps (tap start and end): segment boundaries, as in the DEM.
+
+A closure may give the ball two restitutions: ``e_kick`` for a contact present at a floor
+velocity jump and ``e_land`` for a contact begun in flight (``tapcore.closures``, "column").  The
+label is put into use on the loading line only (``_relabel``), so the force never jumps.
 
 The penalty region (overlap above ``config.PENALTY_ONSET r`` while approaching, penalty on) has
 no closed form: there the approach is integrated by classical RK4 at 1/50 of the local period
@@ -48,8 +53,7 @@ from functools import partial
 import numpy as np
 from numba import njit
 
-from . import config
-from .dem import equilibrium
+from . import closures, config
 from .driver import (
     TapState,
     check_state,
@@ -71,18 +75,23 @@ from .result import Result
 FREE, LOAD, UNLOAD, FREE_H, STUCK, PEN = 0, 1, 2, 3, 4, 5
 MODE_NAMES = ("free", "load", "unload", "free-residual", "stuck", "penalty")
 
-#: The ball's constants (the kernels' ``ball``): mass ``N^2 m`` and gravity ``g/N`` of eq. 10,
-#: radius, the floor spring's loading ``K1``, unloading ``K2`` (law A) and separating ``K_sep``
-#: (law B: ``K1 e_f^2``) stiffnesses, the law's code, the tap's ``a`` and ``omega``, the overlap
-#: ``x_limit`` where a piece must stop (the penalty onset, or ``r``), the penalty switch and its
-#: onset ``s_p``.  All floats, so numba types it as one tuple of doubles.
-Ball = namedtuple("Ball", ["mass", "gravity", "r", "K1", "K2", "K_sep", "law", "a", "omega",
-                           "x_limit", "penalty", "s_p"])
+#: The ball's constants (the kernels' ``ball``): the closure's mass and gravity (eq. 10's:
+#: ``N^2 m``, ``g/N``), radius, the floor spring's loading ``K1``, unloading ``K2`` (law A) and
+#: separating ``K_sep`` (law B: ``K1 e^2``) stiffnesses of a kick (a contact present at a floor
+#: velocity jump) and ``K2_land``, ``K_sep_land`` of a landing (a contact begun in flight), the
+#: law's code, the tap's ``a`` and ``omega``, the overlap ``x_limit`` where a piece must stop
+#: (the penalty onset, or ``r``), the penalty switch and its onset ``s_p``.  All floats, so numba
+#: types it as one tuple of doubles.
+Ball = namedtuple("Ball", ["mass", "gravity", "r", "K1", "K2", "K_sep", "K2_land", "K_sep_land",
+                           "law", "a", "omega", "x_limit", "penalty", "s_p"])
 _LAW_WB, _LAW_B = 0, 1
 
 #: ``ball_state`` (the kernels' mutable state): lab height ``Y``, velocity ``V``, contact mode,
-#: ``a_max`` and the stuck overlap ``x_stuck``.
-_Y, _V, _MODE, _AMAX, _XS = range(5)
+#: ``a_max``, the stuck overlap ``x_stuck``, the unloading stiffnesses in use (``K2``, ``K_sep``:
+#: the kick's or the landing's) and the contact's restitution label in use and pending (``KICK``
+#: or ``LAND``, see ``_relabel``).
+_Y, _V, _MODE, _AMAX, _XS, _K2, _KSEP, _LABEL, _PEND = range(9)
+LAND, KICK = 0, 1
 #: ``tally`` (what a run accumulates): floor work, its absolute value, dissipated energy, the
 #: largest overlap, the number of pieces.
 _W, _WABS, _DISS, _XMAX, _NPIECE = range(5)
@@ -110,8 +119,8 @@ def _spring(mode, ball_state, ball):
         return ball.K1, 0.0
     if mode == UNLOAD:
         if ball.law == _LAW_WB:
-            return ball.K2, ball_state[_AMAX] * (1.0 - ball.K1 / ball.K2)
-        return ball.K_sep, 0.0
+            return ball_state[_K2], ball_state[_AMAX] * (1.0 - ball.K1 / ball_state[_K2])
+        return ball_state[_KSEP], 0.0
     return 0.0, 0.0
 
 
@@ -294,7 +303,7 @@ def _events(mode, ball_state, ball, ev_kind, ev_target, ev_s):
         ev_kind[1], ev_target[1], ev_s[1] = 0, ball.x_limit, 1.0
         return 2
     if mode == UNLOAD and wb:
-        a_res = ball_state[_AMAX] * (1.0 - ball.K1 / ball.K2)
+        a_res = ball_state[_AMAX] * (1.0 - ball.K1 / ball_state[_K2])
         ev_kind[0], ev_target[0], ev_s[0] = 0, ball_state[_AMAX], 1.0
         ev_kind[1], ev_target[1], ev_s[1] = 0, a_res, -1.0
         return 2
@@ -303,20 +312,20 @@ def _events(mode, ball_state, ball, ev_kind, ev_target, ev_s):
         ev_kind[1], ev_target[1], ev_s[1] = 1, 0.0, 1.0
         return 2
     if mode == FREE_H:
-        ev_kind[0], ev_target[0], ev_s[0] = 0, ball_state[_AMAX] * (1.0 - ball.K1 / ball.K2), 1.0
+        ev_kind[0], ev_target[0], ev_s[0] = 0, ball_state[_AMAX] * (1.0 - ball.K1 / ball_state[_K2]), 1.0
         ev_kind[1], ev_target[1], ev_s[1] = 0, 0.0, -1.0
         return 2
     xs = ball_state[_XS]
     ev_kind[0], ev_target[0], ev_s[0] = 2, ball.gravity - ball.K1 * xs / ball.mass, 1.0
-    ev_kind[1], ev_target[1], ev_s[1] = 2, ball.gravity - ball.K_sep * xs / ball.mass, -1.0
+    ev_kind[1], ev_target[1], ev_s[1] = 2, ball.gravity - ball_state[_KSEP] * xs / ball.mass, -1.0
     return 2
 
 
 @njit(cache=True, nogil=True)
-def _turn_b(x, acc0, ball, leaving_load):
+def _turn_b(x, acc0, ball_state, ball, leaving_load):
     """Law B at ``x' = 0``: the branch that moves the ball away, or STUCK if neither does."""
     q_load = acc0 + ball.gravity - ball.K1 * x / ball.mass
-    q_sep = acc0 + ball.gravity - ball.K_sep * x / ball.mass
+    q_sep = acc0 + ball.gravity - ball_state[_KSEP] * x / ball.mass
     if leaving_load:
         return UNLOAD if q_sep < 0.0 else STUCK
     return LOAD if q_load > 0.0 else STUCK
@@ -330,7 +339,7 @@ def _classify(x, xd, acc0, ball_state, ball):
         return FREE
     if ball.law == _LAW_WB:
         a_max = ball_state[_AMAX]
-        if x < a_max * (1.0 - ball.K1 / ball.K2):
+        if x < a_max * (1.0 - ball.K1 / ball_state[_K2]):
             return FREE_H
         if x < a_max or xd < 0.0:
             return UNLOAD
@@ -342,9 +351,9 @@ def _classify(x, xd, acc0, ball_state, ball):
         return _loading(x, ball)
     if xd < 0.0:
         return UNLOAD
-    mode = _turn_b(x, acc0, ball, True)
+    mode = _turn_b(x, acc0, ball_state, ball, True)
     if mode == STUCK:
-        mode = _turn_b(x, acc0, ball, False)
+        mode = _turn_b(x, acc0, ball_state, ball, False)
     return _loading(x, ball) if mode == LOAD else mode
 
 
@@ -380,15 +389,47 @@ def _work(pc, mode, tau_end, pulse, ball_state, ball):
 
 
 @njit(cache=True, nogil=True)
-def _dissipate(mode, x_start, x_end, ball):
+def _dissipate(mode, x_start, x_end, ball_state, ball):
     """Loss on a loading piece: law A the area between the K1 and K2 lines, law B
     ``kappa eps (x_end^2 - x_start^2)``."""
     if mode != LOAD:
         return 0.0
     K1 = ball.K1
     if ball.law == _LAW_WB:
-        return 0.5 * (1.0 - K1 / ball.K2) * K1 * (x_end * x_end - x_start * x_start)
-    return 0.5 * (K1 - ball.K_sep) * (x_end * x_end - x_start * x_start)
+        return 0.5 * (1.0 - K1 / ball_state[_K2]) * K1 * (x_end * x_end - x_start * x_start)
+    return 0.5 * (K1 - ball_state[_KSEP]) * (x_end * x_end - x_start * x_start)
+
+
+@njit(cache=True, nogil=True)
+def _elastic(mode, x, ball_state, ball):
+    """Recoverable elastic energy of the contact at overlap ``x`` in ``mode``."""
+    if x <= 0.0 or mode == FREE or mode == FREE_H:
+        return 0.0
+    if ball.law == _LAW_B:
+        return 0.5 * ball_state[_KSEP] * x * x
+    K2 = ball_state[_K2]
+    a_max = max(ball_state[_AMAX], x) if mode == LOAD or mode == PEN else ball_state[_AMAX]
+    xr = x - a_max * (1.0 - ball.K1 / K2)
+    return 0.5 * K2 * xr * xr if xr > 0.0 else 0.0
+
+
+@njit(cache=True, nogil=True)
+def _relabel(mode, x, ball_state, ball, tally):
+    """Put the pending restitution (kick or landing) into use, on the loading line only.
+
+    There the unloading line through ``(a_max, K1 a_max)`` is not drawn yet, so the force stays
+    continuous; the loss booked for the loading so far (the area between the K1 line and the old
+    unloading line) changes by the change of the recoverable energy, which is booked with it.
+    On an unloading line, or stuck, the label waits for the next loading.
+    """
+    if ball_state[_LABEL] == ball_state[_PEND] or not (mode == LOAD or mode == PEN):
+        return
+    old = _elastic(mode, x, ball_state, ball)
+    kick = ball_state[_PEND] == KICK
+    ball_state[_K2] = ball.K2 if kick else ball.K2_land
+    ball_state[_KSEP] = ball.K_sep if kick else ball.K_sep_land
+    ball_state[_LABEL] = ball_state[_PEND]
+    tally[_DISS] += old - _elastic(mode, x, ball_state, ball)
 
 
 @njit(cache=True, nogil=True)
@@ -472,7 +513,7 @@ def _pen_piece(ball_state, ball, tally, pulse, u, u_end, x, xd, rec_u, rec_Y, jr
         x, xd, D, W, u = x1, v1, D1, W1, u + h
         if turned or u >= u_end:
             break
-    tally[_DISS] += D + _dissipate(LOAD, x0, x, ball)
+    tally[_DISS] += D + _dissipate(LOAD, x0, x, ball_state, ball)
     tally[_W] += W
     tally[_WABS] += abs(W)
     tally[_NPIECE] += 1.0
@@ -503,6 +544,9 @@ def _segment(ball_state, ball, tally, pulse, u_from, u_end, fresh, t_base, rec_u
         mode = _classify(x, xd, acc0, ball_state, ball)
         if mode == STUCK:
             ball_state[_XS] = x
+        if x > 0.0 and ball.a > 0.0:  # a contact meets the floor's velocity jump: a kick
+            ball_state[_PEND] = KICK
+            _relabel(mode, x, ball_state, ball, tally)
     for _ in range(MAX_PIECES_PER_SEGMENT):
         if mode == PEN:
             status, u, x, xd, jr, turned = _pen_piece(ball_state, ball, tally, pulse, u, u_end,
@@ -545,7 +589,7 @@ def _segment(ball_state, ball, tally, pulse, u_from, u_end, fresh, t_base, rec_u
         tally[_NPIECE] += 1.0
         if mode == LOAD:
             x_from = x if ball.law == _LAW_B else ball_state[_AMAX]
-            tally[_DISS] += _dissipate(mode, x_from, x1, ball)
+            tally[_DISS] += _dissipate(mode, x_from, x1, ball_state, ball)
             if ball.law == _LAW_WB:
                 ball_state[_AMAX] = max(ball_state[_AMAX], x1)
         tally[_XMAX] = max(tally[_XMAX], x1)
@@ -555,7 +599,10 @@ def _segment(ball_state, ball, tally, pulse, u_from, u_end, fresh, t_base, rec_u
         if which < 0:
             ball_state[_MODE] = mode
             return _OK, u, jr, nimp
+        if mode == FREE:  # a contact begun in flight: a landing
+            ball_state[_PEND] = LAND
         mode, status = _transition(mode, which, x, acc0, ball_state, ball)
+        _relabel(mode, x, ball_state, ball, tally)
         if status != _OK:
             ball_state[_MODE] = mode
             return status, u, jr, nimp
@@ -586,13 +633,13 @@ def _transition(mode, which, x, acc0, ball_state, ball):
         if wb:
             ball_state[_AMAX] = x
             return UNLOAD, _OK
-        nxt = _turn_b(x, acc0, ball, True)
+        nxt = _turn_b(x, acc0, ball_state, ball, True)
         ball_state[_XS] = x
         return nxt, _OK
     if mode == UNLOAD and wb:
         if which == 0:
             return _loading(x, ball), _OK
-        if ball_state[_AMAX] * (1.0 - ball.K1 / ball.K2) <= 0.0:  # e = 1: no residual overlap
+        if ball_state[_AMAX] * (1.0 - ball.K1 / ball_state[_K2]) <= 0.0:  # e = 1: no residual overlap
             ball_state[_AMAX] = 0.0
             ball_state[_MODE] = -1.0
             return FREE, _OK
@@ -602,7 +649,7 @@ def _transition(mode, which, x, acc0, ball_state, ball):
             ball_state[_MODE] = -1.0
             return FREE, _OK
         ball_state[_XS] = x
-        nxt = _turn_b(x, acc0, ball, False)
+        nxt = _turn_b(x, acc0, ball_state, ball, False)
         return (_loading(x, ball) if nxt == LOAD else nxt), _OK
     if mode == FREE_H:
         if which == 0:
@@ -618,7 +665,9 @@ def _transition(mode, which, x, acc0, ball_state, ball):
 @dataclass(kw_only=True)
 class ReducedExactState(TapState):
     """State at a tap start ``t = k T``: ball height ``Y`` and velocity ``V`` (lab frame), the
-    contact's mode (``MODE_NAMES``), ``a_max`` and, if stuck, its overlap ``x_stuck``."""
+    contact's mode (``MODE_NAMES``), ``a_max`` and, if stuck, its overlap ``x_stuck``; the
+    ``closure`` it belongs to, and its contact's restitution ``label`` in use and ``pending``
+    (``KICK`` or ``LAND``, see ``_relabel``)."""
 
     model: str = "reduced-exact"
     Y: float
@@ -626,12 +675,15 @@ class ReducedExactState(TapState):
     mode: int
     a_max: float
     x_stuck: float = 0.0
+    closure: str = "paper"
+    label: int = KICK
+    pending: int = KICK
 
 
-def _q_vector(p: ColumnParams) -> Ball:
-    N = p.N
-    return Ball(mass=N * N * p.m, gravity=p.g / N, r=p.r, K1=p.K1, K2=p.K2_floor,
-                K_sep=p.K1 * p.e_f**2,
+def _q_vector(p: ColumnParams, b: closures.Ball) -> Ball:
+    """The kernel's constants for the ball ``b`` of a closure."""
+    return Ball(mass=b.mass, gravity=b.gravity, r=p.r, K1=b.k, K2=b.k / b.e_kick**2,
+                K_sep=b.k * b.e_kick**2, K2_land=b.k / b.e_land**2, K_sep_land=b.k * b.e_land**2,
                 law=float(_LAW_WB if p.contact_law == "walton-braun" else _LAW_B), a=p.a,
                 omega=p.omega, x_limit=(config.PENALTY_ONSET if p.penalty else 1.0) * p.r,
                 penalty=1.0 if p.penalty else 0.0, s_p=config.PENALTY_ONSET)
@@ -639,55 +691,68 @@ def _q_vector(p: ColumnParams) -> Ball:
 
 def _check_resonance(p: ColumnParams, ball: np.ndarray) -> None:
     """The spring pieces' particular solution needs ``w != omega``."""
-    for k in {ball.K1, ball.K2 if ball.law == _LAW_WB else ball.K_sep}:
+    unloading = (ball.K2, ball.K2_land) if ball.law == _LAW_WB else (ball.K_sep, ball.K_sep_land)
+    for k in {ball.K1, *unloading}:
         w2 = k / ball.mass
         if abs(w2 - p.omega**2) <= 1e-9 * w2:
-            raise ValueError(f"integrator 'exact': the contact frequency sqrt(k/(N^2 m)) = "
+            raise ValueError(f"integrator 'exact': the contact frequency sqrt(k/M_ball) = "
                              f"{math.sqrt(w2):.6g} rad/s equals omega = {p.omega:.6g} rad/s "
                              f"(resonant closed form); change f or K1 slightly, or use 'verlet'")
 
 
-def rest_state(p: ColumnParams) -> ReducedExactState:
-    """Eq. 11: the DEM's equilibrium mass centre at rest, ``Y = ybar_eq/N``, the floor contact
-    loading."""
-    y_eq, _ = equilibrium(p)
-    Y = float(y_eq.mean()) / p.N
-    return ReducedExactState(k=0, t=0.0, Y=Y, V=0.0, mode=LOAD, a_max=max(0.0, p.r - Y),
-                             params=p.values())
+def rest_state(p: ColumnParams, closure="paper") -> ReducedExactState:
+    """Eq. 11: at rest at the closure's ``Y0`` (the DEM's equilibrium mass centre; the paper's:
+    ``Y = ybar_eq/N``), the floor contact loading, a kick's."""
+    b = _ball(p, closure)
+    return ReducedExactState(k=0, t=0.0, Y=b.Y0, V=0.0, mode=LOAD, a_max=max(0.0, p.r - b.Y0),
+                             params=p.values(), closure=b.closure)
 
 
-def _start(p: ColumnParams, state) -> ReducedExactState:
+def _ball(p: ColumnParams, closure) -> closures.Ball:
+    return closure if isinstance(closure, closures.Ball) else closures.ball(p, closure)
+
+
+def _start(p: ColumnParams, b: closures.Ball, state) -> ReducedExactState:
     if state is None:
-        return rest_state(p)
+        return rest_state(p, b)
     state = check_state(state, ReducedExactState, "reduced-exact",
                         "an integrator='exact' reduced run")
+    if state.closure != b.closure:
+        raise ValueError(f"state is a closure={state.closure!r} state; this run has "
+                         f"closure={b.closure!r}")
     state.params, state.t = p.values(), state.k * p.T
     return state
 
 
-def _energy(Y, V, mode, a_max, x, ball):
+def _energy(Y, V, mode, a_max, x, ball, kick):
+    """Energy of the ball and of its contact (unloading as a kick's or a landing's)."""
     E = 0.5 * ball.mass * V * V + ball.mass * ball.gravity * Y
     if x <= 0.0 or mode in (FREE, FREE_H):
         return E
     if ball.law == _LAW_WB:
-        xr = x - a_max * (1.0 - ball.K1 / ball.K2)
-        return E + (0.5 * ball.K2 * xr * xr if xr > 0.0 else 0.0)
-    return E + 0.5 * ball.K_sep * x * x
+        K2 = ball.K2 if kick else ball.K2_land
+        xr = x - a_max * (1.0 - ball.K1 / K2)
+        return E + (0.5 * K2 * xr * xr if xr > 0.0 else 0.0)
+    return E + 0.5 * (ball.K_sep if kick else ball.K_sep_land) * x * x
 
 
-def _run(params: ColumnParams, ball: np.ndarray, taps: int, record: tuple, record_dt: float,
-         state: ReducedExactState, fresh: bool) -> Result:
+def _run(params: ColumnParams, b: closures.Ball, ball: Ball, taps: int, record: tuple,
+         record_dt: float, state: ReducedExactState, fresh: bool) -> Result:
     """Advance ``state`` in place by ``taps`` taps (the driver's ``run``)."""
     wall0 = time.perf_counter()
-    N = params.N
     segs = [(pulse, u0, u1) for pulse, u0, u1, _ in tap_segments(params)]
-    ball_state = np.array([state.Y, state.V, float(state.mode), state.a_max, state.x_stuck])
+    kick = state.label == KICK
+    ball_state = np.array([state.Y, state.V, float(state.mode), state.a_max, state.x_stuck,
+                           ball.K2 if kick else ball.K2_land,
+                           ball.K_sep if kick else ball.K_sep_land,
+                           float(state.label), float(state.pending)])
     tally = np.array([state.floor_work, 0.0, state.dissipated, max(0.0, params.r - state.Y), 0.0])
     tally0 = tally.copy()
-    E0 = _energy(state.Y, state.V, state.mode, state.a_max, params.r - state.Y, ball)
+    E0 = _energy(state.Y, state.V, state.mode, state.a_max, params.r - state.Y, ball, kick)
     grids = [np.linspace(u0, u1, max(1, math.ceil((u1 - u0) / record_dt)) + 1)[1:]
              for _, u0, u1 in segs]
-    taps_out = [(state.k, state.t, N * state.Y, N * state.V)] if fresh else []
+    taps_out = [(state.k, state.t, b.scale * state.Y + b.offset, b.scale * state.V)] \
+        if fresh else []
     rec_t, rec_Y = ([np.array([state.t])], [np.array([state.Y])]) if record and fresh else \
         ([], [])
     imp = np.empty((256, 3))
@@ -702,15 +767,17 @@ def _run(params: ColumnParams, ball: np.ndarray, taps: int, record: tuple, recor
             if record:
                 rec_t.append(t_base + grid)
                 rec_Y.append(ys)
-        taps_out.append((k + 1, (k + 1) * params.T, N * ball_state[_Y], N * ball_state[_V]))
+        taps_out.append((k + 1, (k + 1) * params.T, b.scale * ball_state[_Y] + b.offset,
+                         b.scale * ball_state[_V]))
     state.k += taps
     state.t = state.k * params.T
     state.Y, state.V = float(ball_state[_Y]), float(ball_state[_V])
     state.mode = int(ball_state[_MODE])
     state.a_max, state.x_stuck = float(ball_state[_AMAX]), float(ball_state[_XS])
+    state.label, state.pending = int(ball_state[_LABEL]), int(ball_state[_PEND])
     state.dissipated, state.floor_work = float(tally[_DISS]), float(tally[_W])
-    return _result(params, state, ball, E0, tally, tally0, taps_out, impacts, record, rec_t, rec_Y,
-                   time.perf_counter() - wall0)
+    return _result(params, b, state, ball, E0, tally, tally0, taps_out, impacts, record, rec_t,
+                   rec_Y, time.perf_counter() - wall0)
 
 
 def _advance_segment(params, ball_state, ball, tally, pulse, u0, u1, t_base, grid, ys, imp,
@@ -732,14 +799,15 @@ def _advance_segment(params, ball_state, ball, tally, pulse, u0, u1, t_base, gri
         raise SimulationError(f"reduced (exact): NaN or inf by t = {t_base + u:.9g} s")
 
 
-def _setup(params: ColumnParams):
-    ball = _q_vector(params)
+def _setup(params: ColumnParams, closure):
+    b = _ball(params, closure)
+    ball = _q_vector(params, b)
     _check_resonance(params, ball)
-    return partial(_run, params, ball), partial(_start, params)
+    return partial(_run, params, b, ball), partial(_start, params, b)
 
 
 def simulate_reduced_exact(params: ColumnParams, taps: int, *, record=("ybar",), record_dt=None,
-                           state=None) -> Result:
+                           state=None, closure="paper") -> Result:
     """Eqs. 10-11, piecewise exact (no time step); a ``Result`` with ``model="reduced"``.
 
     Conventions as ``tapcore.reduced.simulate_reduced``: ``ybar`` and ``tap_samples`` hold ``z``
@@ -748,16 +816,17 @@ def simulate_reduced_exact(params: ColumnParams, taps: int, *, record=("ybar",),
     each segment (pulse, rest).  ``stats``: ``steps`` (pieces between events), ``wall_s``,
     ``dt = None``, ``max_overlap`` (over ``d``), ``energy_residual`` (as the DEM's).
     ``final_state`` is a ``ReducedExactState`` that ``state=`` continues exactly.
+    ``closure``: a name in ``tapcore.closures.CLOSURES`` or a ``tapcore.closures.Ball``.
     """
-    run, start = _setup(params)
+    run, start = _setup(params, closure)
     return simulate(run, start, params, taps, record, record_dt, state)
 
 
 def iter_reduced_exact(params: ColumnParams, taps=None, *, record=("ybar",), record_dt=None,
-                       state=None):
+                       state=None, closure="paper"):
     """Yield one ``Result`` per tap (forever if ``taps`` is None), each continuing the last;
     the chunks concatenate to the one long run (see ``simulate_reduced_exact``)."""
-    run, start = _setup(params)
+    run, start = _setup(params, closure)
     return iterate(run, start, params, taps, record, record_dt, state)
 
 
@@ -773,21 +842,24 @@ def _message(p: ColumnParams, status: int, t: float) -> str:
             f"t = {t:.9g} s (stalled)")
 
 
-def _result(p, state, ball, E0, tally, tally0, taps_out, impacts, record, rec_t, rec_Y, wall):
+def _result(p, b, state, ball, E0, tally, tally0, taps_out, impacts, record, rec_t, rec_Y,
+            wall):
     N = p.N
-    E1 = _energy(state.Y, state.V, state.mode, state.a_max, p.r - state.Y, ball)
+    E1 = _energy(state.Y, state.V, state.mode, state.a_max, p.r - state.Y, ball,
+                 state.label == KICK)
     D, W = tally[_DISS] - tally0[_DISS], tally[_W] - tally0[_W]
     stats = {"steps": int(tally[_NPIECE]), "wall_s": wall, "dt": None,
              "max_overlap": float(tally[_XMAX]) / p.d,
              **energy_stats(E1 - E0 + D - W, D, W, float(tally[_WABS]), N * p.m * p.g * p.d),
-             "integrator": "exact"}
+             "integrator": "exact", "closure": b.closure}
     t = (np.concatenate(rec_t) if rec_t else np.empty(0)) if record else None
     Y = (np.concatenate(rec_Y) if rec_Y else np.empty(0)) if record else None
     k, t_tap, ybar, w = zip(*taps_out) if taps_out else ((), (), (), ())
     return driver_result("reduced", p, tap_samples(k, t_tap, ybar, w), floor_impacts(impacts),
-                         state, stats, record, t=t, ybar=None if Y is None else N * Y,
+                         state, stats, record, t=t,
+                         ybar=None if Y is None else b.scale * Y + b.offset,
                          positions=None if Y is None else Y[:, None],
-                         extra={"integrator": "exact"})
+                         extra={"integrator": "exact", "closure": b.closure})
 
 
 __all__ = ["ReducedExactState", "iter_reduced_exact", "rest_state", "simulate_reduced_exact"]
