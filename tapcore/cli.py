@@ -15,6 +15,7 @@ COMMANDS = {
     "sweep": ("tapcore.sweep.cli", "run a parameter sweep on Dask into a resumable Zarr store"),
     "accuracy": ("tapcore.accuracy.cli",
                  "work-precision report: error against run time of the stepped models"),
+    "paper": ("tapcore.paper.report", "the paper's claims C1-C8 tested on the DEM, with verdicts"),
 }
 
 

@@ -1,0 +1,109 @@
+"""The reduced model's closures against the DEM: the numbers behind docs/closures.md.
+
+    python benchmarks/closures.py           # about 10 minutes on 2 cores
+    python benchmarks/closures.py --quick   # the default column only
+
+Prints: the compact column's restitution against N and e; the column closure's calibrated
+landing restitution; how closely each closure's z follows the DEM's ybar over 10 taps at Fig. 1
+and at other columns (the calibration tap is at a/d = 0.6, f = 12 Hz, none of them); the
+period class agreement over the shipped 6 x 6 atlas; its sensitivity to the restitutions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from tapcore import ColumnParams, closures, simulate_dem
+from tapcore.analysis import classify_taps
+from tapcore.reduced import CLOSURES, simulate_reduced
+from tapcore.reduced_exact import simulate_reduced_exact
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def tracking(p, taps=10):
+    """max |ybar_DEM - z|/d over ``taps`` taps for each closure, and the DEM's largest rise."""
+    dem = simulate_dem(p, taps, record=("ybar",))
+    out = {"dem_rise": float((dem.ybar.max() - dem.ybar[0]) / p.d)}
+    for c in CLOSURES:
+        red = simulate_reduced(p, taps, closure=c, record=("ybar",), record_dt=1e-4)
+        out[c] = float(np.max(np.abs(np.interp(dem.t, red.t, red.ybar) - dem.ybar)) / p.d)
+    return out
+
+
+def atlas_agreement(kick=0.0, land=0.0):
+    """Fraction of the shipped atlas' cells where the column ball (restitutions shifted by
+    ``kick``, ``land``) has the DEM's class; and the other closures' (unshifted)."""
+    from tapcore.sweep import GridSpec, open_atlas
+    ds = open_atlas(ROOT / "assets" / "atlas_paper_dem.zarr")
+    spec = GridSpec.from_json(ds.attrs["grid"])
+    agree = {}
+    names = ["column"] if (kick or land) else list(CLOSURES)
+    for name in names:
+        hits = []
+        for a in ds.a_over_d.values:
+            for f in ds.f.values:
+                p = ColumnParams(**spec.base, a_over_d=float(a), f=float(f))
+                b = closures.ball(p, name)
+                if kick or land:
+                    b = replace(b, e_kick=b.e_kick + kick, e_land=b.e_land + land)
+                r = simulate_reduced_exact(p, spec.transient + spec.taps, record=(), closure=b)
+                c = classify_taps("reduced", p, r.tap_samples[-spec.taps:])
+                hits.append(c.code + 1 == int(ds.regime.sel(a_over_d=a, f=f)))
+        agree[name] = float(np.mean(hits))
+    return agree
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--json", type=Path, help="also write the numbers here")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    out = {"chain": {}, "columns": [], "sensitivity": []}
+    print("compact column's restitution e_kick (one DEM collision, no gravity):")
+    for e in ((0.95,) if args.quick else (0.8, 0.9, 0.95, 0.99)):
+        row = {N: closures.column_restitution(ColumnParams(N=N, e_p=e, e_f=e))
+               for N in ((1, 20) if args.quick else (1, 2, 5, 10, 20, 40, 100))}
+        out["chain"][e] = row
+        print(f"  e = {e}: " + ", ".join(f"N={N}: {v:.4f}" for N, v in row.items()))
+    cols = [{}] if args.quick else [{}, {"N": 10}, {"N": 40}, {"e_p": 0.9, "e_f": 0.9},
+                                    {"e_p": 0.99, "e_f": 0.99}, {"e_f": 1.0}]
+    drives = [{"a_over_d": 0.5, "f": 15.0}] + ([] if args.quick else
+                                               [{"a_over_d": 1.0, "f": 10.0}])
+    print("\nmax |ybar_DEM - z| / d over 10 taps (column closure: e_kick, e_land):")
+    print(f"  {'column':26} {'drive':18} {'N(1-e)':>7} {'e_kick':>7} {'e_land':>7} "
+          f"{'DEM rise':>9} " + " ".join(f"{c:>9}" for c in CLOSURES))
+    for col in cols:
+        for drive in drives:
+            p = ColumnParams(**col, **drive)
+            b = closures.ball(p, "column")
+            tr = tracking(p)
+            out["columns"].append({"column": col, "drive": drive, "e_kick": b.e_kick,
+                                   "e_land": b.e_land, **tr})
+            print(f"  {json.dumps(col):26} {drive['a_over_d']:>4}, {drive['f']:>4} Hz     "
+                  f"{p.N * (1 - p.e_p):7.2f} {b.e_kick:7.4f} {b.e_land:7.4f} "
+                  f"{tr['dem_rise']:8.2f}d " + " ".join(f"{tr[c]:9.3g}" for c in CLOSURES))
+    print("\nsame class as the shipped DEM atlas (6 x 6):")
+    base = atlas_agreement()
+    out["atlas"] = base
+    print("  " + ", ".join(f"{k}: {v:.1%}" for k, v in base.items()))
+    if not args.quick:
+        print("column closure with shifted restitutions:")
+        for dk, dl in ((0, -0.1), (0, -0.05), (0, 0.05), (0, 0.1), (-0.02, 0), (0.02, 0)):
+            a = atlas_agreement(dk, dl)["column"]
+            out["sensitivity"].append({"d_kick": dk, "d_land": dl, "agreement": a})
+            print(f"  e_kick {dk:+.2f}, e_land {dl:+.2f}: {a:.1%}")
+    print(f"\n({time.perf_counter() - t0:.0f} s)")
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=1, default=str))
+
+
+if __name__ == "__main__":
+    main()

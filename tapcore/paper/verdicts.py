@@ -1,0 +1,176 @@
+"""Verdicts from evidence: ``judge(key, evidence) -> (verdict, summary)``.
+
+Every rule reads only the stored evidence, so a report's verdicts can be judged again from its
+JSON.  "holds", "holds in part", "does not hold"; a claim whose runs failed is "not computed"
+(set by the report, never here).
+"""
+
+from __future__ import annotations
+
+HOLDS, PART, NOT = "holds", "holds in part", "does not hold"
+NOT_COMPUTED = "not computed"
+VERDICTS = (HOLDS, PART, NOT, NOT_COMPUTED)
+REGULAR = ("rest", "periodic")
+IRREGULAR = ("quasi-periodic", "chaotic")
+
+
+def _kind(row):
+    k = row["kind"]
+    return f"{k} (period {row['period']})" if k in REGULAR else k
+
+
+def c1(ev):
+    one = ev["kind"] in REGULAR and ev["period"] == 1
+    text = (f"{_kind(ev)} over {ev['taps']} taps: every tap rises {ev['rise_mean']:.2f} d "
+            f"(spread {ev['rise_spread']:.1e} d)"
+            + (" and returns to rest" if ev["kind"] == "rest" else ""))
+    if one and ev["taps"] >= 100:
+        return HOLDS, text
+    if one:
+        return PART, text + f"; checked over {ev['taps']} taps, not 100"
+    return NOT, text
+
+
+def c2(ev):
+    figs = ev["figs"]
+    irregular = all(figs[f]["kind"] in IRREGULAR for f in ("fig2", "fig4"))
+    hi, lo = ev["a/d = 1.5"], ev["a/d = 0.5"]
+    drastic = hi["first_1d"] is not None
+    quiet = lo.get("max_t", lo["max_tap"]) < ev["perceptible_d"]
+    rate = "" if hi["growth_per_tap"] is None else f", growing x{_exp(hi['growth_per_tap'])} a tap"
+    text = (f"Fig. 2 {_kind(figs['fig2'])}, Fig. 4 {_kind(figs['fig4'])}; e_f 0.95 -> 1 at "
+            f"a/d = 1.5: tap samples part by 1 d at tap "
+            f"{hi['first_1d'] if drastic else 'never'} of {ev['taps']}{rate} (max "
+            f"{hi['max_tap']:.2g} d); at a/d = 0.5: ybar(t) differs by at most "
+            f"{lo.get('max_t', lo['max_tap']):.2g} d")
+    n = irregular + drastic + quiet
+    return (HOLDS if n == 3 else PART if n else NOT), text
+
+
+def _exp(x):
+    import math
+    return f"{math.exp(x):.2g}"
+
+
+def c3(ev):
+    parts, full, part = [], 0, 0
+    for name, st in ev.items():
+        seq = " -> ".join(dict.fromkeys(r["kind"] for r in st["points"]))
+        regular_start = st["first"] in REGULAR
+        full += st["monotone"] and regular_start and st["last"] == "chaotic"
+        part += st["monotone"] and regular_start and st["last"] in IRREGULAR
+        parts.append(f"{name}: {seq}" + ("" if st["monotone"] else " (not monotone)"))
+    n = len(ev)
+    text = "; ".join(parts) + " as gamma rises"
+    if full == n:
+        return HOLDS, text
+    if part == n:
+        return PART, text + "; from periodic to irregular, but the 0-1 test does not call " \
+            "the irregular end chaotic in every study"
+    return (PART if part else NOT), text
+
+
+def c4(ev):
+    atlas = ev["orderings"]["atlas"]
+    gam = atlas["gamma"]["fraction"]
+    best = max(atlas, key=lambda g: atlas[g]["fraction"])
+    studies = [v["gamma"]["fraction"] for k, v in ev["orderings"].items() if k != "atlas"]
+    fr = ", ".join(f"{g} {v['fraction']:.3f}" for g, v in atlas.items())
+    text = f"fraction of atlas cell pairs ordered as their classes: {fr}"
+    ce = ev.get("gamma_counterexample")
+    if ce:
+        r, i = ce["regular"], ce["irregular"]
+        text += (f"; e.g. a/d = {r['a_over_d']}, f = {r['f']:g} Hz (gamma {r['gamma']:.3g}) is "
+                 f"{r['kind']} while a/d = {i['a_over_d']}, f = {i['f']:g} Hz (gamma "
+                 f"{i['gamma']:.3g}) is {i['kind']}")
+    if gam == 1.0 and all(x in (1.0, None) for x in studies):
+        return HOLDS, text
+    if atlas[best]["fraction"] > gam:
+        return NOT, text + f"; {best} orders them best"
+    return PART, text
+
+
+def c5(ev):
+    dem = ev["dem_windows"]
+    loose = ev["dem_windows_within_perceptible"]
+    at_fig5 = [r for r in dem if r["a_over_d"] == 1.0 and r["f"] in (15.0, 20.0)
+               and "N" not in r and "e" not in r]
+    m = ev["map"]
+    wins = m["numeric"]["from rest or a period-1 orbit"]["windows"]
+    rest = m["numeric"]["from rest"]["windows"]
+    span = f"f = {m['f'][0]:g}-{m['f'][1]:g} Hz at a/d = 1"
+    text = (f"DEM ({len(ev['points'])} points near Fig. 5, {ev['taps']} taps each): "
+            f"{len(dem)} periodic" + (f" ({_where(dem)})" if dem else "")
+            + f", {len(loose)} periodic to within 0.1 d"
+            + (f" ({_where(loose)})" if loose else "")
+            + f"; the map (eq. 13, gamma with g) over {span}: {len(wins)} periodic windows "
+            f"(total width {sum(w['to'] - w['from'] for w in wins):.2f} Hz), {len(rest)} "
+            f"reached from rest")
+    inside = [r for r in ev["points"] if r.get("in_map_window")]
+    if inside:
+        text += (f"; inside {len(inside)} of them the DEM is "
+                 + ", ".join(sorted({r["kind"] for r in inside})))
+    if at_fig5:
+        return HOLDS, text
+    return (PART if dem else NOT), text
+
+
+def _where(rows):
+    out = []
+    for r in rows[:4]:
+        extra = "".join(f", {k} = {r[k]}" for k in ("N", "e") if k in r)
+        out.append(f"a/d = {r['a_over_d']}, f = {r['f']:g}{extra}: {_kind(r)}")
+    return "; ".join(out) + (" ..." if len(rows) > 4 else "")
+
+
+def c6(ev):
+    same_points = sum(r["kind"] == r["majority"] for r in ev["points"])
+    n = len(ev["points"])
+    agree = sum(r["agree"] for r in ev["points"]) / n
+    st = ev["studies"]
+    match = [v["mass_centre"] == v["majority"] for v in st.values()]
+    text = (f"the mass centre's class is the spheres' majority class at {same_points} of {n} "
+            f"points (on average {agree:.0%} of the spheres share it); its class changes where "
+            f"the majority's does in {sum(match)} of {len(match)} studies ("
+            + "; ".join(f"{k}: {v['spheres_same']}/{v['n_spheres']} spheres change with it"
+                        for k, v in st.items()) + ")")
+    if all(match) and same_points == n:
+        return HOLDS, text
+    return (PART if any(match) else NOT), text
+
+
+def c7(ev):
+    cl = ev["closures"]
+    paper = cl["paper"]
+    match = [v["dem"] == v["reduced"] for v in paper["studies"].values()]
+    text = (f"same class as the DEM ({ev['atlas_source']}) in "
+            + ", ".join(f"{v['agreement']:.0%} of cells with closure '{k}'"
+                        for k, v in cl.items())
+            + f"; eq. 10's class changes where the DEM's does in {sum(match)} of "
+            f"{len(match)} studies")
+    if paper["agreement"] >= 0.8 and all(match):
+        return HOLDS, text
+    if paper["agreement"] >= 0.5 or any(match):
+        return PART, text
+    return NOT, text
+
+
+def c8(ev):
+    rows = ev["points"]
+    if not rows:
+        return NOT_COMPUTED, "no periodic case among the runs"
+    worst = max(rows, key=lambda r: r["paper_ratio"])
+    text = (f"{len(rows)} periodic cases: |y_1 - ybar/N| reaches {worst['paper_error']:.2f} d "
+            f"against y_1's own excursion {worst['y1_excursion']:.2f} d (ratio "
+            f"{worst['paper_ratio']:.2f}, at a/d = {worst['point']['a_over_d']}, "
+            f"f = {worst['point']['f']:g} Hz); y_1 = ybar - (N-1)d/2 errs by "
+            f"{max(r['block_error'] for r in rows):.2f} d at most; both are exact at rest")
+    r = worst["paper_ratio"]
+    return (HOLDS if r < 0.1 else PART if r < 0.5 else NOT), text
+
+
+JUDGES = {"C1": c1, "C2": c2, "C3": c3, "C4": c4, "C5": c5, "C6": c6, "C7": c7, "C8": c8}
+
+
+def judge(key: str, evidence: dict) -> tuple[str, str]:
+    return JUDGES[key](evidence)

@@ -1,0 +1,129 @@
+"""`tapcore paper`: the paper's claims C1-C8 with verdicts from runs."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tapcore.paper import build_report, measures, plan, verdicts
+from tapcore.paper import claims as claims_mod
+from tapcore.paper.report import main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _cli(*args, cwd=None):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run([sys.executable, "-m", "tapcore.cli", "paper", *args], cwd=cwd,
+                          env=env, capture_output=True, text=True, timeout=900, check=False)
+
+
+@pytest.mark.parametrize("content", [None, "{not json", json.dumps({"claims": {}}),
+                                     (ROOT / "assets" / "accuracy" / "accuracy.json")])
+def test_replot_of_a_missing_or_foreign_file_says_what_it_expected(tmp_path, capsys, content):
+    path = tmp_path / "report.json"
+    if isinstance(content, Path):
+        path = content
+    elif content is not None:
+        path.write_text(content)
+    assert main(["--replot", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "expected a `tapcore paper` report" in err and str(path) in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_unknown_claim_is_refused(capsys):
+    assert main(["--claims", "C1,C9"]) == 2
+    assert "['C9'] not among" in capsys.readouterr().err
+
+
+def test_a_failed_run_makes_its_claim_not_computed_with_the_reason(monkeypatch):
+    # A tap that drives a sphere through the floor (penalty off): the DEM refuses it.
+    bad = {"N": 20, "a_over_d": 5.0, "f": 200.0, "K1": 1e3, "penalty": False, "tau_r": 0.01}
+    stub = claims_mod.Claim(
+        "C8", "a claim whose run fails", lambda p, s: p.want(bad, 1),
+        lambda p, s: p.run(bad).ybar)
+    monkeypatch.setitem(claims_mod.CLAIMS, "C8", stub)
+    report = build_report(plan.QUICK, ["C8"], log=lambda m: None, progress=False)
+    c8 = report["claims"]["C8"]
+    assert c8["verdict"] == verdicts.NOT_COMPUTED
+    assert c8["reason"].startswith("SimulationError") and "passed through" in c8["reason"]
+    assert c8["command"] == "tapcore paper --quick --claims C8"
+    others = [report["claims"][k] for k in claims_mod.CLAIMS if k != "C8"]
+    assert all(c["verdict"] == verdicts.NOT_COMPUTED and c["reason"].startswith("not selected")
+               for c in others)
+
+
+def test_ordering_measure():
+    codes = [0, 0, 1, 3, 3]
+    assert measures.ordering([1, 2, 3, 4, 5], codes)["fraction"] == 1.0
+    assert measures.ordering([5, 4, 3, 2, 1], codes)["fraction"] == 0.0
+    assert measures.ordering([1, 1, 1, 1, 1], codes)["fraction"] == 0.5
+    one = measures.ordering([1, 2, 5, 3, 4], codes)  # the periodic cell above both chaotic
+    assert one["discordant"] == 2 and one["pairs"] == 8
+    assert one["fraction"] == pytest.approx(6 / 8)
+
+
+def test_parting_rate_of_an_exponential_separation():
+    k = np.arange(12)
+    a = np.zeros(12)
+    b = 1e-6 * np.exp(1.5 * k) * 0.01  # in m, d = 0.01 m: 1e-6 d e^(1.5 k)
+    out = measures.parting(a, b, 0.01)
+    assert out["growth_per_tap"] == pytest.approx(1.5, rel=1e-9)
+    assert out["first_1d"] == math.ceil(math.log(1e6) / 1.5)
+    assert out["first_perceptible"] == math.ceil(math.log(1e5) / 1.5)
+
+
+def test_windows_of_a_class_sequence():
+    w = measures.windows([1, 2, 3, 4, 5, 6], ["chaotic", "periodic", "periodic", "chaotic",
+                                              "periodic", "rest"], [0, 2, 4, 0, 3, 1])
+    assert w == [{"from": 2.0, "to": 3.0, "periods": [2, 4]},
+                 {"from": 5.0, "to": 6.0, "periods": [1, 3]}]
+
+
+def test_c1_needs_period_one_over_a_hundred_taps():
+    ev = {"kind": "rest", "period": 1, "taps": 100, "rise_mean": 4.2, "rise_spread": 0.04}
+    assert verdicts.c1(ev)[0] == verdicts.HOLDS
+    assert verdicts.c1({**ev, "taps": 30})[0] == verdicts.PART
+    assert verdicts.c1({**ev, "kind": "periodic", "period": 2})[0] == verdicts.NOT
+
+
+def test_c4_names_the_grouping_that_orders_better():
+    def o(x):
+        return {"fraction": x, "pairs": 10, "discordant": 0}
+    studies = {"gamma": o(1.0), "a/d": o(1.0)}
+    ev = {"orderings": {"atlas": {"gamma": o(0.96), "a/d": o(0.8), "speed": o(1.0)},
+                        "s1": studies, "s2": studies}}
+    verdict, text = verdicts.c4(ev)
+    assert verdict == verdicts.NOT and "speed orders them best" in text
+    ev["orderings"]["atlas"]["speed"] = o(0.9)
+    assert verdicts.c4(ev)[0] == verdicts.PART
+    ev["orderings"]["atlas"]["gamma"] = o(1.0)
+    assert verdicts.c4(ev)[0] == verdicts.HOLDS
+
+
+@pytest.mark.slow
+def test_quick_report_judges_every_claim_and_replots(tmp_path):
+    out = tmp_path / "quick"
+    run = _cli("--quick", "--out", str(out), "--no-progress")
+    assert run.returncode == 0, run.stderr[-3000:]
+    report = json.loads((out / "paper.json").read_text())
+    assert set(report["claims"]) == {f"C{i}" for i in range(1, 9)}
+    for key, c in report["claims"].items():
+        assert c["verdict"] in (verdicts.HOLDS, verdicts.PART, verdicts.NOT), (key, c)
+        assert c["evidence"] and c["command"].startswith("tapcore paper --quick")
+    page = (out / "paper.md").read_text()
+    assert "| C8 |" in page and "![Fig. 1" in page
+    assert all((out / f"fig{i}.png").stat().st_size > 10_000 for i in range(1, 6))
+    # the numbers come from the runs: Fig. 1's column rises ~4 d, the atlas' best grouping
+    assert 3.5 < report["claims"]["C1"]["evidence"]["rise_mean"] < 5.0
+    again = _cli("--replot", str(out / "paper.json"), "--out", str(tmp_path / "re"))
+    assert again.returncode == 0, again.stderr[-3000:]
+    re = json.loads((tmp_path / "re" / "paper.json").read_text())
+    assert {k: c["verdict"] for k, c in re["claims"].items()} == \
+        {k: c["verdict"] for k, c in report["claims"].items()}
