@@ -28,7 +28,15 @@ from typing import ClassVar
 import numpy as np
 
 from . import checks
-from .options import GAMMA_KINDS, GRAVITIES, INTEGRATORS, Free, Step, reduced_integrator
+from .options import (
+    CLOSURES,
+    GAMMA_KINDS,
+    GRAVITIES,
+    INTEGRATORS,
+    Free,
+    Step,
+    reduced_integrator,
+)
 from .params import ColumnParams
 
 
@@ -172,12 +180,13 @@ class DEM(Model):
 
 
 class Reduced(Model):
-    """The reduced mass-centre model, eqs. 8-11 (``tapcore.reduced``): one ball of mass
-    ``N^2 m`` under ``g/N``.  ``integrator`` ``"exact"`` (no step) or ``"verlet"`` (``dt``); a
-    ``dt`` without an integrator means Verlet."""
+    """The reduced mass-centre model, eqs. 8-11 (``tapcore.reduced``): one ball, of mass
+    ``N^2 m`` under ``g/N`` with the paper's ``closure`` (``tapcore.closures``: ``"block"`` and
+    ``"column"`` give mass ``N m`` under ``g``).  ``integrator`` ``"exact"`` (no step) or
+    ``"verlet"`` (``dt``); a ``dt`` without an integrator means Verlet."""
 
     name = "reduced"
-    OPTIONS: ClassVar[dict] = {"integrator": INTEGRATORS, "dt": Step()}
+    OPTIONS: ClassVar[dict] = {"integrator": INTEGRATORS, "dt": Step(), "closure": CLOSURES}
 
     @classmethod
     def check_options(cls, given):
@@ -186,16 +195,27 @@ class Reduced(Model):
         return out
 
     @property
+    def ball(self):
+        """The closure's ball (``tapcore.closures.Ball``)."""
+        from .closures import ball
+        return ball(self.params, self.options["closure"])
+
+    @property
     def ybar_scale(self):
-        return float(self.params.N)
+        return self.ball.scale
 
     @property
     def gravity(self):
-        return self.params.g / self.params.N
+        return self.ball.gravity
 
     @property
     def gamma_kind(self):
-        return "gamma_N"
+        return "gamma_N" if self.options["closure"] == "paper" else "gamma"
+
+    def rest_height(self) -> float:
+        """``ybar`` at rest: the closure's map of its ball's start (the DEM's equilibrium)."""
+        b = self.ball
+        return b.scale * b.Y0 + b.offset
 
     def _call(self, verb):
         from . import reduced
@@ -203,12 +223,12 @@ class Reduced(Model):
 
     def _column(self):
         from .reduced import reduced_model
-        return reduced_model(self.params)
+        return reduced_model(self.params, self.options["closure"])
 
     def rest_state(self):
         if self.options["integrator"] == "exact":
             from .reduced_exact import rest_state
-            return rest_state(self.params)
+            return rest_state(self.params, self.options["closure"])
         from .dem import make_state
         column = self._column()
         return make_state(column, *column.start)
@@ -224,7 +244,8 @@ class Reduced(Model):
         if self.options["integrator"] == "exact":
             from .reduced_exact import FREE, ReducedExactState
             return ReducedExactState(k=0, t=0.0, Y=Y, V=V, mode=FREE, a_max=0.0,
-                                     params=self.params.values())
+                                     params=self.params.values(),
+                                     closure=self.options["closure"])
         from .dem import make_state
         return make_state(self._column(), [Y], [V], 0, [0.0])
 

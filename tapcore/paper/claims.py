@@ -28,12 +28,22 @@ class Claim:
     evidence: Callable
 
 
-def _cls(plan, s, point, transient=None, keep=None, model="dem", closure="paper"):
+def _cls(plan, s, point, transient=None, keep=None, model="dem", closure="paper", **kw):
     """Class of ``point``'s tap samples under the report's protocol."""
     run = plan.run(point, model, closure)
     taps, _, _ = window(run, s.transient if transient is None else transient,
                         s.keep if keep is None else keep)
-    return classify_taps(model, run.params, taps)
+    return classify_taps(_model(model, run.params, closure), run.params, taps, **kw)
+
+
+def _height(taps, p, rest) -> float:
+    """The highest tap sample above rest, in d."""
+    return float((taps["ybar"].max() - rest) / p.d)
+
+
+def _model(name, p, closure):
+    from ..models import model
+    return model(name, p, closure=closure) if name == "reduced" else model(name, p)
 
 
 def _point(point):
@@ -104,7 +114,12 @@ def evidence_c3(plan, s):
     for name, pts in STUDIES.items():
         rows = sorted((_class_row(pt, _cls(plan, s, pt)) for pt in pts), key=lambda r: r["gamma"])
         codes = [ms.code(r["kind"]) for r in rows]
+        reg = [ms.regularity(r["kind"]) for r in rows]
         out[name] = {"points": rows, "monotone": ms.monotone(codes),
+                     "regular_then_irregular": ms.transitions(reg) == [reg.index("irregular") - 1]
+                     if "irregular" in reg and reg[0] == "regular" else False,
+                     "chaotic_after": "irregular" in reg and "chaotic" in
+                     [r["kind"] for r in rows[reg.index("irregular"):]],
                      "first": rows[0]["kind"], "last": rows[-1]["kind"]}
     return out
 
@@ -120,13 +135,27 @@ def plan_atlas(plan, s):
 def dem_atlas(plan, s) -> dict:
     """The DEM's classes over the 6 x 6 atlas: the report's own runs, or the shipped store."""
     if s.atlas:
-        cells = [_class_row(pt, _cls(plan, s, pt)) for pt in ATLAS]
+        cells = []
+        for pt in ATLAS:
+            loose = _cls(plan, s, pt, atol=ms.PERCEPTIBLE)
+            run = plan.run(pt)
+            taps, _, _ = window(run, s.transient, s.keep)
+            cells.append({**_class_row(pt, _cls(plan, s, pt)),
+                          "kind_within_perceptible": loose.kind,
+                          "period_within_perceptible": loose.period,
+                          "height": _height(taps, run.params, run.ybar[0]),
+                          "samples": int(taps.size)})
         return {"source": "this report's runs", "transient": s.transient, "keep": s.keep,
                 "cells": cells}
     return shipped_atlas()
 
 
+@lru_cache(maxsize=1)
 def shipped_atlas() -> dict:
+    """The shipped DEM atlas' cells: ``kind`` classified here from its stored tap samples as
+    every run of this report is (``classify_taps``: 0-1 test on ``w``), ``stored_kind`` the label
+    the store holds (its sweep ran the 0-1 test on ``ybar``), its Lyapunov exponent."""
+    from ..result import TAP_DTYPE
     from ..sweep import GridSpec, open_atlas
     from ..sweep.points import REGIME_CODES
     from .report import ATLAS_STORE
@@ -135,12 +164,20 @@ def shipped_atlas() -> dict:
     cells = []
     for pt in ATLAS:
         sel = ds.sel(a_over_d=pt["a_over_d"], f=pt["f"])
-        kind = REGIME_CODES[int(sel.regime)]
-        k01 = float(sel.K01)
-        cells.append({**_point(pt), "kind": kind, "period": int(sel.period),
-                      "K": None if np.isnan(k01) else k01, "lyapunov": float(sel.lyapunov)})
-    return {"source": "shipped atlas (assets/atlas_paper_dem.zarr)", "transient": spec.transient,
-            "keep": spec.taps, "cells": cells}
+        p = params(pt)
+        taps = np.zeros(sel.ybar.size, dtype=TAP_DTYPE)
+        taps["k"], taps["ybar"], taps["w"] = sel.tap.values, sel.ybar.values * p.d, sel.w.values
+        c = classify_taps("dem", p, taps)
+        loose = classify_taps("dem", p, taps, atol=ms.PERCEPTIBLE)
+        from ..models import model
+        cells.append({**_class_row(pt, c), "stored_kind": REGIME_CODES[int(sel.regime)],
+                      "height": _height(taps, p, model("dem", p).rest_height()),
+                      "samples": int(taps.size),
+                      "kind_within_perceptible": loose.kind,
+                      "period_within_perceptible": loose.period,
+                      "lyapunov": float(sel.lyapunov)})
+    return {"source": "shipped atlas (assets/atlas_paper_dem.zarr), its samples classified here",
+            "transient": spec.transient, "keep": spec.taps, "cells": cells}
 
 
 # ----------------------------------------------------------------------------- C4
@@ -190,6 +227,7 @@ def _c5_all(s):
 
 
 def plan_c5(plan, s):
+    plan_atlas(plan, s)
     for pt in _c5_all(s):
         plan.want(pt, s.c5_transient + s.c5_keep)
         plan.want(pt, s.c5_transient + s.c5_keep, model="reduced", closure="column")
@@ -210,10 +248,16 @@ def evidence_c5(plan, s):
         inside = pt["a_over_d"] == 1.0 and len(pt) == 2 and any(
             w["from"] - df / 2 <= pt["f"] <= w["to"] + df / 2 for w in wins)
         rows.append({**_class_row(pt, c), "kind_within_perceptible": loose.kind,
+                     "height": _height(taps, run.params, run.ybar[0]),
+                     "samples": int(taps.size),
                      "period_within_perceptible": loose.period, "column_kind": col.kind,
                      "column_period": col.period, "in_map_window": inside})
     dem_windows = [r for r in rows if r["kind"] in ("periodic", "rest")]
+    atlas = dem_atlas(plan, s)
+    large = [c for c in atlas["cells"] if c["kind_within_perceptible"] in ("periodic", "rest")
+             and c["period_within_perceptible"] != 1]
     return {"taps": s.c5_transient + s.c5_keep, "transient": s.c5_transient, "points": rows,
+            "atlas_source": atlas["source"], "atlas_periodic_within_perceptible": large,
             "dem_windows": dem_windows,
             "dem_windows_within_perceptible": [r for r in rows if r["kind_within_perceptible"]
                                                in ("periodic", "rest")],
@@ -231,7 +275,7 @@ def map_windows(s) -> dict:
     (physics.md), for ``gamma`` and for the reduced model's ``gamma_N``.
     """
     from ..analysis import orbit_diagram
-    from ..analysis._models import map_table
+    from ..analysis.common import map_table
     f = np.linspace(*s.map_f[:2], int(s.map_f[2]))
     base = params({"a_over_d": 1.0})
     fig5 = [pt["f"] for pt in FIG5]
@@ -282,14 +326,16 @@ def evidence_c6(plan, s):
     for name, study in STUDIES.items():
         rows = sorted((by_point[(pt["a_over_d"], pt["f"])] for pt in study),
                       key=lambda r: r["gamma"])
-        mc = ms.transitions([r["kind"] for r in rows])
-        maj = ms.transitions([r["majority"] for r in rows])
-        per_sphere = [ms.transitions([r["spheres"][i] for r in rows])
-                      for i in range(len(rows[0]["spheres"]))]
-        out["studies"][name] = {"mass_centre": mc, "majority": maj,
-                                "spheres_same": int(sum(t == mc for t in per_sphere)),
-                                "n_spheres": len(per_sphere),
-                                "gamma": [r["gamma"] for r in rows]}
+        entry = {"gamma": [r["gamma"] for r in rows]}
+        for scale, f in (("classes", lambda k: k), ("regular/irregular", ms.regularity)):
+            mc = ms.transitions([f(r["kind"]) for r in rows])
+            per_sphere = [ms.transitions([f(r["spheres"][i]) for r in rows])
+                          for i in range(len(rows[0]["spheres"]))]
+            entry[scale] = {"mass_centre": mc,
+                            "majority": ms.transitions([f(r["majority"]) for r in rows]),
+                            "spheres_same": int(sum(t == mc for t in per_sphere)),
+                            "n_spheres": len(per_sphere)}
+        out["studies"][name] = entry
     return out
 
 
@@ -313,20 +359,27 @@ def evidence_c7(plan, s):
     atlas = dem_atlas(plan, s)
     t, k = _c7_protocol(s)
     dem = [c["kind"] for c in atlas["cells"]]
+    stored = [c["stored_kind"] for c in shipped_atlas()["cells"]]
     out = {"atlas_source": atlas["source"], "closures": {}}
     for closure in CLOSURES:
         kinds = [_cls(plan, s, pt, t, k, "reduced", closure).kind for pt in ATLAS]
         studies = {}
         for name, study in STUDIES.items():
             idx = sorted((ATLAS.index(pt) for pt in study), key=lambda i: params(ATLAS[i]).gamma)
-            studies[name] = {"dem": ms.transitions([dem[i] for i in idx]),
-                             "reduced": ms.transitions([kinds[i] for i in idx])}
-        out["closures"][closure] = {"kinds": kinds,
-                                    "agreement": float(np.mean([a == b for a, b in
-                                                                zip(kinds, dem)])),
-                                    "studies": studies}
+            studies[name] = {"dem": ms.transitions([ms.regularity(dem[i]) for i in idx]),
+                             "reduced": ms.transitions([ms.regularity(kinds[i]) for i in idx])}
+        out["closures"][closure] = {
+            "kinds": kinds, "agreement": _agree(kinds, dem),
+            "agreement_regular_irregular": _agree([ms.regularity(k) for k in kinds],
+                                                  [ms.regularity(k) for k in dem]),
+            "agreement_stored_labels": _agree(kinds, stored), "studies": studies}
     out["dem"] = dem
+    out["stored_labels"] = stored
     return out
+
+
+def _agree(a, b):
+    return float(np.mean([x == y for x, y in zip(a, b)]))
 
 
 # ----------------------------------------------------------------------------- C8

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from ..analysis import KINDS, classify
-from ..analysis._models import REST_TOL_W, REST_TOL_Y
+from ..analysis.common import REST_TOL_W, REST_TOL_Y
 from ..params import ColumnParams
 
 #: A difference of mass-centre heights below this is taken as not perceptible (in d): the
@@ -40,6 +40,11 @@ def majority(kinds) -> str:
     """The most frequent class (ties: the more irregular)."""
     counts = {k: list(kinds).count(k) for k in KINDS}
     return max(KINDS, key=lambda k: (counts[k], KINDS.index(k)))
+
+
+def regularity(kind: str) -> str:
+    """``"regular"`` (rest, periodic) or ``"irregular"`` (quasi-periodic, chaotic)."""
+    return "irregular" if kind in IRREGULAR else "regular"
 
 
 def code(kind: str) -> int:

@@ -7,6 +7,13 @@ JSON.  "holds", "holds in part", "does not hold"; a claim whose runs failed is "
 
 from __future__ import annotations
 
+import math
+
+from .measures import PERCEPTIBLE
+
+#: A periodic window's period must repeat this many times in the kept tap samples.
+WINDOW_REPEATS = 4
+
 HOLDS, PART, NOT = "holds", "holds in part", "does not hold"
 NOT_COMPUTED = "not computed"
 VERDICTS = (HOLDS, PART, NOT, NOT_COMPUTED)
@@ -55,18 +62,19 @@ def _exp(x):
 def c3(ev):
     parts, full, part = [], 0, 0
     for name, st in ev.items():
-        seq = " -> ".join(dict.fromkeys(r["kind"] for r in st["points"]))
-        regular_start = st["first"] in REGULAR
-        full += st["monotone"] and regular_start and st["last"] == "chaotic"
-        part += st["monotone"] and regular_start and st["last"] in IRREGULAR
-        parts.append(f"{name}: {seq}" + ("" if st["monotone"] else " (not monotone)"))
+        seq = " -> ".join(r["kind"] for r in st["points"])
+        full += st["regular_then_irregular"] and st["chaotic_after"]
+        part += st["regular_then_irregular"]
+        parts.append(f"{name}: {seq}")
     n = len(ev)
     text = "; ".join(parts) + " as gamma rises"
     if full == n:
-        return HOLDS, text
+        return HOLDS, text + ("; one change from regular to irregular in each, with chaos after "
+                              "it" + ("" if all(st["monotone"] for st in ev.values()) else
+                                      ", though not ordered within the irregular classes"))
     if part == n:
-        return PART, text + "; from periodic to irregular, but the 0-1 test does not call " \
-            "the irregular end chaotic in every study"
+        return PART, text + "; one change from regular to irregular in each, but the 0-1 " \
+            "test does not call any point after it chaotic in every study"
     return (PART if part else NOT), text
 
 
@@ -90,19 +98,35 @@ def c4(ev):
     return PART, text
 
 
+def is_window(row, key="kind", period="period"):
+    """A periodic window: periodic, or periodic through rest with a period above 1 (period-1
+    rest is the ordinary low-gamma regime), with flights: a tap sample at least 0.1 d above
+    rest (a column that never leaves the floor by more is at rest to within 0.1 d), seen
+    repeating at least ``WINDOW_REPEATS`` times in the kept samples."""
+    flies = row.get("height", 1.0) >= PERCEPTIBLE
+    sure = row[period] * WINDOW_REPEATS <= row.get("samples", math.inf)
+    return flies and sure and (row[key] == "periodic" or (row[key] == "rest" and row[period] > 1))
+
+
 def c5(ev):
-    dem = ev["dem_windows"]
-    loose = ev["dem_windows_within_perceptible"]
-    at_fig5 = [r for r in dem if r["a_over_d"] == 1.0 and r["f"] in (15.0, 20.0)
+    strict = [r for r in ev["points"] if is_window(r)]
+    loose = [r for r in ev["points"]
+             if is_window(r, "kind_within_perceptible", "period_within_perceptible")]
+    atlas = [c for c in ev["atlas_periodic_within_perceptible"]
+             if is_window(c, "kind_within_perceptible", "period_within_perceptible")]
+    at_fig5 = [r for r in strict + loose if r["a_over_d"] == 1.0 and r["f"] in (15.0, 20.0)
                and "N" not in r and "e" not in r]
     m = ev["map"]
     wins = m["numeric"]["from rest or a period-1 orbit"]["windows"]
     rest = m["numeric"]["from rest"]["windows"]
     span = f"f = {m['f'][0]:g}-{m['f'][1]:g} Hz at a/d = 1"
     text = (f"DEM ({len(ev['points'])} points near Fig. 5, {ev['taps']} taps each): "
-            f"{len(dem)} periodic" + (f" ({_where(dem)})" if dem else "")
+            f"{len(strict)} periodic" + (f" ({_where(strict)})" if strict else "")
             + f", {len(loose)} periodic to within 0.1 d"
             + (f" ({_where(loose)})" if loose else "")
+            + "; over the atlas, periodic to within 0.1 d at "
+            + (_where(atlas, "period_within_perceptible", "kind_within_perceptible") if atlas
+               else "no cell but the rest ones")
             + f"; the map (eq. 13, gamma with g) over {span}: {len(wins)} periodic windows "
             f"(total width {sum(w['to'] - w['from'] for w in wins):.2f} Hz), {len(rest)} "
             f"reached from rest")
@@ -112,29 +136,36 @@ def c5(ev):
                  + ", ".join(sorted({r["kind"] for r in inside})))
     if at_fig5:
         return HOLDS, text
-    return (PART if dem else NOT), text
+    return (PART if strict or loose or atlas else NOT), text
 
 
-def _where(rows):
+def _where(rows, period="period", kind="kind"):
     out = []
     for r in rows[:4]:
         extra = "".join(f", {k} = {r[k]}" for k in ("N", "e") if k in r)
-        out.append(f"a/d = {r['a_over_d']}, f = {r['f']:g}{extra}: {_kind(r)}")
+        out.append(f"a/d = {r['a_over_d']}, f = {r['f']:g}{extra} (gamma {r['gamma']:.3g}): "
+                   f"{r[kind]} (period {r[period]})")
     return "; ".join(out) + (" ..." if len(rows) > 4 else "")
 
 
 def c6(ev):
-    same_points = sum(r["kind"] == r["majority"] for r in ev["points"])
-    n = len(ev["points"])
-    agree = sum(r["agree"] for r in ev["points"]) / n
+    from .measures import regularity
+    pts = ev["points"]
+    same = sum(r["kind"] == r["majority"] for r in pts)
+    same_reg = sum(regularity(r["kind"]) == regularity(r["majority"]) for r in pts)
+    n = len(pts)
+    agree = sum(r["agree"] for r in pts) / n
     st = ev["studies"]
-    match = [v["mass_centre"] == v["majority"] for v in st.values()]
-    text = (f"the mass centre's class is the spheres' majority class at {same_points} of {n} "
-            f"points (on average {agree:.0%} of the spheres share it); its class changes where "
-            f"the majority's does in {sum(match)} of {len(match)} studies ("
-            + "; ".join(f"{k}: {v['spheres_same']}/{v['n_spheres']} spheres change with it"
-                        for k, v in st.items()) + ")")
-    if all(match) and same_points == n:
+    reg = [v["regular/irregular"] for v in st.values()]
+    match = [v["mass_centre"] == v["majority"] for v in reg]
+    text = (f"the mass centre's class is the spheres' majority class at {same} of {n} points "
+            f"(regular or not alike at {same_reg}; on average {agree:.0%} of the spheres share "
+            f"its class); along the studies it turns irregular where the spheres' majority does "
+            f"in {sum(match)} of {len(match)} ("
+            + "; ".join(f"{k}: {v['regular/irregular']['spheres_same']}/"
+                        f"{v['regular/irregular']['n_spheres']} spheres with it" for k, v in
+                        st.items()) + ")")
+    if all(match) and same_reg == n:
         return HOLDS, text
     return (PART if any(match) else NOT), text
 
@@ -144,10 +175,13 @@ def c7(ev):
     paper = cl["paper"]
     match = [v["dem"] == v["reduced"] for v in paper["studies"].values()]
     text = (f"same class as the DEM ({ev['atlas_source']}) in "
-            + ", ".join(f"{v['agreement']:.0%} of cells with closure '{k}'"
-                        for k, v in cl.items())
-            + f"; eq. 10's class changes where the DEM's does in {sum(match)} of "
-            f"{len(match)} studies")
+            + ", ".join(f"{v['agreement']:.0%} of cells with closure '{k}'" for k, v in cl.items())
+            + " (regular or not alike: "
+            + ", ".join(f"{v['agreement_regular_irregular']:.0%}" for v in cl.values())
+            + "; against the labels the shipped atlas stores: "
+            + ", ".join(f"{v['agreement_stored_labels']:.0%}" for v in cl.values())
+            + f"); eq. 10 turns irregular where the DEM does in {sum(match)} of {len(match)} "
+            "studies")
     if paper["agreement"] >= 0.8 and all(match):
         return HOLDS, text
     if paper["agreement"] >= 0.5 or any(match):
