@@ -22,7 +22,9 @@ def test_registry_lists_every_model_with_its_options():
     assert MODELS["map"].OPTIONS == {"gamma_kind": ("gamma", "gamma_N")}
     assert isinstance(MODELS["dem"].OPTIONS["dt"], Free)
     m = model("reduced")
-    assert (m.name, m.options) == ("reduced", {"integrator": "exact", "dt": None})
+    assert (m.name, m.options) == ("reduced", {"integrator": "exact", "dt": None,
+                                                "closure": "paper"})
+    assert MODELS["reduced"].OPTIONS["closure"] == ("paper", "block", "column")
     assert m.params.values() == ColumnParams().values()
 
 
@@ -46,7 +48,8 @@ def test_unknown_model_or_option_or_value_lists_the_known_ones():
 
 
 def test_a_step_means_verlet_and_none_means_the_default():
-    assert model("reduced", dt=1e-5).options == {"integrator": "verlet", "dt": 1e-5}
+    assert model("reduced", dt=1e-5).options == {"integrator": "verlet", "dt": 1e-5,
+                                                 "closure": "paper"}
     assert model("reduced", integrator=None, dt=None).options["integrator"] == "exact"
     assert model("hard_ball", gravity=None).options == {"gravity": "g/N"}
 

@@ -284,7 +284,7 @@ def map_windows(s) -> dict:
     m_max = int(np.ceil(np.max(g / (wT * (1 - e)))))
     od = orbit_diagram("map", "f", f, base=base, seeds=[None, *range(1, m_max + 1)],
                        gamma_kind="gamma")
-    cls = od.classify()
+    cls = [[_map_period(od, i, j) for j in range(len(od.seed_ids))] for i in range(f.size)]
     rest = [row[0] for row in cls]
     seeded = [next((c for c in row if c.kind == "periodic"), row[0]) for row in cls]
     out["numeric"] = {
@@ -301,6 +301,24 @@ def map_windows(s) -> dict:
                                                       want=("periodic",)),
                                 "gamma_range": [float(g.min()), float(g.max())]}
     return out
+
+
+@dataclass(frozen=True)
+class _Period:
+    kind: str
+    period: int
+
+
+def _map_period(od, i, j) -> _Period:
+    """``classify``'s period of the map's iterates ``(theta, v)`` at value ``i``, seed ``j``
+    (same tolerance and longest period), without its 0-1 test: a window only needs
+    "periodic or not"."""
+    from ..analysis.periods import RTOL, _smallest_period
+    x = np.stack([od.aux["theta"][i, :, j], od.aux["v"][i, :, j]], axis=1)
+    p = _smallest_period(x, RTOL * float(np.max(np.abs(x))), 32)
+    if not p:
+        return _Period("not periodic", 0)
+    return _Period("rest" if od.rest[i, -p:, j].any() else "periodic", p)
 
 
 def _map_windows(f, classes, fig5):

@@ -21,9 +21,9 @@ def table(report: dict) -> str:
     """The verdict table (Markdown)."""
     rows = ["| claim | the paper says | verdict | measured |", "|---|---|---|---|"]
     for key, c in report["claims"].items():
-        said = c["statement"].replace("|", "/")
-        got = c.get("summary") or c.get("reason", "")
-        rows.append(f"| {key} | {said} | **{c['verdict']}** | {got.replace('|', '/')} |")
+        said = c["statement"].replace("|", "\\|")
+        got = (c.get("summary") or c.get("reason", "")).replace("|", "\\|")
+        rows.append(f"| {key} | {said} | **{c['verdict']}** | {got} |")
     return "\n".join(rows)
 
 

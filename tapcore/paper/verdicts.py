@@ -12,7 +12,7 @@ import math
 from .measures import PERCEPTIBLE
 
 #: A periodic window's period must repeat this many times in the kept tap samples.
-WINDOW_REPEATS = 4
+WINDOW_REPEATS = 6
 
 HOLDS, PART, NOT = "holds", "holds in part", "does not hold"
 NOT_COMPUTED = "not computed"
