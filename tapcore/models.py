@@ -228,7 +228,7 @@ class Reduced(Model):
     def rest_state(self):
         if self.options["integrator"] == "exact":
             from .reduced_exact import rest_state
-            return rest_state(self.params, self.options["closure"])
+            return rest_state(self.params, self.ball)
         from .dem import make_state
         column = self._column()
         return make_state(column, *column.start)

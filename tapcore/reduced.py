@@ -90,7 +90,7 @@ def simulate_reduced(params: ColumnParams, taps: int, *, dt=None, record=("ybar"
     check_closure(closure)
     if _resolve(integrator, dt, state) == "exact":
         return simulate_reduced_exact(params, taps, record=record, record_dt=record_dt,
-                                      state=state, closure=closure)
+                                      state=state, closure=ball(params, closure))
     column = reduced_model(params, closure)
     return _shifted(column, simulate_column(column, taps, dt=dt, record=record,
                                             record_dt=record_dt, state=state))
@@ -102,7 +102,7 @@ def iter_reduced(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), 
     check_closure(closure)
     if _resolve(integrator, dt, state) == "exact":
         return iter_reduced_exact(params, taps, record=record, record_dt=record_dt, state=state,
-                                  closure=closure)
+                                  closure=ball(params, closure))
     column = reduced_model(params, closure)
     return (_shifted(column, res) for res in
             iterate_column(column, taps, dt=dt, record=record, record_dt=record_dt,

@@ -53,7 +53,7 @@ from functools import partial
 import numpy as np
 from numba import njit
 
-from . import closures, config
+from . import balls, config
 from .driver import (
     TapState,
     check_state,
@@ -680,7 +680,7 @@ class ReducedExactState(TapState):
     pending: int = KICK
 
 
-def _q_vector(p: ColumnParams, b: closures.Ball) -> Ball:
+def _q_vector(p: ColumnParams, b: balls.Ball) -> Ball:
     """The kernel's constants for the ball ``b`` of a closure."""
     return Ball(mass=b.mass, gravity=b.gravity, r=p.r, K1=b.k, K2=b.k / b.e_kick**2,
                 K_sep=b.k * b.e_kick**2, K2_land=b.k / b.e_land**2, K_sep_land=b.k * b.e_land**2,
@@ -708,11 +708,19 @@ def rest_state(p: ColumnParams, closure="paper") -> ReducedExactState:
                              params=p.values(), closure=b.closure)
 
 
-def _ball(p: ColumnParams, closure) -> closures.Ball:
-    return closure if isinstance(closure, closures.Ball) else closures.ball(p, closure)
+def _ball(p: ColumnParams, closure) -> balls.Ball:
+    """The ball to run: eq. 10's for ``"paper"``, or a ``Ball`` given (``tapcore.closures.ball``
+    makes the other closures'; their calibrations run this module, so it cannot make them)."""
+    if isinstance(closure, balls.Ball):
+        return closure
+    if closure == "paper":
+        return balls.paper_ball(p)
+    raise ValueError(f"closure = {closure!r}: simulate_reduced_exact takes 'paper' or a Ball "
+                     f"(tapcore.closures.ball(params, {closure!r})); tapcore.reduced."
+                     f"simulate_reduced takes every closure's name")
 
 
-def _start(p: ColumnParams, b: closures.Ball, state) -> ReducedExactState:
+def _start(p: ColumnParams, b: balls.Ball, state) -> ReducedExactState:
     if state is None:
         return rest_state(p, b)
     state = check_state(state, ReducedExactState, "reduced-exact",
@@ -736,7 +744,7 @@ def _energy(Y, V, mode, a_max, x, ball, kick):
     return E + 0.5 * (ball.K_sep if kick else ball.K_sep_land) * x * x
 
 
-def _run(params: ColumnParams, b: closures.Ball, ball: Ball, taps: int, record: tuple,
+def _run(params: ColumnParams, b: balls.Ball, ball: Ball, taps: int, record: tuple,
          record_dt: float, state: ReducedExactState, fresh: bool) -> Result:
     """Advance ``state`` in place by ``taps`` taps (the driver's ``run``)."""
     wall0 = time.perf_counter()
@@ -816,7 +824,7 @@ def simulate_reduced_exact(params: ColumnParams, taps: int, *, record=("ybar",),
     each segment (pulse, rest).  ``stats``: ``steps`` (pieces between events), ``wall_s``,
     ``dt = None``, ``max_overlap`` (over ``d``), ``energy_residual`` (as the DEM's).
     ``final_state`` is a ``ReducedExactState`` that ``state=`` continues exactly.
-    ``closure``: a name in ``tapcore.closures.CLOSURES`` or a ``tapcore.closures.Ball``.
+    ``closure``: ``"paper"`` or a ``Ball`` of ``tapcore.closures.ball``.
     """
     run, start = _setup(params, closure)
     return simulate(run, start, params, taps, record, record_dt, state)

@@ -158,7 +158,7 @@ def shipped_atlas() -> dict:
     from ..result import TAP_DTYPE
     from ..sweep import GridSpec, open_atlas
     from ..sweep.points import REGIME_CODES
-    from .report import ATLAS_STORE
+    from .plan import ATLAS_STORE
     ds = open_atlas(ATLAS_STORE)
     spec = GridSpec.from_json(ds.attrs["grid"])
     cells = []

@@ -24,11 +24,10 @@ import numpy as np
 from .. import __version__
 from . import plan as pl
 from .claims import CLAIMS
+from .plan import ROOT
 from .verdicts import NOT_COMPUTED, VERDICTS, judge
 
-ROOT = Path(__file__).resolve().parent.parent.parent
 REPORT_DIR = ROOT / "assets" / "paper"
-ATLAS_STORE = ROOT / "assets" / "atlas_paper_dem.zarr"
 REPORT_JSON = "paper.json"
 KIND = "tapcore paper"
 
