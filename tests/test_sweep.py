@@ -21,6 +21,7 @@ import xarray as xr
 distributed = pytest.importorskip("distributed")
 
 from tapcore import ColumnParams, models
+from tapcore.analysis import classify_taps
 from tapcore.analysis.lyapunov import benettin
 from tapcore.impact_map import impact_map_lyapunov, impact_map_orbit
 from tapcore.sweep import GridSpec, open_atlas, point_setup, regime_slice, run_sweep
@@ -115,6 +116,9 @@ def test_dem_sweep_equals_direct_runs(client, tmp_path):
             np.testing.assert_array_equal(cell.w.values, r.tap_samples["w"][-4:])
             assert cell.stat_steps.item() == r.stats["steps"]
             assert cell.stat_max_overlap.item() == r.stats["max_overlap"]
+            c = classify_taps("dem", p, r.tap_samples[-4:])  # the analysis verbs' own class
+            assert (cell.regime.item(), cell.period.item()) == (1 + c.code, c.period)
+            np.testing.assert_equal(cell.K01.item(), c.K)
     np.testing.assert_array_equal(ds.tap.values, [2, 3, 4, 5])
     assert np.isnan(ds.lyapunov.values).all()  # not asked for: NaN, never a made-up number
 
@@ -377,3 +381,21 @@ def test_shipped_reduced_atlas_over_N_and_tau_r():
     assert (ds.error.values[~failed & ~exponent_failed] == "").all()
     assert np.isnan(ds.ybar.values[failed]).all() and np.isfinite(ds.ybar.values[~failed]).all()
     assert np.isnan(ds.lyapunov.values[exponent_failed]).all()
+
+
+@pytest.mark.parametrize("name", ["atlas_paper_dem", "atlas_reduced_N_tau"])
+def test_shipped_atlas_classes_are_the_analysis_verbs_classes(name):
+    """Every stored class is ``classify_taps`` of the stored tap samples: an atlas cell and
+    ``tapcore.analysis`` never disagree on the same run."""
+    ds = open_atlas(os.path.join(ROOT, "assets", f"{name}.zarr"))
+    spec = GridSpec.from_json(ds.attrs["grid"])
+    for i in range(spec.n_points):
+        coords = spec.point_coords(i)
+        cell = ds.sel(**coords)
+        if cell.regime.item() == FAILED:
+            continue
+        m = spec.point_model(i)
+        samples = np.zeros(spec.taps, dtype=[("ybar", float), ("w", float)])
+        samples["ybar"], samples["w"] = cell.ybar.values * m.params.d, cell.w.values
+        c = classify_taps(m, m.params, samples)
+        assert (cell.regime.item(), cell.period.item()) == (1 + c.code, c.period), coords

@@ -18,8 +18,7 @@ import time
 
 import numpy as np
 
-from ..analysis import classify
-from ..analysis.common import rest_flags
+from ..analysis import classify, classify_taps
 from ..analysis.lyapunov import benettin
 from ..errors import SimulationError
 from ..models import MODELS
@@ -115,7 +114,7 @@ def _simulated_point(spec, i, out):
     for k in STAT_KEYS[spec.model]:
         value = result.stats.get(k)
         out[f"stat_{k}"] = np.nan if value is None else float(value)  # None: not applicable
-    _classify(out, out["ybar"], rest_flags(m, samples))
+    _store_class(out, classify_taps(m, p, samples))
     if spec.lyapunov:
         # Benettin over ``taps`` taps from the end of the sampled run, as regime_map does.
         _exponent(out, lambda: float(benettin(m, n=spec.taps, transient=0,
@@ -131,5 +130,8 @@ def _exponent(out, compute):
 
 
 def _classify(out, samples, rest):
-    c = classify(samples, rest=rest)
+    _store_class(out, classify(samples, rest=rest))
+
+
+def _store_class(out, c):
     out["regime"], out["period"], out["K01"] = np.int8(1 + c.code), np.int16(c.period), c.K
