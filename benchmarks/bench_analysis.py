@@ -1,4 +1,4 @@
-"""Benchmarks of tapcore.analysis (issue 3): prints a table and a JSON line.
+"""Benchmarks of tapcore.analysis: prints a table and a JSON line.
 
     python benchmarks/bench_analysis.py [--dem-values 4] [--dem-taps 10] [--repeat 3]
 
