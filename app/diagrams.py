@@ -11,7 +11,7 @@ import numpy as np
 
 from tapcore import ColumnParams
 
-from .events import Diagram, MapOrbit, Problem
+from .events import BranchOrbit, Diagram, MapOrbit, Problem
 from .models import PRESET_STEPPED
 from .state import BIF_MODELS
 from .workers import PARALLEL
@@ -20,6 +20,8 @@ from .workers import PARALLEL
 MAP_ITERATES, MAP_KEEP = 1200, 400
 #: The map's bifurcation diagram: parameter values, iterates, kept iterates.
 BIF_VALUES, BIF_ITERATES, BIF_KEEP = 300, 700, 200
+#: Values of the period-1 branch drawn over the diagram's range (each a few points at most).
+BRANCH_VALUES = 600
 #: The diagram depends on everything but its own axis parameter: that one is set to this.
 AXIS_REFERENCE = {"gamma": {"a_over_d": 1.0}, "a_over_d": {"a_over_d": 1.0}, "f": {"f": 1.0}}
 
@@ -37,18 +39,33 @@ class Diagrams:
 
     # -- the map's orbit -----------------------------------------------------------------------
     def compute_map(self, p: ColumnParams, gen: int | None = None) -> None:
+        """The map from rest (its attractor, and the run's taps) and on the period-1 branch."""
         s, models = self.state, self.state.models
         self.calls["map"] += 1
         gamma = s.map_gamma(p)
         with PARALLEL:  # held only while a kernel runs: the event loop may wait
-            theta, v = models.map_orbit(p, s.gamma_mode, MAP_ITERATES)
+            rest = models.map_walk(p, s.gamma_mode, n=MAP_ITERATES).tail(MAP_KEEP)
             lam = models.map_lyapunov(p, s.gamma_mode, MAP_ITERATES)
+            run = models.map_walk(p, s.gamma_mode, taps=s.taps)
+            branch = self._branch_orbit(p)
         # A locked orbit (relaunched from rest, lambda = -inf) is periodic from its relaunch
         # on, often beyond the usual 32: look up to the window's half.
-        period = models.classify(v[-MAP_KEEP:], MAP_KEEP // 2 if lam == -math.inf else 32)
-        self.map_data = MapOrbit(theta[-MAP_KEEP:], v[-MAP_KEEP:], gamma, p.omega_T, p.e_f,
-                                 period, lam)
+        period = models.classify(rest.v, MAP_KEEP // 2 if lam == -math.inf else 32)
+        self.map_data = MapOrbit(rest.theta, rest.v, gamma, p.omega_T, p.e_f, period, lam,
+                                 rest.cycle_taps(period.period), run, branch)
         self.outbox.send(self.map_data, gen)
+
+    def _branch_orbit(self, p: ColumnParams) -> BranchOrbit:
+        """The period-1 branch at the current parameter, followed along the diagram's axis."""
+        s, models = self.state, self.state.models
+        branch = models.map_branch(p, s.bif_axis, s.gamma_mode, [self.marker(p)])
+        if branch.last is None or not branch.x:
+            return BranchOrbit(s.bif_axis, branch.start, branch.ends)
+        orbit = models.map_walk(p, s.gamma_mode, n=MAP_KEEP, start=branch.last)
+        lam = models.map_lyapunov(p, s.gamma_mode, MAP_ITERATES, start=branch.last)
+        period = models.classify(np.stack([orbit.theta, orbit.v], axis=1), MAP_KEEP // 4)
+        return BranchOrbit(s.bif_axis, branch.start, branch.ends, orbit.theta, orbit.v, period,
+                           lam)
 
     # -- the diagram ---------------------------------------------------------------------------
     def key(self, p: ColumnParams) -> tuple:
@@ -62,6 +79,10 @@ class Diagrams:
         s = self.state
         if self._zoom is not None and self._zoom[:2] == (s.bif_axis, s.gamma_mode):
             return self._zoom[2:]
+        shown = s.scene_obj.diagram_range  # the scene's box, in its map parameter
+        if shown is not None and s.bif_axis != "f" and s.gamma_mode == s.scene_obj.gamma_mode:
+            per_unit = 1.0 if s.bif_axis == "gamma" else s.map_gamma(p.copy(a_over_d=1.0))
+            return shown[0] / per_unit, shown[1] / per_unit
         if s.bif_axis == "a_over_d":
             return 0.0, 2.0
         if s.bif_axis == "f":
@@ -90,8 +111,10 @@ class Diagrams:
         gamma, omega_T = self._map_parameters(p, x)
         with PARALLEL:
             _, v = s.models.map_diagram(gamma, p.e_f, omega_T, BIF_ITERATES)
+            branch = s.models.map_branch(p, s.bif_axis, s.gamma_mode,
+                                         np.linspace(lo, hi, BRANCH_VALUES))
         return Diagram(np.repeat(x, BIF_KEEP), v[:, -BIF_KEEP:].ravel(), (lo, hi), s.bif_axis,
-                       s.gamma_mode, self.marker(p), "map")
+                       s.gamma_mode, self.marker(p), "map", branch=branch)
 
     def _map_parameters(self, p: ColumnParams, x: np.ndarray):
         """Map parameters (gamma, omega T) along the diagram's axis, from ``ColumnParams``."""

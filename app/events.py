@@ -44,6 +44,13 @@ class DemTap:
 
 
 @dataclass(frozen=True)
+class RefTap:
+    """A tap of the reference run (the scene's second column, beside the first)."""
+
+    chunk: Result
+
+
+@dataclass(frozen=True)
 class Fig5Taps:
     chunks: dict  # "f" and "f2" -> one tap's Result each
 
@@ -55,7 +62,27 @@ class ModelRun:
 
 
 @dataclass(frozen=True)
+class BranchOrbit:
+    """The map's period-1 branch at the current parameter (``app.branches``): where along the
+    diagram's axis it was started and ended, and (``None`` if it does not reach here) its
+    iterates, period and largest exponent."""
+
+    axis: str
+    start: float | None
+    ends: dict
+    theta: Any = None
+    v: Any = None
+    period: Any = None  # tapcore.analysis.Classification
+    lyapunov: float | None = None
+
+
+@dataclass(frozen=True)
 class MapOrbit:
+    """The map at the current parameters: from rest at a tap start (the physical start), its
+    last iterates ``theta``, ``v`` with their period and exponent and the taps one period spans;
+    ``run`` the same start over the run's taps (an ``app.branches.Walk``); ``branch`` the
+    period-1 branch."""
+
     theta: Any
     v: Any
     gamma: float
@@ -63,6 +90,9 @@ class MapOrbit:
     e: float
     period: Any  # tapcore.analysis.Classification
     lyapunov: float
+    cycle_taps: float | None = None
+    run: Any = None
+    branch: BranchOrbit | None = None
 
 
 @dataclass(frozen=True)
@@ -78,6 +108,7 @@ class Diagram:
     marker: float
     model: str
     filled: tuple | None = None
+    branch: Any = None  # the map's period-1 branch over the range (``app.branches.Branch``)
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,8 @@ from tapcore.impact_map import impact_map_orbit
 from tapcore.models import model
 from tapcore.presets import preset_dt
 
+from . import branches
+
 #: The options the explorer runs each model at (the others: the registry's defaults). The hard
 #: ball stands in for the reduced model's ball, so it feels the same gravity ``g/N``.
 OPTIONS = {"dem": {}, "reduced": {}, "hard_ball": {"gravity": "g/N"}}
@@ -35,9 +37,20 @@ class Models:
         """``n`` impact-map iterates ``(theta, v)`` from rest at a tap start (eqs. 13-14)."""
         return model("map", p, gamma_kind=gamma_kind).orbit(n)
 
-    def map_lyapunov(self, p, gamma_kind: str, n: int) -> float:
-        """The map's largest Lyapunov exponent per iterate."""
-        return float(model("map", p, gamma_kind=gamma_kind).lyapunov(n)[0])
+    def map_lyapunov(self, p, gamma_kind: str, n: int, start=None) -> float:
+        """The map's largest Lyapunov exponent per iterate (from rest, or from ``start``)."""
+        m = model("map", p, gamma_kind=gamma_kind)
+        if start is None:
+            return float(m.lyapunov(n)[0])
+        return float(m.lyapunov(n, theta0=start[0], v0=start[1])[0])
+
+    def map_walk(self, p, gamma_kind: str, **kw) -> branches.Walk:
+        """The map's iterates with their kinds and tap times (``branches.walk``)."""
+        return branches.walk(*model("map", p, gamma_kind=gamma_kind).map_args(), **kw)
+
+    def map_branch(self, p, param: str, gamma_kind: str, values) -> branches.Branch:
+        """The map's period-1 branch along ``param`` at ``values`` (``branches.follow``)."""
+        return branches.follow(p, param, gamma_kind, values)
 
     def map_diagram(self, gamma, e, omega_T, n: int):
         """The map's iterates at many ``(gamma, omega T)`` at once (the orbit diagram)."""

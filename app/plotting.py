@@ -8,6 +8,10 @@ from bokeh.plotting import figure
 #: Sphere colours cycle through a palette that stays readable with 20 lines.
 SPHERE_COLORS = Category20_20
 
+#: Toggle buttons (``RadioButtonGroup``): the chosen one filled, the others outlined, so the
+#: choice reads at a glance (the default style differs by a few grey levels).
+TOGGLE = {"button_type": "primary", "variant": "outline"}
+
 MODEL_COLORS = {"dem": "#222222", "reduced": "#e6550d", "hard_ball": "#3182bd",
                 "N y_1": "#31a354", "map": "#756bb1"}
 
@@ -20,6 +24,31 @@ def new_figure(name: str, title: str, x_label: str, y_label: str, **kw):
     fig.toolbar.logo = None
     fig.title.text_font_size = "12pt"
     return fig
+
+
+def legend_outside(fig, place="above", ncols=None):
+    """Move ``fig``'s legend out of the frame (the data stay uncovered), horizontally, in
+    ``ncols`` columns."""
+    legend = fig.legend[0]
+    legend.orientation = "horizontal"
+    if ncols:
+        legend.ncols = ncols
+    legend.margin = 4
+    legend.padding = 4
+    legend.spacing = 10
+    legend.border_line_alpha = 0
+    fig.add_layout(legend, place)
+    return legend
+
+
+def show_filled_items(fig) -> None:
+    """Show only the legend items whose curves hold data (a scene without a model lists no
+    empty entry for it)."""
+    for legend in fig.legend:
+        for item in legend.items:
+            filled = any(len(next(iter(r.data_source.data.values()), ())) for r in item.renderers)
+            if item.visible != filled:
+                item.visible = filled
 
 
 def clone_source(source):

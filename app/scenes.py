@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-PANELS = ("column", "overlay", "map", "bifurcation", "fig5", "accuracy", "atlas")
+PANELS = ("column", "reference", "overlay", "map", "bifurcation", "fig5", "accuracy", "atlas")
 
 
 @dataclass(frozen=True)
@@ -21,6 +21,12 @@ class Scene:
     #: Models run for the map panel's floor-impact overlay even without the column/overlay.
     extra_models: tuple[str, ...] = ()
     gamma_mode: str = "gamma"
+    #: The orbit diagram's range over the map parameter (``None``: twice that of a/d = 1).
+    diagram_range: tuple[float, float] | None = None
+    #: The "reference" panel: a second column run beside the first, at these changed values
+    #: (``e_f: None``: the floor's restitution follows ``e``), under this title.
+    reference: dict = field(default_factory=dict)
+    reference_title: str = ""
 
 
 _FIG_BASE = {"N": 20, "tau_r": 0.4, "e": 0.95, "e_f": None, "taps": 10}
@@ -40,11 +46,12 @@ SCENES = {s.name: s for s in [
           "separate and the mass centre no longer repeats from tap to tap: the motion is "
           "irregular.",
           {**_FIG_BASE, "f": 15.0, "a_over_d": 1.5}),
-    Scene("Fig. 3", ("column",),
-          "The paper's Fig. 3: Fig. 2 with an elastic floor (e_f = 1.0, e_p = 0.95). This small "
-          "change alters the bottom sphere's flights and then the whole column: a sensitivity "
-          "characteristic of chaos.",
-          {**_FIG_BASE, "f": 15.0, "a_over_d": 1.5, "e_f": 1.0}),
+    Scene("Fig. 3", ("column", "reference"),
+          "The paper's Fig. 3: Fig. 2 with an elastic floor, e_f = 1.0 (the spheres keep "
+          "e_p = 0.95), beside Fig. 2 itself (e_f = 0.95). This small change alters the bottom "
+          "sphere's flights and then the whole column: a sensitivity characteristic of chaos.",
+          {**_FIG_BASE, "f": 15.0, "a_over_d": 1.5, "e_f": 1.0},
+          reference={"e_f": None}, reference_title="Fig. 2: the same column with e_f = e_p"),
     Scene("Fig. 4", ("column",),
           "The paper's Fig. 4: a/d = 1 at f = 30 Hz. A higher frequency at fixed amplitude raises "
           "gamma, and the column's motion is chaotic.",
@@ -55,19 +62,30 @@ SCENES = {s.name: s for s in [
           "can appear: the impact map has windows of stable periodic orbits at large gamma.",
           {**_FIG_BASE, "f": 15.0, "a_over_d": 1.0, "taps": 50}),
     Scene("Period-doubling route", ("map", "bifurcation"),
-          "The impact map (eq. 13) at e = 0.95, f = 10 Hz. Raise a/d: the period-1 orbit loses "
-          "stability at gamma = sqrt(c^2 + 4(1+e)^2), c = omega T (1 - e), and doubles; further "
-          "doublings lead to chaos. Only the map is computed in this scene (unless the diagram "
-          "is switched to the reduced model or the DEM).",
-          {"N": 20, "tau_r": 0.4, "e": 0.95, "e_f": None, "f": 10.0, "a_over_d": 0.1}),
+          "The impact map at e = 0.95, f = 10 Hz. In red, the period-1 branch (v = ωT), "
+          "followed in small steps of γ from the middle of its stable range, each step from "
+          "the last state of the one before: it is born at γ = c = ωT (1 − e), doubles at "
+          "γ_PD = sqrt(c² + 4 (1 + e)²) = 4.15, then again and again, closer and closer (the "
+          "diagram's header says where). Just past that cascade its chaotic orbit falls into "
+          "the rest window, and the branch ends. In colour, the physical start (a ball at rest "
+          "at a tap start): it never reaches the branch and locks onto relaunch cycles. Raise "
+          "a/d and the map panel follows the branch (red diamonds) through its doublings; only "
+          "the map is computed here, unless the diagram is switched to the reduced model or "
+          "the DEM.",
+          {"N": 20, "tau_r": 0.4, "e": 0.95, "e_f": None, "f": 10.0, "a_over_d": 0.25},
+          diagram_range=(1.0, 6.0)),
     Scene("gamma vs gamma_N", ("map", "bifurcation"),
-          "The reduced model's ball feels gravity g/N, so its own map parameter is "
-          "gamma_N = N gamma, not gamma. The map here uses gamma_N; the reduced model's floor "
-          "impacts (orange) fall on its orbit. Toggle to gamma to see how far off the other "
-          "choice is.",
+          "The reduced model's ball (the paper's closure) feels gravity g/N, so its own map "
+          "parameter is γ_N = N γ, with v = 2ωV/(g/N); the map here uses γ_N. Each + is the "
+          "map's next impact computed from one of the reduced model's floor impacts: it lands "
+          "beside the model's next impact (orange), shifted by the soft contact's duration "
+          "(the header gives the gaps). The map from rest over the same taps (hollow circles) "
+          "follows the model impact by impact until the map's ball first rides the floor down "
+          "(where the map's high-bounce approximation fails), and parts from it there. Toggle to γ: the same rule with "
+          "gravity g misses the model's impacts by radians.",
           {"N": 20, "tau_r": 0.4, "e": 0.95, "e_f": None, "f": 15.0, "a_over_d": 0.05,
            "taps": 30},
-          extra_models=("reduced",), gamma_mode="gamma_N"),
+          extra_models=("reduced",), gamma_mode="gamma_N", diagram_range=(0.0, 100.0)),
     Scene("Reduced model vs DEM", ("column", "overlay", "map"),
           "The paper's postulate y_1 ~ ybar/N: compare N y_1 with the DEM's mass centre ybar, and "
           "both with the reduced model's z and the hard ball. They agree while the column moves "
@@ -92,7 +110,7 @@ def needs(scene: Scene) -> set[str]:
     """The models that ``scene``'s panels need ("dem_positions" = DEM recording positions)."""
     panels = set(scene.panels)
     out = set(scene.extra_models)
-    if "column" in panels:
+    if "column" in panels or "reference" in panels:
         out |= {"dem", "dem_positions"}
     if "overlay" in panels:
         out |= {"dem", "reduced", "hard_ball"}

@@ -9,6 +9,7 @@ import pytest
 from app.diagrams import BIF_VALUES
 from app.events import Diagram
 from app.limits import Limits
+from app.scenes import SCENES
 from app.session import Session
 from app.state import BIF_MODELS
 
@@ -52,8 +53,9 @@ def test_zooming_recomputes_the_box_at_full_resolution():
     assert s.calls["bifurcation"] == n + 1
     x = np.unique(s.diagrams.bif_data.x)
     assert len(x) == BIF_VALUES and x[0] == 10.0 and x[-1] == 12.0  # all inside the box
-    s.diagrams.zoom(None)  # reset: the default range again
-    assert s.diagrams.bif_data.range[0] == 0.0 and s.calls["bifurcation"] == n + 2
+    s.diagrams.zoom(None)  # reset: the scene's range again
+    assert s.diagrams.bif_data.range == SCENES["Period-doubling route"].diagram_range
+    assert s.calls["bifurcation"] == n + 2
     s.close()
 
 
