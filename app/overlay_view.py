@@ -1,36 +1,51 @@
-"""Panel 2: the mass centre by every model on one plot, with the discrepancy as numbers.
+"""Panel 2: the mass centre by every model, with the discrepancy as numbers, on two plots that
+share their time axis, so that the DEM's curves stay readable whatever the models do.
 
-The DEM's ``ybar``, the reduced model's ``z`` (eqs. 8-11), the hard ball's equivalent height
-(gravity ``g/N``) and ``N y_1``, the paper's postulate ``y_1 ~ ybar/N``.
+Near: the DEM's mass centre ``ybar``, on an axis of its own.  Far (log scale): the paper's
+postulate ``N y_1`` (``y_1 ~ ybar/N``) and closure, the reduced model's ``z`` (eqs. 8-11), and
+the hard ball's equivalent height (gravity ``g/N``), which fly about ``N^2`` times higher than
+the column; the DEM's ``ybar`` again, thin, for reference.  Each plot's y axis follows the
+curves shown in it (hidden ones in the legend drop out).
 """
 
 from __future__ import annotations
 
 import panel as pn
-from bokeh.models import ColumnDataSource
+from bokeh.models import ColumnDataSource, DataRange1d
 
 from .events import DemTap, ModelRun, RunStarted
-from .plotting import MODEL_COLORS, LiveText, clone_source, new_figure
+from .plotting import MODEL_COLORS, LiveText, clone_source, legend_outside, new_figure
 
-LABELS = {"dem": "DEM ybar/d", "reduced": "reduced model z/d", "hard_ball": "hard ball (g/N)",
-          "N y_1": "N y_1/d (DEM)"}
+LABELS = {"dem": "DEM ybar/d", "reduced": "reduced model z/d (paper's closure)",
+          "hard_ball": "hard ball (g/N)", "N y_1": "N y_1/d (DEM)"}
 
 GAP_LABELS = {"reduced": "z", "hard_ball": "hard ball", "N y_1": "N y_1"}
+#: The curves of each plot (the DEM's ybar also in the far plot, for reference).
+NEAR, FAR = ("dem",), ("N y_1", "reduced", "hard_ball")
 
 
-def overlay_figure(sources: dict):
-    fig = new_figure("overlay-figure", "Mass centre: DEM, reduced model, hard ball, N y_1",
-                     "t (s)", "height / d")
-    fig.line("t", "y", source=sources["N y_1"], color=MODEL_COLORS["N y_1"], line_width=1,
-             legend_label=LABELS["N y_1"])
-    fig.line("t", "y", source=sources["dem"], color=MODEL_COLORS["dem"], line_width=2.5,
-             legend_label=LABELS["dem"])
-    for kind in ("reduced", "hard_ball"):
-        fig.line("t", "y", source=sources[kind], color=MODEL_COLORS[kind], line_width=1.5,
-                 line_dash="dashed", legend_label=LABELS[kind])
-    fig.legend.location = "top_left"
-    fig.legend.click_policy = "hide"
-    return fig
+def _line(fig, source, kind, **kw):
+    dashed = {} if kind in ("dem", "N y_1") else {"line_dash": "dashed"}
+    return fig.line("t", "y", source=source, color=MODEL_COLORS[kind],
+                    legend_label=LABELS[kind], **{"line_width": 1.5, **dashed, **kw})
+
+
+def overlay_figures(sources: dict):
+    """The near and the far plot, sharing their time axis."""
+    y_near = DataRange1d(only_visible=True, range_padding=0.08)
+    near = new_figure("overlay-figure", "Mass centre of the DEM column", "t (s)", "ybar / d",
+                      height=300, y_range=y_near)
+    y_near.renderers = [_line(near, sources["dem"], "dem", line_width=2.5)]
+    y_far = DataRange1d(only_visible=True)
+    far = new_figure("overlay-far-figure", "The paper's postulate and closure, against the "
+                     "DEM's ybar (log scale)", "t (s)", "height / d", height=300,
+                     x_range=near.x_range, y_range=y_far, y_axis_type="log")
+    y_far.renderers = [_line(far, sources["dem"], "dem", line_width=1, alpha=0.7)] + \
+        [_line(far, sources[k], k) for k in FAR]
+    for fig in (near, far):
+        fig.legend.click_policy = "hide"
+        legend_outside(fig, ncols=4)
+    return near, far
 
 
 class OverlayView(pn.viewable.Viewer):
@@ -42,8 +57,13 @@ class OverlayView(pn.viewable.Viewer):
                                             name=f"overlay-{k.replace(' ', '')}")
                         for k in LABELS}
         self.numbers = LiveText("", name="overlay-numbers", margin=(0, 10))
-        self.pane = pn.pane.Bokeh(overlay_figure(self.sources), sizing_mode="stretch_width")
+        near, far = overlay_figures(self.sources)
+        self.panes = [pn.pane.Bokeh(f, sizing_mode="stretch_width") for f in (near, far)]
         session.outbox.listeners.append(self.on_event)
+
+    @property
+    def pane(self):
+        return self.panes[0]
 
     def on_event(self, event):
         match event:
@@ -69,7 +89,10 @@ class OverlayView(pn.viewable.Viewer):
         self.numbers.object = " · ".join(parts) or "*waiting for the first tap…*"
 
     def export_figure(self):
-        return overlay_figure({k: clone_source(s) for k, s in self.sources.items()})
+        from bokeh.layouts import column
+        return column(list(overlay_figures({k: clone_source(s)
+                                            for k, s in self.sources.items()})),
+                      sizing_mode="stretch_width")
 
     def __panel__(self):
-        return pn.Column(self.numbers, self.pane, sizing_mode="stretch_width")
+        return pn.Column(self.numbers, *self.panes, sizing_mode="stretch_width")
