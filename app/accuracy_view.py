@@ -22,7 +22,7 @@ from tapcore.accuracy import (
     work_precision_curves,
 )
 
-from .plotting import LiveText, clone_source, new_figure
+from .plotting import TOGGLE, LiveText, clone_source, new_figure
 
 #: Plot axes: the step (transferable between parameters) or the measured cost.
 X_AXES = {"dt": ("dt_over_stable", "dt / dt_stable"),
@@ -30,6 +30,10 @@ X_AXES = {"dt": ("dt_over_stable", "dt / dt_stable"),
 CASES = {"fig1": ("Fig. 1", "#222222"), "fig2": ("Fig. 2", "#e6550d")}
 MEASURES = {"first_tap": ("first tap", "solid"), "pulse": ("pulse", "dashed")}
 PRESET_MARKERS = {"interactive": "triangle", "paper": "square"}
+#: Marker sizes (px): a preset's ring holds the star when the current step is that preset's
+#: (a triangle's inscribed circle has a third of its height, ~0.29 of its size; a square's half).
+STAR_SIZE = 12
+PRESET_SIZES = {"interactive": 26, "paper": 18}
 WATCHED = ("a_over_d", "f", "e", "N", "tau_r", "e_f", "contact_law", "d", "K1", "preset",
            "scene")
 
@@ -105,15 +109,16 @@ def accuracy_figure(sources: dict, axis: str, current_x: float):
             fig.line("x", "y", source=sources[f"{case}-{measure}"], color=color, line_width=2,
                      line_dash=dash, legend_label=f"{case_label}: {m_label}")
             fig.scatter("x", "y", source=sources[f"{case}-{measure}"], color=color, size=4)
-    fig.scatter("x", "y", source=sources["current"], marker="star", size=11,
-                color="#31a354", legend_label="current step")
-    for name, marker in PRESET_MARKERS.items():  # hollow, over the star: both stay visible
-        fig.scatter("x", "y", source=sources[f"preset-{name}"], marker=marker, size=15,
-                    fill_alpha=0, line_color="#3182bd", line_width=2,
+    for name, marker in PRESET_MARKERS.items():  # hollow rings, wide enough for the star inside
+        fig.scatter("x", "y", source=sources[f"preset-{name}"], marker=marker,
+                    size=PRESET_SIZES[name], fill_alpha=0, line_color="#3182bd", line_width=1.5,
                     legend_label=f"preset: {name}")
+    fig.scatter("x", "y", source=sources["current"], marker="star", size=STAR_SIZE,
+                color="#31a354", line_color="#00441b", legend_label="current step",
+                name="accuracy-star")  # drawn last: on top of the preset rings
     fig.add_layout(Span(location=current_x, dimension="height", line_color="#31a354",
                         line_width=2, line_dash="dotdash", name="accuracy-step-line",
-                        visible=axis == "dt"))
+                        visible=axis == "dt", level="underlay"))
     fig.legend.click_policy = "hide"
     fig.add_layout(fig.legend[0], "right")  # outside the frame: the curves fill it
     return fig
@@ -135,7 +140,7 @@ class AccuracyView(pn.viewable.Viewer):
         self.text = LiveText("", name="accuracy-text", margin=(0, 10))
         self.axis_toggle = pn.widgets.RadioButtonGroup(
             label="x axis", options={"dt / dt_stable": "dt", "wall time per tap": "wall"},
-            value="dt", width=300)
+            value="dt", width=300, **TOGGLE)
         self.axis_toggle.param.watch(self._on_axis, "value")
         self.pane = pn.pane.Bokeh(accuracy_figure(self.sources, self.axis, 1.0),
                                   sizing_mode="stretch_width")

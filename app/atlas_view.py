@@ -22,10 +22,12 @@ from bokeh.events import Tap
 from bokeh.models import ColumnDataSource, FixedTicker, HoverTool, Range1d
 from bokeh.palettes import RdBu11
 
+from tapcore.presets import dt_default, preset_dt
 from tapcore.sweep import REGIME_CODES, open_atlas, point_setup, regime_slice
 
 from . import ASSETS
-from .plotting import LiveText, clone_source, new_figure
+from .plotting import TOGGLE, LiveText, clone_source, new_figure
+from .state import PHYSICAL
 
 #: The stores the page may open: label -> path (the shipped atlases).
 ATLAS_STORES = {
@@ -129,6 +131,46 @@ def explorer_values(setup: dict) -> dict:
     return values
 
 
+def explorer_coordinate(params, axis: str) -> float:
+    """The explorer's value (``params``) on an atlas axis."""
+    if axis == "gamma":
+        return params.gamma
+    if axis == "e":
+        return params.e_p
+    return float(getattr(params, axis))
+
+
+def _value(axis: str, x) -> str:
+    name, unit = {"f": ("f", " Hz"), "tau_r": ("τ_r", " s")}.get(
+        axis, (AXIS_LABELS.get(axis, axis), ""))
+    return f"{name} = {x:g}{unit}"
+
+
+def grid_position(values, x: float) -> tuple[float, bool]:
+    """``x`` as a fractional cell index along an axis of ``values`` (ascending), and whether it
+    lies within them (outside: at the edge of the map)."""
+    values = np.asarray(values, dtype=float)
+    inside = bool(values[0] <= x <= values[-1]) if values.size else False
+    return float(np.interp(x, values, np.arange(values.size))), inside
+
+
+def step_text(ds) -> str:
+    """Which of the explorer's steps the store was computed at (its ``preset`` attribute names
+    tapcore's presets: ``default`` is the model's own choice)."""
+    model, preset = ds.attrs.get("model"), ds.attrs.get("preset")
+    if preset in ("interactive", "paper"):
+        return f"the explorer's *{preset}* step"
+    if model == "reduced":
+        return "the exact (step-free) integrator, as the explorer runs it"
+    if model == "dem":
+        p = point_setup(ds, **{a: ds[a].values[0].item() for a in json.loads(ds.attrs["axes"])})
+        p = p["params"]
+        same = math.isclose(dt_default(p), preset_dt(p, "interactive", "dem"), rel_tol=1e-12)
+        return ("tapcore's default step, the explorer's *interactive* one" if same else
+                f"tapcore's default step ({dt_default(p) / p.dt_stable:.3g} dt_stable)")
+    return "no step (the model is exact)"
+
+
 def cell_colors(sl: dict, color_by: str) -> list[str]:
     """One colour per cell: the period class, or the exponent on a diverging scale at 0."""
     if color_by == "regime":
@@ -169,15 +211,21 @@ def _largest(lam) -> float:
     return float(finite.max()) if finite.size else math.nan
 
 
-def atlas_figure(source, x_label="x", y_label="y"):
+def atlas_figure(source, x_label="x", y_label="y", current=None):
     fig = new_figure("atlas-figure", "Regime map (click a cell to load it)", x_label, y_label,
                      height=420, x_range=Range1d(-0.5, 0.5), y_range=Range1d(-0.5, 0.5))
     fig.rect("i", "j", width=0.96, height=0.96, source=source, fill_color="color",
              line_color="white")
     fig.text("i", "j", text="label", source=source, text_align="center",
              text_baseline="middle", text_font_size="9pt", text_color="text_color")
-    fig.add_tools(HoverTool(tooltips=[("x", "@xv"), ("y", "@yv"), ("regime", "@regime"),
-                                      ("period", "@period"), ("λ₁ per tap", "@lyapunov")]))
+    cells = fig.renderers[0]
+    fig.add_tools(HoverTool(renderers=[cells], tooltips=[
+        ("x", "@xv"), ("y", "@yv"), ("regime", "@regime"), ("period", "@period"),
+        ("λ₁ per tap", "@lyapunov")]))
+    if current is not None:  # a frame, black over white: it reads on dark and light cells
+        for color, width in (("white", 6), ("black", 3)):
+            fig.rect("i", "j", width=0.9, height=0.9, source=current, fill_alpha=0,
+                     line_color=color, line_width=width, line_dash="dash_style")
     fig.xgrid.visible = fig.ygrid.visible = False
     return fig
 
@@ -190,12 +238,13 @@ class AtlasView(pn.viewable.Viewer):
         self.state = state = session.state
         self.browser = AtlasBrowser(stores)
         self.source = ColumnDataSource(cell_data(_EMPTY, "regime"), name="atlas-cells")
+        self.current = ColumnDataSource(NO_POINT, name="atlas-current")
         self.header = LiveText("", name="atlas-header", margin=(0, 10))
         self.alert = pn.pane.Alert("", alert_type="warning", visible=False,
                                    css_classes=["atlas-message"])
         b = self.browser
         self.store_select = pn.widgets.Select.from_param(b.param.store)
-        self.color_toggle = pn.widgets.RadioButtonGroup.from_param(b.param.color_by)
+        self.color_toggle = pn.widgets.RadioButtonGroup.from_param(b.param.color_by, **TOGGLE)
         self.x_select = pn.widgets.Select.from_param(b.param.x, width=140)
         self.y_select = pn.widgets.Select.from_param(b.param.y, width=140)
         self.sliders = pn.Column(sizing_mode="stretch_width")
@@ -205,13 +254,18 @@ class AtlasView(pn.viewable.Viewer):
         b.param.watch(lambda *_: self.redraw(), ["color_by", "fixed"])
         b.param.watch(self._on_axes, ["x", "y"])
         state.param.watch(self._on_scene, "scene")
+        state.param.watch(lambda *_: self.redraw() if self.shown else None, list(PHYSICAL))
         self.opened = False
         self._on_scene()
 
     def _build_figure(self):
-        fig = atlas_figure(self.source)
+        fig = atlas_figure(self.source, current=self.current)
         fig.on_event(Tap, self._on_tap)
         self.pane.object = fig
+
+    @property
+    def shown(self) -> bool:
+        return self.opened and "atlas" in self.state.scene_obj.panels
 
     # -- browsing --------------------------------------------------------------------------------
     def _on_scene(self, *_):
@@ -266,7 +320,30 @@ class AtlasView(pn.viewable.Viewer):
             ax.ticker = FixedTicker(ticks=list(range(len(values))))
             ax.major_label_overrides = {k: f"{v:g}" for k, v in enumerate(values)}
             ax.axis_label = AXIS_LABELS.get(name, name)
-        self.header.object = self._describe(sl)
+        where = self._mark_current(sl)
+        self.header.object = self._describe(sl) + " " + where
+
+    def _mark_current(self, sl: dict) -> str:
+        """Ring the explorer's current point on the map; say where it is."""
+        b = self.browser
+        try:
+            p = self.state.column_params()
+        except ValueError:
+            self.current.data = NO_POINT
+            return ""
+        i, in_x = grid_position(sl["x"], explorer_coordinate(p, b.x))
+        j, in_y = grid_position(sl["y"], explorer_coordinate(p, b.y))
+        off = [f"{_value(a, explorer_coordinate(p, a))} (the slice: {_value(a, v)})"
+               for a, v in sl["fixed"].items() if explorer_coordinate(p, a) != v]
+        inside = in_x and in_y and not off
+        self.current.data = {"i": [i], "j": [j], "dash_style": ["solid" if inside else "dashed"]}
+        here = (f"{_value(b.x, explorer_coordinate(p, b.x))}, "
+                f"{_value(b.y, explorer_coordinate(p, b.y))}")
+        if inside:
+            return f"The black frame marks the explorer's current point ({here})."
+        why = ", ".join(off) if off else "outside the atlas's range"
+        return (f"The dashed frame marks the explorer's current point ({here}), which is not "
+                f"on this map: {why}.")
 
     def _describe(self, sl: dict) -> str:
         ds = self.browser.ds
@@ -278,7 +355,7 @@ class AtlasView(pn.viewable.Viewer):
                 f"largest Lyapunov exponent per tap, blue < 0 < red, full colour at "
                 f"±{_largest(sl['lyapunov']):.3g}")
         taps = ds["tap"].values
-        return (f"**{ds.attrs.get('model', '?')}** atlas, {ds.attrs.get('preset', '?')} preset"
+        return (f"**{ds.attrs.get('model', '?')}** atlas at {step_text(ds)}"
                 f"{', ' + fixed if fixed else ''}: {what}; {done} of {sl['regime'].size} cells "
                 f"computed, classified over taps {taps[0]}-{taps[-1]} (a loaded point starts "
                 "from rest: its attractor appears after that transient).")
@@ -302,7 +379,7 @@ class AtlasView(pn.viewable.Viewer):
             self.state.fail("; ".join(errors))
 
     def export_figure(self):
-        fig = atlas_figure(clone_source(self.source))
+        fig = atlas_figure(clone_source(self.source), current=clone_source(self.current))
         src = self.pane.object
         fig.x_range, fig.y_range = Range1d(src.x_range.start, src.x_range.end), \
             Range1d(src.y_range.start, src.y_range.end)
@@ -318,6 +395,7 @@ class AtlasView(pn.viewable.Viewer):
                          self.header, self.pane, sizing_mode="stretch_width")
 
 
+NO_POINT = {"i": [], "j": [], "dash_style": []}
 _EMPTY = {"x": np.zeros(0), "y": np.zeros(0), "regime": np.zeros((0, 0), int),
           "period": np.zeros((0, 0), int), "lyapunov": np.zeros((0, 0)),
           "completed": np.zeros((0, 0), bool), "fixed": {}}

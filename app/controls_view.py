@@ -10,13 +10,14 @@ from __future__ import annotations
 import panel as pn
 import param
 
-from .plotting import LiveText
+from .plotting import TOGGLE, LiveText
 from .state import INPUTS, SLIDERS
 
 #: Widgets of the advanced inputs (the others follow from the parameter's type).
 INPUT_WIDGETS = {"contact_law": pn.widgets.Select, "preset": pn.widgets.RadioButtonGroup,
                  "d": pn.widgets.FloatInput, "K1": pn.widgets.FloatInput,
                  "f2": pn.widgets.FloatInput}
+TOGGLES = {"preset": TOGGLE}
 
 
 class ControlsView(pn.viewable.Viewer):
@@ -29,8 +30,8 @@ class ControlsView(pn.viewable.Viewer):
         self.scene.param.watch(lambda ev: state.apply_scene(ev.new), "value")
         state.param.watch(lambda ev: setattr(self.scene, "value", ev.new), "scene")
         self.sliders = {k: self._slider(k) for k in SLIDERS}
-        self.inputs = {k: INPUT_WIDGETS[k].from_param(state.param[k], description=None)
-                       for k in INPUTS}
+        self.inputs = {k: INPUT_WIDGETS[k].from_param(state.param[k], description=None,
+                                                      **TOGGLES.get(k, {})) for k in INPUTS}
         # e_f is optional (None: it follows e): a checkbox and a slider stand for it.
         self.separate_e_f = pn.widgets.Checkbox(label="separate floor restitution e_f",
                                                 value=state.e_f is not None)

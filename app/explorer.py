@@ -25,14 +25,17 @@ from app.fig5_view import Fig5View
 from app.limits import Limits
 from app.map_view import MapView
 from app.overlay_view import OverlayView
+from app.plotting import TOGGLE
 from app.scenes import SCENES
 from app.session import Session
 
-TITLES = {"column": "Column trajectories", "overlay": "Mass-centre overlay",
+TITLES = {"column": "Column trajectories", "reference": "Reference run",
+          "overlay": "Mass-centre overlay",
           "map": "Impact-map orbit", "bifurcation": "Bifurcation diagram",
           "fig5": "Fig. 5: mass centre at two frequencies",
           "accuracy": "Accuracy against run time", "atlas": "Parameter atlas"}
-VIEWS = {"column": ColumnView, "overlay": OverlayView, "map": MapView,
+VIEWS = {"column": ColumnView, "reference": partial(ColumnView, reference=True),
+         "overlay": OverlayView, "map": MapView,
          "bifurcation": BifurcationView, "fig5": Fig5View, "accuracy": AccuracyView,
          "atlas": AtlasView}
 
@@ -50,6 +53,7 @@ class Explorer:
         self.session = state = session
         self.state = state = session.state
         self.views = {k: cls(session) for k, cls in VIEWS.items() if k not in LAZY}
+        self.views["reference"].share_ranges(self.views["column"])
         self.cards = {k: pn.Card(*([self.views[k]] if k in self.views else []),
                                  title=TITLES[k], collapsible=False,
                                  css_classes=[f"panel-{k}"], sizing_mode="stretch_width")
@@ -58,7 +62,7 @@ class Explorer:
         self.alert = pn.pane.Alert("", alert_type="danger", visible=False,
                                    css_classes=["app-message"])
         self.gamma_toggle = pn.widgets.RadioButtonGroup.from_param(
-            state.param.gamma_mode, name="map parameter")
+            state.param.gamma_mode, name="map parameter", **TOGGLE)
         state.param.watch(self._show_scene, "scene")
         state.param.watch(self._show_message, "message")
         self._show_scene()
@@ -67,6 +71,9 @@ class Explorer:
     def _show_scene(self, *_):
         scene = SCENES[self.state.scene]
         self.scene_text.object = f"**{scene.name}.** {scene.text}"
+        self.cards["reference"].title = scene.reference_title or TITLES["reference"]
+        self.cards["column"].title = TITLES["column"] + (" (the scene's run)"
+                                                         if scene.reference else "")
         for key, card in self.cards.items():
             card.visible = key in scene.panels
             if card.visible and key not in self.views:  # first shown: built now
@@ -96,7 +103,13 @@ class Explorer:
     def main(self):
         self.cards["map"].insert(0, self.gamma_toggle)
         # One column: hidden panels then take no room (the template frames each main item).
-        return [pn.Column(self.scene_text, self.alert, *self.cards.values(),
+        # A run and its reference sit side by side where the page is wide enough.
+        pair = pn.FlexBox(self.cards["column"], self.cards["reference"], flex_wrap="wrap",
+                          sizing_mode="stretch_width", gap="10px")
+        for key in ("column", "reference"):
+            self.cards[key].styles = {"flex": "1 1 520px", "min-width": "0"}
+        rest = [card for key, card in self.cards.items() if key not in ("column", "reference")]
+        return [pn.Column(self.scene_text, self.alert, pair, *rest,
                           sizing_mode="stretch_width")]
 
 

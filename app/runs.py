@@ -12,7 +12,7 @@ import numpy as np
 
 from tapcore import ColumnParams
 
-from .events import DemTap, Fig5Taps, ModelRun, Problem, RunDone, RunStarted
+from .events import DemTap, Fig5Taps, ModelRun, Problem, RefTap, RunDone, RunStarted
 
 #: Samples recorded per tap for the plots (the kernel's own step is much finer).
 SAMPLES_PER_TAP = 400
@@ -28,6 +28,7 @@ class RunRecord:
     params: ColumnParams | None = None
     dem: list = field(default_factory=list)  # one Result per tap
     fig5: dict = field(default_factory=lambda: {"f": [], "f2": []})
+    reference: list = field(default_factory=list)  # the reference run's taps
     light: dict = field(default_factory=dict)  # "reduced", "hard_ball" -> Result
 
     def dem_series(self) -> dict | None:
@@ -168,23 +169,37 @@ class Runs:
         if "bifurcation" in self.state.scene_obj.panels and self.state.bif_model == "map":
             self.runner.call(alive, self.diagrams.compute_bifurcation, p, gen)
 
-    def _stream_dem(self, alive, gen, p, record_dt, positions, after_first) -> None:
-        record = ("ybar", "positions") if positions else ("ybar",)
+    def _dem_taps(self, p, record, record_dt):
         self.calls["dem"] += 1
-        self.calls["dem_positions"] += positions
-        chunks = self.state.models.dem_taps(p, self.state.taps, dt=self.state.dt(p),
-                                            record=record, record_dt=record_dt)
+        self.calls["dem_positions"] += "positions" in record
+        return self.state.models.dem_taps(p, self.state.taps, dt=self.state.dt(p),
+                                          record=record, record_dt=record_dt)
+
+    def _stream_dem(self, alive, gen, p, record_dt, positions, after_first) -> None:
+        """The DEM tap by tap, with the scene's reference run beside it if it has one (both
+        advance together: one compute slot does a tap of each)."""
+        s = self.state
+        record = ("ybar", "positions") if positions else ("ybar",)
+        runs = [self._dem_taps(p, record, record_dt)]
+        if "reference" in s.scene_obj.panels:
+            q = s.column_params(**s.scene_obj.reference)
+            runs.append(self._dem_taps(q, record, q.T / SAMPLES_PER_TAP))
         try:
-            for k, chunk in enumerate(self.runner.gated(chunks, alive, settle=True)):
+            for k, (chunk, *ref) in enumerate(self.runner.gated(zip(*runs), alive,
+                                                                settle=True)):
                 if not alive():
                     return
-                self.calls["dem_taps"] += 1
+                self.calls["dem_taps"] += 1 + len(ref)
                 self.record.dem.append(chunk)
+                for other in ref:
+                    self.record.reference.append(other)
+                    self.outbox.send(RefTap(other), gen, flush=False)
                 self.outbox.send_chunk(DemTap(chunk), gen, first=k == 0)
                 if k == 0:  # the rest after the first tap, so that tap shows at once
                     after_first()
         finally:
-            chunks.close()
+            for it in runs:
+                it.close()
 
     def _run_light(self, alive, gen, p, record_dt, kinds) -> None:
         for kind in kinds:

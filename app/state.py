@@ -132,7 +132,8 @@ class ExplorerState(param.Parameterized):
         problem = self.limits.taps_problem(p.N, self.taps)
         if problem or "dem" not in self.needs():
             return problem
-        columns = 2 if "fig5" in self.scene_obj.panels else 1  # Fig. 5 runs two columns
+        # Fig. 5 and a reference panel run two columns
+        columns = 2 if {"fig5", "reference"} & set(self.scene_obj.panels) else 1
         return self.limits.run_problem(p, self.taps, self.dt(p), columns)
 
     def fail(self, text: str) -> None:
