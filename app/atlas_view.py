@@ -201,8 +201,7 @@ def cell_data(sl: dict, color_by: str) -> dict:
     return {"i": i.ravel(), "j": j.ravel(), "xv": np.repeat(sl["x"][None], ny, 0).ravel(),
             "yv": np.repeat(sl["y"][:, None], nx, 1).ravel(), "color": colors,
             "label": labels, "text_color": ["white" if c in DARK else "black" for c in colors],
-            "regime": [REGIME_CODES.get(int(c), "?") for c in
-                                        sl["regime"].ravel()],
+            "regime": [REGIME_CODES.get(int(c), "?") for c in sl["regime"].ravel()],
             "period": period, "lyapunov": [f"{v:.3g}" for v in lam]}
 
 
