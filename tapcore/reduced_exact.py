@@ -11,9 +11,9 @@ closures of ``tapcore.closures`` give other balls (mass, gravity, spring).  In t
     spring:  x = x_o + gb/w^2 + P sin(omega u) + A cos(w tau) + B sin(w tau),
              w^2 = k/Mb,  P = -a omega^2/(w^2 - omega^2)
 
-The events that end a piece are located as roots of these closed forms (first crossing, with a
-bound on the second derivative so that no crossing between samples is missed, then safeguarded
-Newton to round-off).  They are exactly the kinks that cost velocity Verlet an order:
+The events that end a piece are located as roots of these closed forms by ``tapcore.roots``
+(first crossing, with a bound on the second derivative so that no crossing between samples is
+missed, then safeguarded Newton to round-off).  They are exactly the kinks that cost velocity Verlet an order:
 
 - law A (Walton-Braun): contact onset ``x = 0``; loading -> unloading at ``x' = 0`` (``a_max``
   set, the loss ``(1 - K1/K2) K1 (a_max^2 - a_old^2)/2`` booked); the force reaching zero at
@@ -53,7 +53,7 @@ from functools import partial
 import numpy as np
 from numba import njit
 
-from . import balls, config
+from . import balls, config, roots
 from .driver import (
     TapState,
     check_state,
@@ -161,133 +161,37 @@ def _x(pc, tau, om):
 
 
 @njit(cache=True, nogil=True)
-def _h(pc, kind, target, tau, om):
-    """Event function and its derivative: kind 0 ``x - target``, 1 ``x'``, 2 the stuck ball's
-    free acceleration ``y0'' + target`` (target ``= gb - k x_s/Mb``)."""
+def _layout(pc, kind, target, om, lay):
+    """The event function of ``kind`` in ``tapcore.roots``' layout (``lay`` rows: poly,
+    freq, ca, sb, scratch); returns ``(n, target)``.  Kind 0 is ``x - target``, 1 is ``x'``,
+    2 the stuck ball's free acceleration ``y0'' + target`` (target ``= gb - k x_s/Mb``)."""
+    poly, freq, ca, sb = lay[0], lay[1], lay[2], lay[3]
+    n = 0
     if kind == 2:
-        s = om * (pc[7] + tau)
-        return -pc[8] * om * om * math.sin(s) + target, -pc[8] * om ** 3 * math.cos(s)
-    x, xd, xdd = _x(pc, tau, om)
-    if kind == 0:
-        return x - target, xd
-    return xd, xdd
-
-
-@njit(cache=True, nogil=True)
-def _bound2(pc, kind, om):
-    """A bound on ``|h''|`` over the whole piece."""
-    R = math.hypot(pc[4], pc[5])
-    w, P = pc[6], abs(pc[3])
-    if kind == 0:
-        return 2.0 * abs(pc[2]) + P * om * om + w * w * R
+        poly[0] = poly[1] = poly[2] = 0.0
+        amp = -pc[8] * om * om
+        freq[0], ca[0], sb[0] = om, amp * math.sin(om * pc[7]), amp * math.cos(om * pc[7])
+        return 1, -target
+    poly[0], poly[1], poly[2] = pc[0], pc[1], pc[2]
+    if pc[6] > 0.0:
+        freq[n], ca[n], sb[n] = pc[6], pc[4], pc[5]
+        n += 1
+    if pc[3] != 0.0:
+        freq[n], ca[n], sb[n] = om, pc[3] * math.sin(om * pc[7]), pc[3] * math.cos(om * pc[7])
+        n += 1
     if kind == 1:
-        return P * om ** 3 + w ** 3 * R
-    return pc[8] * om ** 4
+        scratch = lay[4]
+        roots.derivative(poly, freq, ca, sb, n, scratch, ca, sb)
+        poly[0], poly[1], poly[2] = scratch[0], scratch[1], scratch[2]
+    return n, target
 
 
 @njit(cache=True, nogil=True)
-def _scale(pc, kind, target, om, ts):
-    """Magnitude of the event function's terms, for its round-off tolerance."""
-    R = math.hypot(pc[4], pc[5])
-    if kind == 0:
-        return abs(target) + abs(pc[0]) + abs(pc[1]) * ts + abs(pc[2]) * ts * ts + abs(pc[3]) + R
-    if kind == 1:
-        return abs(pc[1]) + 2.0 * abs(pc[2]) * ts + abs(pc[3]) * om + R * pc[6]
-    return pc[8] * om * om + abs(target)
-
-
-@njit(cache=True, nogil=True)
-def _out_of_range(pc, kind, target, s, tol, om):
-    """Whether ``s h`` provably never reaches 0: a spring or stuck piece is bounded (a sinusoid
-    at ``w`` plus one at ``omega``), which spares scanning a whole rest window for an event
-    that cannot happen (e.g. reloading past ``a_max`` while oscillating below it)."""
-    if kind == 0 and pc[1] == 0.0 and pc[2] == 0.0:
-        half = abs(pc[3]) + math.hypot(pc[4], pc[5])
-        return (s > 0.0 and target > pc[0] + half + tol) or \
-            (s < 0.0 and target < pc[0] - half - tol)
-    if kind == 2:
-        half = pc[8] * om * om
-        return (s > 0.0 and target + half < -tol) or (s < 0.0 and target - half > tol)
-    return False
-
-
-@njit(cache=True, nogil=True)
-def _refine(pc, kind, target, s, a, b, om):
-    """Root of ``s h`` in ``[a, b]`` where it rises monotonically from < 0 to >= 0; returns a
-    point just past it (``s h >= 0``)."""
-    tol = 4e-16 * (pc[7] + b) + 1e-300
-    for _ in range(200):
-        if b - a <= tol:
-            break
-        ha, da = _h(pc, kind, target, a, om)
-        m = 0.5 * (a + b)
-        if da * s > 0.0:
-            nt = a - ha / da
-            if a < nt < b:
-                m = nt
-        hm, _ = _h(pc, kind, target, m, om)
-        if s * hm >= 0.0:
-            b = m
-        else:
-            a = m if m > a else 0.5 * (a + b)
-    return b
-
-
-@njit(cache=True, nogil=True)
-def _first_crossing(pc, kind, target, s, tau_max, ts, om):
-    """First ``tau`` in ``(0, tau_max]`` where ``s h`` crosses from < 0 to >= 0, or ``-1``.
-
-    A function that starts at zero (the event that began the piece, or its mirror) is armed only
-    once it is clearly negative; intervals are split until the bound on ``h''`` proves them free
-    of crossings or ``h`` monotone.
-    """
-    M = _bound2(pc, kind, om)
-    tol = 1e-13 * _scale(pc, kind, target, om, ts)
-    if _out_of_range(pc, kind, target, s, tol, om):
-        return -1.0
-    h0 = s * _h(pc, kind, target, 0.0, om)[0]
-    start = 0.0
-    if h0 >= -tol:
-        start = -1.0
-        dl = 1e-7 * ts
-        while dl < min(tau_max, ts):
-            if s * _h(pc, kind, target, dl, om)[0] < -tol:
-                start = dl
-                break
-            dl *= 4.0
-        if start < 0.0:
-            return -1.0
-    min_w = 1e-15 * (pc[7] + tau_max) + 1e-300
-    stack_a = np.empty(80)
-    stack_b = np.empty(80)
-    lo = start
-    while lo < tau_max:
-        hi = min(tau_max, lo + ts)
-        n = 1
-        stack_a[0], stack_b[0] = lo, hi
-        while n > 0:
-            n -= 1
-            a, b = stack_a[n], stack_b[n]
-            ha, da = _h(pc, kind, target, a, om)
-            hb = _h(pc, kind, target, b, om)[0]
-            ha, da, hb = s * ha, s * da, s * hb
-            L = b - a
-            if hb >= 0.0 and da - M * L > 0.0:
-                return _refine(pc, kind, target, s, a, b, om)
-            # no crossing deeper than tol: a graze within round-off is not an event (and
-            # bounding it away would split a double root down to min_w)
-            if hb < 0.0 and max(ha, hb) + 0.125 * M * L * L < tol:
-                continue
-            if L <= min_w or n >= 78:
-                if hb >= 0.0:
-                    return b
-                continue
-            m = 0.5 * (a + b)
-            stack_a[n], stack_b[n] = m, b
-            stack_a[n + 1], stack_b[n + 1] = a, m
-            n += 2
-        lo = hi
-    return -1.0
+def _first_crossing(pc, kind, target, s, tau_max, ts, om, lay):
+    """First ``tau`` in ``(0, tau_max]`` where event ``kind`` crosses (``tapcore.roots``)."""
+    n, target = _layout(pc, kind, target, om, lay)
+    return roots.first_crossing(lay[0], lay[1], lay[2], lay[3], n, target, s, tau_max, ts,
+                                pc[7])
 
 
 # ----------------------------------------------------------------------------- the kernel
@@ -536,6 +440,7 @@ def _segment(ball_state, ball, tally, pulse, u_from, u_end, fresh, t_base, rec_u
     ev_kind = np.empty(2, np.int64)
     ev_target = np.empty(2)
     ev_s = np.empty(2)
+    lay = np.empty((5, 3))
     u = u_from
     y0, v0, acc0 = segment_floor(pulse, u, a, om)
     x, xd = r - (ball_state[_Y] - y0), v0 - ball_state[_V]
@@ -571,7 +476,10 @@ def _segment(ball_state, ball, tally, pulse, u_from, u_end, fresh, t_base, rec_u
         while True:
             tau, which = horizon, -1
             for i in range(ne):
-                ti = _first_crossing(pc, ev_kind[i], ev_target[i], ev_s[i], tau, ts, om)
+                ti = _first_crossing(pc, ev_kind[i], ev_target[i], ev_s[i], tau, ts, om, lay)
+                if ti == roots.STALLED:
+                    ball_state[_MODE] = mode
+                    return _STALL, u, jr, nimp
                 if ti >= 0.0 and (which < 0 or ti < tau):
                     tau, which = ti, i
             if which >= 0 or horizon >= tau_max:
@@ -846,8 +754,8 @@ def _message(p: ColumnParams, status: int, t: float) -> str:
     if status == _LIMIT:
         return (f"reduced (exact): at t = {t:.9g} s the ball passed through the floor (overlap "
                 f"reached r) with the penalty off")
-    return (f"reduced (exact): more than {MAX_PIECES_PER_SEGMENT} events in one segment by "
-            f"t = {t:.9g} s (stalled)")
+    return (f"reduced (exact): more than {MAX_PIECES_PER_SEGMENT} events in one segment, or an "
+            f"event search beyond {roots.MAX_EVALS} evaluations, by t = {t:.9g} s (stalled)")
 
 
 def _result(p, b, state, ball, E0, tally, tally0, taps_out, impacts, record, rec_t, rec_Y,
