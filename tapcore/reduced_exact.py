@@ -12,8 +12,8 @@ closures of ``tapcore.closures`` give other balls (mass, gravity, spring).  In t
              w^2 = k/Mb,  P = -a omega^2/(w^2 - omega^2)
 
 The events that end a piece are located as roots of these closed forms by ``tapcore.roots``
-(first crossing, with a bound on the second derivative so that no crossing between samples is
-missed, then safeguarded Newton to round-off).  They are exactly the kinks that cost velocity Verlet an order:
+(first crossing, with bounds that no crossing between samples escapes, then safeguarded Newton
+to round-off).  They are exactly the kinks that cost velocity Verlet an order:
 
 - law A (Walton-Braun): contact onset ``x = 0``; loading -> unloading at ``x' = 0`` (``a_max``
   set, the loss ``(1 - K1/K2) K1 (a_max^2 - a_old^2)/2`` booked); the force reaching zero at
@@ -191,7 +191,7 @@ def _first_crossing(pc, kind, target, s, tau_max, ts, om, lay):
     """First ``tau`` in ``(0, tau_max]`` where event ``kind`` crosses (``tapcore.roots``)."""
     n, target = _layout(pc, kind, target, om, lay)
     return roots.first_crossing(lay[0], lay[1], lay[2], lay[3], n, target, s, tau_max, ts,
-                                pc[7])
+                                pc[7], 0.0, False)
 
 
 # ----------------------------------------------------------------------------- the kernel

@@ -26,7 +26,7 @@ def _ts(freq, n, tau_max):
 def first(lay, target, s, tau_max, t0=0.0):
     poly, freq, ca, sb, n = lay
     return roots.first_crossing(poly, freq, ca, sb, n, target, s, tau_max,
-                                _ts(freq, n, tau_max), t0)
+                                _ts(freq, n, tau_max), t0, 0.0, False)
 
 
 def f(lay, tau):
@@ -80,6 +80,33 @@ def test_a_parabola_crossing_and_a_graze():
     # the apex is 1: a target just below it is reached, one above it is not
     assert first(lay, 1.0 - 1e-9, 1.0, 5.0) == pytest.approx(1 - math.sqrt(1e-9), rel=1e-7)
     assert first(lay, 1.0 + 1e-9, 1.0, 5.0) == roots.NONE
+
+
+def test_a_flat_sum_of_large_cancelling_modes_is_searched_cheaply():
+    # two unit sinusoids that cancel to 1e-20 over the window (a wave that has not arrived):
+    # a bound on f'' alone (~1e6) would need intervals of 1e-13 to prove that 1e-12 is not
+    # reached; the Taylor bounds see the cancellation
+    w = 1e3
+    lay = _lay((0.0, 0.0, 0.0), ((w, 1.0, 0.0), (w, -1.0, 1e-20)))
+    poly, freq, ca, sb, n = lay
+    d = np.empty(roots.MAX_ORDER + 1)
+    tol = roots.TOL * roots.scale(poly, freq, ca, sb, n, 1e-12, 1 / w)
+    tau, evals = roots._scan(poly, freq, ca, sb, n, 1e-12, 1.0, 0.0, 1.0, 1 / w, 0.0, tol,
+                             roots.MAX_EVALS, d)
+    assert tau == roots.NONE and evals < 2000
+
+
+def test_a_small_fast_ripple_on_a_slow_approach_does_not_set_the_scan_length():
+    # a line closing a unit gap over 1 s, with a ripple of 1e-6 at 1e6 rad/s: scanning at the
+    # ripple's period would take ~1e6 intervals
+    lay = _lay((-1.0, 1.0, 0.0), ((1e6, 1e-6, 0.0),))
+    poly, freq, ca, sb, n = lay
+    d = np.empty(roots.MAX_ORDER + 1)
+    tol = roots.TOL * roots.scale(poly, freq, ca, sb, n, 0.0, 1e-6)
+    tau, evals = roots._scan(poly, freq, ca, sb, n, 0.0, 1.0, 0.0, 2.0, 1e-6, 0.0, tol,
+                             roots.MAX_EVALS, d)
+    assert abs(tau - 1.0) < 2e-6 and evals < 500
+    assert roots.evaluate(poly, freq, ca, sb, n, tau)[0] >= 0
 
 
 def test_a_short_graze_between_scan_points_is_found():
@@ -166,11 +193,14 @@ def test_against_a_plain_scan(seed):
 
 
 def test_a_search_gives_up_with_stalled_rather_than_running_forever():
-    # MAX_EVALS is compiled in; the scan's budget argument is the same contract: a fine chunk
-    # over a long window uses the whole budget without a crossing and says so
+    # MAX_EVALS is compiled in; the scan's budget argument is the same contract: a function
+    # touching its target at every peak (double roots, not events) over 16000 periods costs more
+    # than a budget of 100, and the scan says so
     lay = _lay((0.0, 0.0, 0.0), ((1.0, 1.0, 0.0),))
     poly, freq, ca, sb, n = lay
-    M = roots.bound2(poly, freq, ca, sb, n)
-    tau, evals = roots._scan(poly, freq, ca, sb, n, 2.0 - 1e-3, 1.0, 0.0, 1e4, 1e-3, 0.0, M,
-                             1e-13, 1000)
-    assert tau == roots.STALLED and evals > 1000
+    d = np.empty(roots.MAX_ORDER + 1)
+    tau, evals = roots._scan(poly, freq, ca, sb, n, 1.0, 1.0, 0.0, 1e5, 1.0, 0.0, 1e-13, 100, d)
+    assert tau == roots.STALLED and evals > 100
+    tau, evals = roots._scan(poly, freq, ca, sb, n, 1.0, 1.0, 0.0, 1e5, 1.0, 0.0, 1e-13,
+                             roots.MAX_EVALS, d)
+    assert tau == roots.NONE

@@ -1,0 +1,337 @@
+"""The step-free DEM: the column integrated exactly between contact events (law A).
+
+``simulate_dem_exact(params, taps)`` runs ``tapcore.dem_exact_kernel``: closed forms between
+located events, no time step.  It returns the Verlet DEM's ``Result`` (model ``"dem"``) with the
+same conventions, and a ``DEMState`` that either integrator continues.  Records are on
+``ceil(L/record_dt)`` equal intervals of each segment (pulse, rest), as the exact reduced model's.
+
+What it does not do, with a ``ValueError`` before any work or a ``SimulationError`` naming the
+contact and the time:
+
+- law B (bilinear): its force jumps at every turning point and a contact can stick (Filippov
+  sliding), a constrained motion this integrator does not model;
+- the penalty region (``PENALTY_ONSET`` of the centre distance): no closed form; a start state
+  already in it is refused, one that reaches it stops;
+- a pulse resonant with a mode of a cluster on the floor (``|w^2 - omega^2| <= 1e-9 w^2``);
+- more than ``MAX_EVENTS_PER_SEGMENT`` events in a pulse or a rest window (an event storm).
+
+``tangent`` propagates perturbations along the run (see ``tapcore.dem_exact_kernel``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from . import config
+from . import dem_exact_kernel as K
+from .dem import (
+    DEMState,
+    _check_record,
+    _check_state,
+    _check_taps,
+    _dem_model,
+    _mean,
+    _static_accelerations,
+)
+from .errors import SimulationError
+from .params import ColumnParams
+from .result import IMPACT_DTYPE, TAP_DTYPE, Result
+
+IMPACT_BUFFER = 1024
+
+#: Memory for the decomposition cache (bytes): ~2000 patterns at N = 20, fewer for long columns.
+CACHE_BYTES = 64e6
+
+__all__ = ["ExactColumn", "check_exact", "simulate_dem_exact"]
+
+
+def check_exact(params: ColumnParams, state=None) -> None:
+    """``ValueError`` for what the exact integrator does not model (module docstring)."""
+    if params.contact_law != "walton-braun":
+        raise ValueError(
+            "integrator = 'exact' models contact law A (walton-braun) only: law B's force jumps "
+            "at each turning point and its contacts stick (Filippov sliding) near rest; use "
+            "integrator = 'verlet' for contact_law = 'bilinear'")
+    N, w = params.N, params.m * params.g
+    floor_static = N * w / params.K1
+    onset = config.PENALTY_ONSET if params.penalty else 1.0
+    if floor_static >= onset * params.r:
+        raise ValueError(
+            f"integrator = 'exact': the resting floor overlap N m g/K1 = {floor_static:.3g} m "
+            f"is beyond the penalty onset {onset} r = {onset * params.r:.3g} m, which has no "
+            f"closed form; raise K1 (now {params.K1:g} N/m) or use integrator = 'verlet'")
+    if state is not None:
+        ov = np.concatenate(([params.r - state.y[0]], params.d - np.diff(state.y)))
+        lim = np.concatenate(([onset * params.r], np.full(N - 1, onset * params.d)))
+        bad = np.nonzero(ov >= lim)[0]
+        if bad.size:
+            c = int(bad[0])
+            raise ValueError(f"integrator = 'exact': the start state's overlap at "
+                             f"{_where(c)} is beyond the penalty onset; use integrator = "
+                             f"'verlet'")
+
+
+def _where(c: int) -> str:
+    return "the floor contact of sphere 1" if c == 0 else f"the contact of spheres {c} and {c + 1}"
+
+
+def _consts(p: ColumnParams) -> np.ndarray:
+    cst = np.zeros(K.N_CONST)
+    onset = config.PENALTY_ONSET if p.penalty else 1.0
+    cst[[K.C_M, K.C_G, K.C_K1, K.C_K2F, K.C_K2P]] = p.m, p.g, p.K1, p.K2_floor, p.K2_pair
+    cst[[K.C_A, K.C_OM, K.C_XLIMF, K.C_XLIMP]] = p.a, p.omega, onset * p.r, onset * p.d
+    cst[[K.C_R, K.C_D, K.C_HALF]] = p.r, p.d, 0.5 * p.pulse_duration
+    return cst
+
+
+class ExactColumn:
+    """The kernel's arrays for one column of ``N`` spheres and ``ncol - 1`` tangent vectors."""
+
+    def __init__(self, params: ColumnParams, ncol: int = 1):
+        N = params.N
+        self.params, self.N, self.ncol = params, N, ncol
+        self.cst = _consts(params)
+        S = int(min(4096, max(16, 2 ** int(math.log2(CACHE_BYTES / (8.0 * (N * N + 3 * N)))))))
+        f8, i8 = np.float64, np.int64
+        self.ST = (np.zeros(N, i8), np.zeros(N), np.zeros(N), np.zeros((N, ncol)))
+        self.CL = (np.zeros(N, i8), np.zeros(N, i8), np.zeros(N, i8), np.zeros(N),
+                   np.zeros(N, i8), np.zeros((N, N)), np.zeros((N, N, ncol)),
+                   np.zeros((N, N, ncol)), np.zeros((N, N)), np.zeros((N, ncol)),
+                   np.zeros((N, ncol)), np.zeros((N, N)), np.zeros((N, ncol)), np.zeros(N))
+        self.CA = (np.full((S, N + 2), -1, i8), np.zeros((S, N)), np.zeros((S, N, N)),
+                   np.zeros((S, N)), np.zeros((S, N)), np.zeros(S, i8))
+        self.EV = (np.full(N, np.inf), np.full(N, K.IDLE, i8), np.zeros(N, i8),
+                   np.zeros((4, 3), i8), np.zeros(N))
+        T = 2 * N + 2
+        self.LS = (np.zeros((N, 3)), np.zeros((N, T)), np.zeros((N, T)), np.zeros((N, T)),
+                   np.zeros((N, 3)), np.zeros((N, T)), np.zeros((N, T)), np.zeros((N, 2), i8),
+                   np.zeros((N, 4)))
+        L = 2 * N + 2
+        self.WK = (np.zeros(3), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(3), np.zeros(L),
+                   np.zeros(N), np.zeros(N), np.zeros((N, N)), np.zeros(N), np.zeros(N),
+                   np.zeros(N), np.zeros(N), np.zeros(4), np.zeros(L), np.zeros((N, ncol), f8),
+                   np.zeros((N, ncol), f8), np.zeros(K.roots.MAX_ORDER + 1), np.zeros(2))
+        self.acc = np.zeros(K.N_ACC)
+        self.err = np.zeros(4)
+        self.imp = np.empty((IMPACT_BUFFER, 3))
+        self.lattice = params.r + params.d * np.arange(N)
+
+    def segments(self):
+        """``(pulse, u0, u1)`` of one tap: the pulse, then the rest (if ``tau_r > 0``)."""
+        p = self.params
+        segs = [(True, 0.0, p.pulse_duration)]
+        if p.tau_r > 0:
+            segs.append((False, p.pulse_duration, p.T))
+        return segs
+
+    def run_segment(self, pulse, u0, u1, t_base, xi, vel, rec_u, rec_y, rec_pos, impacts,
+                    cancel=None):
+        """Integrate one segment in place (``xi``, ``vel``: ``N x ncol``)."""
+        ST, CL, CA, EV, cst, WK, acc, err = (self.ST, self.CL, self.CA, self.EV, self.cst,
+                                             self.WK, self.acc, self.err)
+        EV[2][:] = 0
+        st = K.start_segment(pulse, u0, u1, xi, vel, ST, CL, CA, EV, self.LS, cst, WK, acc, err)
+        if st != K.ST_DONE:
+            raise SimulationError(self.message(int(err[0]), int(err[1]), t_base + err[2], err[3]))
+        jr, nimp, seg_events = 0, 0, 0
+        while True:
+            st, jr, nimp, seg_events = K.run_events(
+                pulse, u1, t_base, ST, CL, CA, EV, self.LS, cst, WK, acc, rec_u, rec_y, rec_pos,
+                jr, self.imp, nimp, err, seg_events, K.CHUNK_EVENTS)
+            if nimp and st in (K.ST_DONE, K.ST_CHUNK, K.ST_FULL):
+                impacts.append(self.imp[:nimp].copy())
+                nimp = 0
+            if st == K.ST_DONE:
+                break
+            if st not in (K.ST_CHUNK, K.ST_FULL):
+                raise SimulationError(self.message(st, int(err[1]), t_base + err[2], err[3]))
+            if cancel is not None:
+                cancel()
+        K.finish_segment(pulse, u1, xi, vel, ST, CL, cst, WK, acc, rec_u, rec_y, rec_pos, jr)
+        if not (np.isfinite(xi).all() and np.isfinite(vel).all()):
+            raise SimulationError(f"dem (exact): NaN or inf in the state by t = "
+                                  f"{t_base + u1:.9g} s; check the parameters and the start "
+                                  f"state")
+        return seg_events
+
+    def message(self, status, contact, t, detail) -> str:
+        where = _where(contact)
+        if status == K.ST_LIMIT:
+            if self.params.penalty:
+                return (f"dem (exact): at t = {t:.9g} s the overlap at {where} reached the "
+                        f"penalty onset {config.PENALTY_ONSET} of the centre distance, which the "
+                        f"exact integrator does not model; use integrator = 'verlet'")
+            return (f"dem (exact): at t = {t:.9g} s a sphere passed through {where} (overlap "
+                    f"reached the centre distance) with the penalty off")
+        if status == K.ST_STORM:
+            return (f"dem (exact): event storm: more than {K.MAX_EVENTS_PER_SEGMENT} events in "
+                    f"one segment by t = {t:.9g} s, {int(detail)} of them at {where}")
+        if status == K.ST_STALLED:
+            return (f"dem (exact): the event search at {where} gave up at t = {t:.9g} s "
+                    f"(more than {K.roots.MAX_EVALS} evaluations)")
+        if status == K.ST_RESONANT:
+            return (f"dem (exact): at t = {t:.9g} s a mode of the spheres on the floor "
+                    f"resonates with the pulse (omega = {self.params.omega:.6g} rad/s): the "
+                    f"closed form is singular; change f or K1 slightly, or use 'verlet'")
+        return f"dem (exact): the modes of a cluster did not converge at t = {t:.9g} s"
+
+    def energy(self, xi, vel, t=0.0, pulse=False):
+        return float(K.energy(xi, vel, self.ST[1], pulse, t, self.cst))
+
+
+def _grid(u0, u1, record_dt):
+    return np.linspace(u0, u1, max(1, math.ceil((u1 - u0) / record_dt)) + 1)[1:]
+
+
+def simulate_dem_exact(params: ColumnParams, taps: int, *, record=("ybar",), record_dt=None,
+                       state=None) -> Result:
+    """Run the exact DEM for ``taps`` whole taps (see ``tapcore.dem.simulate_dem``).
+
+    ``stats``: ``steps`` and ``events`` (contact events), ``events_per_tap``, ``checks``
+    (resumed searches), ``cache_hits``/``cache_misses`` (decompositions), ``dt = None``,
+    ``integrator = "exact"`` and the Verlet DEM's energy and overlap figures.
+    """
+    wall0 = time.perf_counter()
+    taps = _check_taps(taps)
+    model = _dem_model(params)
+    record, record_dt = _check_record(model, record, record_dt)
+    fresh = state is None
+    state = _check_state(model, state)
+    check_exact(params, state)
+    col = ExactColumn(params)
+    N, p = params.N, params
+    xi = (state.y - col.lattice).reshape(N, 1).copy()
+    vel = state.v.reshape(N, 1).copy()
+    col.ST[1][:] = state.a_max
+    E0 = col.energy(xi, vel)
+    acc = col.acc
+    acc[K.A_DISS], acc[K.A_WORK] = state.dissipated, state.floor_work
+    acc[K.A_MAXA] = 0.0
+    segs = col.segments()
+    grids = [_grid(u0, u1, record_dt) for _, u0, u1 in segs]
+    want_pos = "positions" in record
+    taps_out = np.zeros(taps + fresh, dtype=TAP_DTYPE)
+    rec_t, rec_y, rec_p = [], [], []
+    if fresh:
+        taps_out[0] = (state.k, state.t, _mean(state.y), _mean(state.v))
+        if record:
+            rec_t.append(np.array([state.t]))
+            rec_y.append(np.array([_mean(state.y)]))
+            rec_p.append(state.y[None, :].copy())
+    impacts, per_tap = [], []
+    empty = np.empty(0)
+    for n in range(taps):
+        k = state.k + n
+        t_base = k * p.T
+        events = 0
+        for (pulse, u0, u1), grid in zip(segs, grids):
+            g = grid if record else empty
+            ry = np.empty(g.shape[0])
+            rp = np.empty((g.shape[0] if want_pos else 0, N))
+            events += col.run_segment(pulse, u0, u1, t_base, xi, vel, g, ry, rp, impacts)
+            if record:
+                rec_t.append(t_base + grid)
+                rec_y.append(ry)
+                rec_p.append(rp)
+        per_tap.append(events)
+        y = col.lattice + xi[:, 0]
+        taps_out[n + fresh] = (k + 1, (k + 1) * p.T, _mean(y), _mean(vel[:, 0].copy()))
+    state = _final_state(model, state, col, xi, vel, taps)
+    return _result(state, col, E0, xi, vel, taps_out, impacts, record, rec_t, rec_y, rec_p,
+                   per_tap, time.perf_counter() - wall0)
+
+
+def _final_state(model, state, col, xi, vel, taps) -> DEMState:
+    p = col.params
+    state = state.copy()
+    state.k += taps
+    state.t = state.k * p.T
+    state.y = col.lattice + xi[:, 0]
+    state.v = vel[:, 0].copy()
+    state.a_max = col.ST[1].copy()
+    state.f_floor = float(_static_accelerations(state.y, state.a_max, 0.0, model.P, model.law,
+                                                state.acc))
+    return state
+
+
+#: The event of each branch, by its index in ``dem_exact_kernel._event_spec``.
+EVENT_NAMES = {(K.OPEN, 0): "onset", (K.LOAD, 0): "turn", (K.LOAD, 1): "penalty onset",
+               (K.LOAD, 2): "turn within round-off", (K.UNLOAD, 0): "reload",
+               (K.UNLOAD, 1): "force ends", (K.FREE_H, 0): "force resumes",
+               (K.FREE_H, 1): "opening"}
+
+
+def _kinds(counts) -> dict:
+    return {name: int(counts[b, e]) for (b, e), name in EVENT_NAMES.items()}
+
+
+def _result(state, col, E0, xi, vel, taps_out, impacts, record, rec_t, rec_y, rec_p, per_tap,
+            wall) -> Result:
+    p, acc = col.params, col.acc
+    fi = np.zeros(sum(len(a) for a in impacts), dtype=IMPACT_DTYPE)
+    if impacts:
+        allimp = np.concatenate(impacts)
+        fi["t"], fi["phase"], fi["v"] = allimp[:, 0], allimp[:, 1], allimp[:, 2]
+    D0, W0 = state.dissipated, state.floor_work
+    D, W = float(acc[K.A_DISS] - D0), float(acc[K.A_WORK] - W0)
+    res = col.energy(xi, vel) - E0 + D - W
+    w_abs = float(acc[K.A_WORK_ABS])
+    scale = w_abs if w_abs > 0 else p.N * p.m * p.g * p.d
+    state.dissipated, state.floor_work = float(acc[K.A_DISS]), float(acc[K.A_WORK])
+    events = int(acc[K.A_EVENTS])
+    stats = {
+        "steps": events, "events": events, "events_per_tap": per_tap,
+        "checks": int(acc[K.A_CHECKS]), "searches": int(col.WK[18][0]),
+        "search_evaluations": int(col.WK[18][1]), "cache_hits": int(acc[K.A_HITS]),
+        "cache_misses": int(acc[K.A_MISSES]), "event_kinds": _kinds(col.EV[3]),
+        "wall_s": wall, "dt": None,
+        "integrator": "exact", "max_overlap": float(acc[K.A_MAXA]) / p.d,
+        "energy_residual": abs(res) / scale, "energy_residual_abs": abs(res),
+        "energy_scale": scale, "dissipated": D, "floor_work": W, "floor_work_abs": w_abs,
+    }
+    t = np.concatenate(rec_t) if record else None
+    return Result(model="dem", params=p.values(), tap_samples=taps_out, floor_impacts=fi,
+                  final_state=state, stats=stats, t=t,
+                  ybar=np.concatenate(rec_y) if "ybar" in record else None,
+                  positions=np.concatenate(rec_p) if "positions" in record else None,
+                  extra={"integrator": "exact"})
+
+
+def tangent_taps(params: ColumnParams, state: DEMState, vectors: np.ndarray, taps: int = 1):
+    """Advance ``state`` by ``taps`` taps with the tangent vectors ``vectors`` (``3N x k``:
+    ``dy`` (m), ``dv`` (m/s), ``da_max`` (m) per contact), one tap at a time.
+
+    Returns ``(state, vectors, events)``: the state after the taps (a ``DEMState``), the
+    vectors propagated by the tap map's derivative (the saltation of law A's events is the
+    identity; ``a_max`` set at a turn takes the overlap's perturbation there), and the events.
+    """
+    N = params.N
+    vectors = np.asarray(vectors, dtype=float)
+    if vectors.ndim != 2 or vectors.shape[0] != 3 * N:
+        raise ValueError(f"vectors must be 3N x k = {3 * N} x k, got {vectors.shape}")
+    model = _dem_model(params)
+    state = _check_state(model, state)
+    check_exact(params, state)
+    k = vectors.shape[1]
+    col = ExactColumn(params, 1 + k)
+    xi = np.empty((N, 1 + k))
+    vel = np.empty((N, 1 + k))
+    xi[:, 0] = state.y - col.lattice
+    vel[:, 0] = state.v
+    xi[:, 1:], vel[:, 1:] = vectors[:N], vectors[N:2 * N]
+    col.ST[1][:] = state.a_max
+    col.ST[3][:, 1:] = vectors[2 * N:]
+    col.acc[K.A_DISS], col.acc[K.A_WORK] = state.dissipated, state.floor_work
+    empty, events = np.empty(0), 0
+    for n in range(taps):
+        t_base = (state.k + n) * params.T
+        for pulse, u0, u1 in col.segments():
+            events += col.run_segment(pulse, u0, u1, t_base, xi, vel, empty, empty,
+                                      np.empty((0, N)), [])
+    out = np.concatenate((xi[:, 1:], vel[:, 1:], col.ST[3][:, 1:]))
+    state = _final_state(model, state, col, xi[:, :1], vel[:, :1], taps)
+    state.dissipated, state.floor_work = float(col.acc[K.A_DISS]), float(col.acc[K.A_WORK])
+    return state, out, events
