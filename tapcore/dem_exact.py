@@ -22,30 +22,27 @@ from __future__ import annotations
 
 import math
 import time
+from functools import partial
 
 import numpy as np
 
 from . import config
 from . import dem_exact_kernel as K
-from .dem import (
-    DEMState,
-    _check_record,
-    _check_state,
-    _check_taps,
-    _dem_model,
-    _mean,
-    _static_accelerations,
-)
+from .dem import DEMState, dem_column, make_state
+from .dem_kernel import static_accelerations
+from .driver import check_state, energy_stats, floor_impacts, iterate, simulate, tap_samples
+from .driver import result as driver_result
 from .errors import SimulationError
+from .floor import tap_segments
 from .params import ColumnParams
-from .result import IMPACT_DTYPE, TAP_DTYPE, Result
+from .result import Result
 
 IMPACT_BUFFER = 1024
 
 #: Memory for the decomposition cache (bytes): ~2000 patterns at N = 20, fewer for long columns.
 CACHE_BYTES = 64e6
 
-__all__ = ["ExactColumn", "check_exact", "simulate_dem_exact"]
+__all__ = ["ExactColumn", "check_exact", "iter_dem_exact", "simulate_dem_exact", "tangent_taps"]
 
 
 def check_exact(params: ColumnParams, state=None) -> None:
@@ -121,11 +118,7 @@ class ExactColumn:
 
     def segments(self):
         """``(pulse, u0, u1)`` of one tap: the pulse, then the rest (if ``tau_r > 0``)."""
-        p = self.params
-        segs = [(True, 0.0, p.pulse_duration)]
-        if p.tau_r > 0:
-            segs.append((False, p.pulse_duration, p.T))
-        return segs
+        return [(pulse, u0, u1) for pulse, u0, u1, _ in tap_segments(self.params)]
 
     def run_segment(self, pulse, u0, u1, t_base, xi, vel, rec_u, rec_y, rec_pos, impacts,
                     cancel=None):
@@ -186,21 +179,26 @@ def _grid(u0, u1, record_dt):
     return np.linspace(u0, u1, max(1, math.ceil((u1 - u0) / record_dt)) + 1)[1:]
 
 
-def simulate_dem_exact(params: ColumnParams, taps: int, *, record=("ybar",), record_dt=None,
-                       state=None) -> Result:
-    """Run the exact DEM for ``taps`` whole taps (see ``tapcore.dem.simulate_dem``).
-
-    ``stats``: ``steps`` and ``events`` (contact events), ``events_per_tap``, ``checks``
-    (resumed searches), ``cache_hits``/``cache_misses`` (decompositions), ``dt = None``,
-    ``integrator = "exact"`` and the Verlet DEM's energy and overlap figures.
-    """
-    wall0 = time.perf_counter()
-    taps = _check_taps(taps)
-    model = _dem_model(params)
-    record, record_dt = _check_record(model, record, record_dt)
-    fresh = state is None
-    state = _check_state(model, state)
+def _start(params: ColumnParams, state) -> DEMState:
+    """The state a run advances: the rest state, or a checked copy of ``state`` (a ``"dem"``
+    state of either integrator)."""
+    column = dem_column(params)
+    if state is None:
+        state = make_state(column, *column.start)
+    else:
+        state = check_state(state, DEMState, "dem", "a 'dem' result")
+        if state.y.shape != (params.N,):
+            raise ValueError(f"state has {state.y.shape[0]} spheres, the model {params.N}")
+        if state.params != params.values():
+            state.params, state.t = params.values(), state.k * params.T
     check_exact(params, state)
+    return state
+
+
+def _run(params: ColumnParams, taps: int, record: tuple, record_dt: float, state: DEMState,
+         fresh: bool) -> Result:
+    """Integrate ``taps`` whole taps, advancing ``state`` in place (the driver's ``run``)."""
+    wall0 = time.perf_counter()
     col = ExactColumn(params)
     N, p = params.N, params
     xi = (state.y - col.lattice).reshape(N, 1).copy()
@@ -209,23 +207,21 @@ def simulate_dem_exact(params: ColumnParams, taps: int, *, record=("ybar",), rec
     E0 = col.energy(xi, vel)
     acc = col.acc
     acc[K.A_DISS], acc[K.A_WORK] = state.dissipated, state.floor_work
-    acc[K.A_MAXA] = 0.0
+    D0, W0 = state.dissipated, state.floor_work
     segs = col.segments()
     grids = [_grid(u0, u1, record_dt) for _, u0, u1 in segs]
     want_pos = "positions" in record
-    taps_out = np.zeros(taps + fresh, dtype=TAP_DTYPE)
+    rows = [(state.k, state.t, float(np.mean(state.y)), float(np.mean(state.v)))] if fresh \
+        else []
     rec_t, rec_y, rec_p = [], [], []
-    if fresh:
-        taps_out[0] = (state.k, state.t, _mean(state.y), _mean(state.v))
-        if record:
-            rec_t.append(np.array([state.t]))
-            rec_y.append(np.array([_mean(state.y)]))
-            rec_p.append(state.y[None, :].copy())
+    if fresh and record:
+        rec_t.append(np.array([state.t]))
+        rec_y.append(np.array([np.mean(state.y)]))
+        rec_p.append(state.y[None, :].copy())
     impacts, per_tap = [], []
     empty = np.empty(0)
     for n in range(taps):
-        k = state.k + n
-        t_base = k * p.T
+        t_base = (state.k + n) * p.T
         events = 0
         for (pulse, u0, u1), grid in zip(segs, grids):
             g = grid if record else empty
@@ -237,24 +233,43 @@ def simulate_dem_exact(params: ColumnParams, taps: int, *, record=("ybar",), rec
                 rec_y.append(ry)
                 rec_p.append(rp)
         per_tap.append(events)
-        y = col.lattice + xi[:, 0]
-        taps_out[n + fresh] = (k + 1, (k + 1) * p.T, _mean(y), _mean(vel[:, 0].copy()))
-    state = _final_state(model, state, col, xi, vel, taps)
-    return _result(state, col, E0, xi, vel, taps_out, impacts, record, rec_t, rec_y, rec_p,
-                   per_tap, time.perf_counter() - wall0)
+        k = state.k + n + 1
+        rows.append((k, k * p.T, float(np.mean(col.lattice + xi[:, 0])),
+                     float(np.mean(vel[:, 0]))))
+    _finish_state(col, state, xi, vel, taps)
+    D, W = float(acc[K.A_DISS] - D0), float(acc[K.A_WORK] - W0)
+    residual = col.energy(xi, vel) - E0 + D - W
+    k, t, ybar, w = zip(*rows) if rows else ((), (), (), ())
+    events = int(acc[K.A_EVENTS])
+    stats = {
+        "steps": events, "events": events, "events_per_tap": per_tap,
+        "checks": int(acc[K.A_CHECKS]), "searches": int(col.WK[18][0]),
+        "search_evaluations": int(col.WK[18][1]), "cache_hits": int(acc[K.A_HITS]),
+        "cache_misses": int(acc[K.A_MISSES]), "event_kinds": _kinds(col.EV[3]),
+        "wall_s": time.perf_counter() - wall0, "dt": None, "integrator": "exact",
+        "max_overlap": float(acc[K.A_MAXA]) / p.d,
+        **energy_stats(residual, D, W, float(acc[K.A_WORK_ABS]), N * p.m * p.g * p.d),
+    }
+    cat = np.concatenate
+    return driver_result("dem", p, tap_samples(k, t, np.array(ybar), np.array(w)),
+                         floor_impacts(impacts), state, stats, record,
+                         t=cat(rec_t) if rec_t else None, ybar=cat(rec_y) if rec_y else None,
+                         positions=cat(rec_p) if rec_p else None,
+                         extra={"integrator": "exact"})
 
 
-def _final_state(model, state, col, xi, vel, taps) -> DEMState:
+def _finish_state(col, state, xi, vel, taps) -> None:
+    """``state`` advanced by ``taps`` taps to the kernel's column ``xi``, ``vel``."""
     p = col.params
-    state = state.copy()
     state.k += taps
     state.t = state.k * p.T
     state.y = col.lattice + xi[:, 0]
     state.v = vel[:, 0].copy()
     state.a_max = col.ST[1].copy()
-    state.f_floor = float(_static_accelerations(state.y, state.a_max, 0.0, model.P, model.law,
-                                                state.acc))
-    return state
+    state.acc = np.empty(p.N)
+    state.f_floor = float(static_accelerations(state.y, state.a_max, 0.0,
+                                               dem_column(p).kernel, state.acc))
+    state.dissipated, state.floor_work = float(col.acc[K.A_DISS]), float(col.acc[K.A_WORK])
 
 
 #: The event of each branch, by its index in ``dem_exact_kernel._event_spec``.
@@ -268,36 +283,24 @@ def _kinds(counts) -> dict:
     return {name: int(counts[b, e]) for (b, e), name in EVENT_NAMES.items()}
 
 
-def _result(state, col, E0, xi, vel, taps_out, impacts, record, rec_t, rec_y, rec_p, per_tap,
-            wall) -> Result:
-    p, acc = col.params, col.acc
-    fi = np.zeros(sum(len(a) for a in impacts), dtype=IMPACT_DTYPE)
-    if impacts:
-        allimp = np.concatenate(impacts)
-        fi["t"], fi["phase"], fi["v"] = allimp[:, 0], allimp[:, 1], allimp[:, 2]
-    D0, W0 = state.dissipated, state.floor_work
-    D, W = float(acc[K.A_DISS] - D0), float(acc[K.A_WORK] - W0)
-    res = col.energy(xi, vel) - E0 + D - W
-    w_abs = float(acc[K.A_WORK_ABS])
-    scale = w_abs if w_abs > 0 else p.N * p.m * p.g * p.d
-    state.dissipated, state.floor_work = float(acc[K.A_DISS]), float(acc[K.A_WORK])
-    events = int(acc[K.A_EVENTS])
-    stats = {
-        "steps": events, "events": events, "events_per_tap": per_tap,
-        "checks": int(acc[K.A_CHECKS]), "searches": int(col.WK[18][0]),
-        "search_evaluations": int(col.WK[18][1]), "cache_hits": int(acc[K.A_HITS]),
-        "cache_misses": int(acc[K.A_MISSES]), "event_kinds": _kinds(col.EV[3]),
-        "wall_s": wall, "dt": None,
-        "integrator": "exact", "max_overlap": float(acc[K.A_MAXA]) / p.d,
-        "energy_residual": abs(res) / scale, "energy_residual_abs": abs(res),
-        "energy_scale": scale, "dissipated": D, "floor_work": W, "floor_work_abs": w_abs,
-    }
-    t = np.concatenate(rec_t) if record else None
-    return Result(model="dem", params=p.values(), tap_samples=taps_out, floor_impacts=fi,
-                  final_state=state, stats=stats, t=t,
-                  ybar=np.concatenate(rec_y) if "ybar" in record else None,
-                  positions=np.concatenate(rec_p) if "positions" in record else None,
-                  extra={"integrator": "exact"})
+def simulate_dem_exact(params: ColumnParams, taps: int, *, record=("ybar",), record_dt=None,
+                       state=None) -> Result:
+    """Run the exact DEM for ``taps`` whole taps (see ``tapcore.dem.simulate_dem``).
+
+    ``stats``: ``steps`` and ``events`` (contact events), ``events_per_tap``, ``event_kinds``,
+    ``checks`` (resumed searches), ``searches`` and ``search_evaluations``, ``cache_hits`` /
+    ``cache_misses`` (decompositions), ``dt = None``, ``integrator = "exact"`` and the Verlet
+    DEM's energy and overlap figures.
+    """
+    return simulate(partial(_run, params), partial(_start, params), params, taps, record,
+                    record_dt, state)
+
+
+def iter_dem_exact(params: ColumnParams, taps=None, *, record=("ybar",), record_dt=None,
+                   state=None):
+    """One ``Result`` per tap (forever if ``taps`` is None); see ``simulate_dem_exact``."""
+    return iterate(partial(_run, params), partial(_start, params), params, taps, record,
+                   record_dt, state)
 
 
 def tangent_taps(params: ColumnParams, state: DEMState, vectors: np.ndarray, taps: int = 1):
@@ -312,9 +315,7 @@ def tangent_taps(params: ColumnParams, state: DEMState, vectors: np.ndarray, tap
     vectors = np.asarray(vectors, dtype=float)
     if vectors.ndim != 2 or vectors.shape[0] != 3 * N:
         raise ValueError(f"vectors must be 3N x k = {3 * N} x k, got {vectors.shape}")
-    model = _dem_model(params)
-    state = _check_state(model, state)
-    check_exact(params, state)
+    state = _start(params, state)
     k = vectors.shape[1]
     col = ExactColumn(params, 1 + k)
     xi = np.empty((N, 1 + k))
@@ -332,6 +333,5 @@ def tangent_taps(params: ColumnParams, state: DEMState, vectors: np.ndarray, tap
             events += col.run_segment(pulse, u0, u1, t_base, xi, vel, empty, empty,
                                       np.empty((0, N)), [])
     out = np.concatenate((xi[:, 1:], vel[:, 1:], col.ST[3][:, 1:]))
-    state = _final_state(model, state, col, xi[:, :1], vel[:, :1], taps)
-    state.dissipated, state.floor_work = float(col.acc[K.A_DISS]), float(col.acc[K.A_WORK])
+    _finish_state(col, state, xi[:, :1], vel[:, :1], taps)
     return state, out, events
