@@ -105,7 +105,7 @@ class ExactColumn:
         T = 2 * N + 2
         self.LS = (np.zeros((N, 3)), np.zeros((N, T)), np.zeros((N, T)), np.zeros((N, T)),
                    np.zeros((N, 3)), np.zeros((N, T)), np.zeros((N, T)), np.zeros((N, 2), i8),
-                   np.zeros((N, 4)))
+                   np.zeros((N, 6)), np.zeros((N, T)), np.zeros((N, T)))
         L = 2 * N + 2
         self.WK = (np.zeros(3), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(3), np.zeros(L),
                    np.zeros(N), np.zeros(N), np.zeros((N, N)), np.zeros(N), np.zeros(N),

@@ -483,16 +483,31 @@ def _event_spec(c, e, ST, cst):
 
 
 @njit(cache=True, nogil=True)
-def _store(c, t, pulse, ST, CL, LS, cst, WK):
-    """Build and keep contact ``c``'s layout from ``t`` (and its rate's, if loading)."""
-    LP, LF, LA, LB, LDP, LDA, LDB, LI, LR = LS
+def _base_scale(P, A, n, chunk):
+    """``roots.scale`` without the target, from the precomputed amplitudes ``A``."""
+    S = abs(P[0]) + abs(P[1]) * chunk + abs(P[2]) * chunk * chunk
+    for k in range(n):
+        S += A[k]
+    return S
+
+
+@njit(cache=True, nogil=True)
+def _store(c, t, u_end, pulse, ST, CL, LS, cst, WK):
+    """Build and keep contact ``c``'s layout from ``t`` (and its rate's, if loading), with
+    its amplitudes and the magnitude of its terms for the tolerances."""
+    LP, LF, LA, LB, LDP, LDA, LDB, LI, LR, LAMP, LDAMP = LS
     extra = WK[13]
     nt, mag, magv, fast = _layout(c, t, pulse, CL, cst, LP[c], LF[c], LA[c], LB[c], extra)
     LI[c, 0] = nt
-    LR[c, 0], LR[c, 1], LR[c, 2] = t, ROUND_OFF * mag, ROUND_OFF * magv
-    LR[c, 3] = 1.0 / fast if fast > 0.0 else -1.0
+    chunk = 1.0 / fast if fast > 0.0 else u_end - t
+    LR[c, 0], LR[c, 1], LR[c, 2], LR[c, 3] = t, ROUND_OFF * mag, ROUND_OFF * magv, chunk
+    roots.amplitudes(LA[c], LB[c], nt, LAMP[c])
+    LR[c, 4] = _base_scale(LP[c], LAMP[c], nt, chunk) + LR[c, 1]
     if ST[0][c] == LOAD:
         roots.derivative(LP[c], LF[c], LA[c], LB[c], nt, LDP[c], LDA[c], LDB[c])
+        for k in range(nt):
+            LDAMP[c, k] = LF[c, k] * LAMP[c, k]
+        LR[c, 5] = _base_scale(LDP[c], LDAMP[c], nt, chunk) + LR[c, 2]
 
 
 @njit(cache=True, nogil=True)
@@ -505,13 +520,14 @@ def _search(c, t_to, ST, EV, LS, cst, WK):
     (``_event_spec``), so this cannot bounce; and a crossing shallower than ``tol`` when a search
     stopped, found past the threshold when the contact is searched again, is an event then."""
     ev_t, ev_k, ev_from = EV[0], EV[1], EV[4]
-    LP, LF, LA, LB, LDP, LDA, LDB, LI, LR = LS
-    t0, mag, magv, ts = LR[c, 0], LR[c, 1], LR[c, 2], LR[c, 3]
+    LP, LF, LA, LB, LDP, LDA, LDB, LI, LR, LAMP, LDAMP = LS
+    t0, chunk = LR[c, 0], LR[c, 3]
     nt = LI[c, 0]
     tau_from = ev_from[c] - t0
     best = t_to
     which = -1
     d = WK[17]
+    prof = WK[18]
     for e in range(3):
         kind, target, s, shifted = _event_spec(c, e, ST, cst)
         if kind < 0:
@@ -519,17 +535,15 @@ def _search(c, t_to, ST, EV, LS, cst, WK):
         tau_max = best - t0
         if tau_max <= tau_from:
             break
-        chunk = ts if ts > 0.0 else tau_max
         if kind == 1:
-            P, A, B, ex = LDP[c], LDA[c], LDB[c], magv
+            P, A, B, amp, base = LDP[c], LDA[c], LDB[c], LDAMP[c], LR[c, 5]
         else:
-            P, A, B, ex = LP[c], LA[c], LB[c], mag
-        tol = roots.TOL * (roots.scale(P, LF[c], A, B, nt, target, chunk) + ex)
+            P, A, B, amp, base = LP[c], LA[c], LB[c], LAMP[c], LR[c, 4]
+        tol = roots.TOL * (base + abs(target))
         if shifted:
             target += 3.0 * s * tol
-        tau, evals = roots.crossing_after(P, LF[c], A, B, nt, target, s, tau_from, tau_max,
-                                          chunk, t0, ex, d)
-        prof = WK[18]
+        tau, evals = roots.crossing_after(P, LF[c], A, B, amp, nt, target, s, tau_from, tau_max,
+                                          chunk, t0, tol, d)
         prof[0] += 1.0
         prof[1] += evals
         if tau == roots.STALLED:
@@ -580,9 +594,8 @@ def _predict_range(lo, hi, first, t, u_end, pulse, ST, CL, EV, LS, cst, WK):
     H = u_end - t
     for k in range(lo, hi + 1):
         ev_t[k], ev_k[k], ev_from[k] = np.inf, IDLE, t
-        _store(k, t, pulse, ST, CL, LS, cst, WK)
-        if LR[k, 3] > 0.0:
-            H = min(H, 8.0 * LR[k, 3])
+        _store(k, t, u_end, pulse, ST, CL, LS, cst, WK)
+        H = min(H, 8.0 * LR[k, 3])
     for _ in range(64):
         left = False
         horizon = min(u_end, t + H)

@@ -71,9 +71,9 @@ MAX_EVALS = 5_000_000
 NONE = -1.0
 STALLED = -2.0
 
-__all__ = ["FAST_PHASE", "MAX_DEPTH", "MAX_EVALS", "MAX_ORDER", "NONE", "STALLED", "TOL", "bound2",
-           "crossing_after", "derivative", "evaluate", "first_crossing", "out_of_range", "refine",
-           "scale"]
+__all__ = ["FAST_PHASE", "MAX_DEPTH", "MAX_EVALS", "MAX_ORDER", "NONE", "STALLED", "TOL",
+           "amplitudes", "bound2", "crossing_after", "derivative", "evaluate", "first_crossing",
+           "out_of_range", "refine", "scale"]
 
 
 @njit(cache=True, nogil=True)
@@ -100,6 +100,14 @@ def derivative(poly, freq, ca, sb, n, dpoly, dca, dsb):
         a, b = ca[k], sb[k]
         dca[k] = freq[k] * b
         dsb[k] = -freq[k] * a
+
+
+@njit(cache=True, nogil=True)
+def amplitudes(ca, sb, n, amp):
+    """``amp[k] = hypot(ca[k], sb[k])``: each sinusoid's amplitude (precomputed once for a
+    layout searched many times)."""
+    for k in range(n):
+        amp[k] = math.hypot(ca[k], sb[k])
 
 
 @njit(cache=True, nogil=True)
@@ -143,6 +151,11 @@ def out_of_range(poly, freq, ca, sb, n, target, s, tol, tau_max):
     half = 0.0
     for k in range(n):
         half += math.hypot(ca[k], sb[k])
+    return _out_of_range(poly, half, target, s, tol, tau_max)
+
+
+@njit(cache=True, nogil=True)
+def _out_of_range(poly, half, target, s, tol, tau_max):
     lo, hi = _poly_range(poly, tau_max)
     if s > 0.0:
         return hi + half - target < -tol
@@ -190,7 +203,7 @@ def _order(rtot, wmax, L, tol):
 
 
 @njit(cache=True, nogil=True)
-def _taylor(freq, ca, sb, n, a, p, d, wcut):
+def _taylor(freq, ca, sb, amp, n, a, p, d, wcut):
     """Scaled Taylor coefficients ``d[j] = g^(j)(a)/j!`` (``j <= p``) of ``g``, the sinusoids
     with ``freq <= wcut``; returns ``(rtot, wmax, rfast, dfast)``: their total amplitude and
     fastest frequency, and the other (fast) terms' total amplitude and rate amplitude (bounded,
@@ -203,7 +216,7 @@ def _taylor(freq, ca, sb, n, a, p, d, wcut):
     dfast = 0.0
     for k in range(n):
         w = freq[k]
-        R = math.hypot(ca[k], sb[k])
+        R = amp[k]
         if w > wcut:
             rfast += R
             dfast += w * R
@@ -242,7 +255,7 @@ def _quad_bounds(poly, target, s, a, b):
 
 
 @njit(cache=True, nogil=True)
-def _scan(poly, freq, ca, sb, n, target, s, start, tau_max, ts, t0, tol, budget, d):
+def _scan(poly, freq, ca, sb, amp, n, target, s, start, tau_max, ts, t0, tol, budget, d):
     """The first crossing after ``start`` (where ``s (f - target) < 0``); returns
     ``(tau or NONE or STALLED, evaluations used)``.
 
@@ -255,7 +268,7 @@ def _scan(poly, freq, ca, sb, n, target, s, start, tau_max, ts, t0, tol, budget,
     """
     rall = 0.0
     for k in range(n):
-        rall += math.hypot(ca[k], sb[k])
+        rall += amp[k]
     min_w = 1e-15 * (t0 + tau_max) + 1e-300
     stack_a = np.empty(MAX_DEPTH + 2)
     stack_b = np.empty(MAX_DEPTH + 2)
@@ -275,7 +288,7 @@ def _scan(poly, freq, ca, sb, n, target, s, start, tau_max, ts, t0, tol, budget,
             w = b - a
             wcut = FAST_PHASE / w
             p = _order(rall, wcut, w, tol)
-            rtot, wmax, rfast, dfast = _taylor(freq, ca, sb, n, a, p, d, wcut)
+            rtot, wmax, rfast, dfast = _taylor(freq, ca, sb, amp, n, a, p, d, wcut)
             evals += 1
             x = wmax * w
             xp = x ** p
@@ -328,10 +341,13 @@ def _scan(poly, freq, ca, sb, n, target, s, start, tau_max, ts, t0, tol, budget,
 
 
 @njit(cache=True, nogil=True)
-def _search(poly, freq, ca, sb, n, target, s, start, tau_max, ts, t0, tol, budget, d):
-    if out_of_range(poly, freq, ca, sb, n, target, s, tol, tau_max):
+def _search(poly, freq, ca, sb, amp, n, target, s, start, tau_max, ts, t0, tol, budget, d):
+    half = 0.0
+    for k in range(n):
+        half += amp[k]
+    if _out_of_range(poly, half, target, s, tol, tau_max):
         return NONE, 0
-    return _scan(poly, freq, ca, sb, n, target, s, start, tau_max, ts, t0, tol, budget, d)
+    return _scan(poly, freq, ca, sb, amp, n, target, s, start, tau_max, ts, t0, tol, budget, d)
 
 
 @njit(cache=True, nogil=True)
@@ -343,6 +359,8 @@ def first_crossing(poly, freq, ca, sb, n, target, s, tau_max, ts, t0, extra, arm
     to the function's ``scale`` (the size of terms that cancelled in forming the layout, whose
     round-off the tolerance must cover).  ``armed`` skips the check for a start at or past the
     target (a search resumed where an earlier one, already armed, stopped)."""
+    amp = np.empty(max(n, 1))
+    amplitudes(ca, sb, n, amp)
     tol = TOL * (scale(poly, freq, ca, sb, n, target, ts) + extra)
     d = np.empty(MAX_ORDER + 1)
     start = 0.0
@@ -350,20 +368,19 @@ def first_crossing(poly, freq, ca, sb, n, target, s, tau_max, ts, t0, extra, arm
     if not armed and s * (evaluate(poly, freq, ca, sb, n, 0.0)[0] - target) >= -tol:
         # at or past the target: first find where it is clearly on the near side (2 tol)
         near = target - 2.0 * s * tol
-        start, used = _search(poly, freq, ca, sb, n, near, -s, 0.0, tau_max, ts, t0, tol,
+        start, used = _search(poly, freq, ca, sb, amp, n, near, -s, 0.0, tau_max, ts, t0, tol,
                               MAX_EVALS, d)
         if start < 0.0:
             return start
-    tau, _ = _search(poly, freq, ca, sb, n, target, s, start, tau_max, ts, t0, tol,
+    tau, _ = _search(poly, freq, ca, sb, amp, n, target, s, start, tau_max, ts, t0, tol,
                      MAX_EVALS - used, d)
     return tau
 
 
 @njit(cache=True, nogil=True)
-def crossing_after(poly, freq, ca, sb, n, target, s, tau_from, tau_max, ts, t0, extra, d):
-    """``first_crossing`` on ``(tau_from, tau_max]`` for a search already armed at
-    ``tau_from`` (a window searched in pieces); ``d`` is scratch of ``MAX_ORDER + 1``.
-    Returns ``(tau, evaluations)``."""
-    tol = TOL * (scale(poly, freq, ca, sb, n, target, ts) + extra)
-    return _search(poly, freq, ca, sb, n, target, s, tau_from, tau_max, ts, t0, tol, MAX_EVALS,
-                   d)
+def crossing_after(poly, freq, ca, sb, amp, n, target, s, tau_from, tau_max, ts, t0, tol, d):
+    """``first_crossing`` on ``(tau_from, tau_max]`` for a search already armed at ``tau_from``
+    (a window searched in pieces), with the amplitudes ``amp`` and the tolerance ``tol`` given;
+    ``d`` is scratch of ``MAX_ORDER + 1``.  Returns ``(tau, evaluations)``."""
+    return _search(poly, freq, ca, sb, amp, n, target, s, tau_from, tau_max, ts, t0, tol,
+                   MAX_EVALS, d)

@@ -18,6 +18,13 @@ def _lay(poly=(0.0, 0.0, 0.0), terms=()):
     return np.array(poly, dtype=float), freq, ca, sb, n
 
 
+def _amp(lay):
+    _, _, ca, sb, n = lay
+    amp = np.empty(max(n, 1))
+    roots.amplitudes(ca, sb, n, amp)
+    return amp
+
+
 def _ts(freq, n, tau_max):
     fast = max(freq[:n], default=0.0)
     return 0.25 / fast if fast > 0 else tau_max
@@ -91,8 +98,8 @@ def test_a_flat_sum_of_large_cancelling_modes_is_searched_cheaply():
     poly, freq, ca, sb, n = lay
     d = np.empty(roots.MAX_ORDER + 1)
     tol = roots.TOL * roots.scale(poly, freq, ca, sb, n, 1e-12, 1 / w)
-    tau, evals = roots._scan(poly, freq, ca, sb, n, 1e-12, 1.0, 0.0, 1.0, 1 / w, 0.0, tol,
-                             roots.MAX_EVALS, d)
+    tau, evals = roots.crossing_after(poly, freq, ca, sb, _amp(lay), n, 1e-12, 1.0, 0.0, 1.0,
+                                      1 / w, 0.0, tol, d)
     assert tau == roots.NONE and evals < 2000
 
 
@@ -103,8 +110,8 @@ def test_a_small_fast_ripple_on_a_slow_approach_does_not_set_the_scan_length():
     poly, freq, ca, sb, n = lay
     d = np.empty(roots.MAX_ORDER + 1)
     tol = roots.TOL * roots.scale(poly, freq, ca, sb, n, 0.0, 1e-6)
-    tau, evals = roots._scan(poly, freq, ca, sb, n, 0.0, 1.0, 0.0, 2.0, 1e-6, 0.0, tol,
-                             roots.MAX_EVALS, d)
+    tau, evals = roots.crossing_after(poly, freq, ca, sb, _amp(lay), n, 0.0, 1.0, 0.0, 2.0,
+                                      1e-6, 0.0, tol, d)
     assert abs(tau - 1.0) < 2e-6 and evals < 500
     assert roots.evaluate(poly, freq, ca, sb, n, tau)[0] >= 0
 
@@ -199,8 +206,10 @@ def test_a_search_gives_up_with_stalled_rather_than_running_forever():
     lay = _lay((0.0, 0.0, 0.0), ((1.0, 1.0, 0.0),))
     poly, freq, ca, sb, n = lay
     d = np.empty(roots.MAX_ORDER + 1)
-    tau, evals = roots._scan(poly, freq, ca, sb, n, 1.0, 1.0, 0.0, 1e5, 1.0, 0.0, 1e-13, 100, d)
+    amp = _amp(lay)
+    tau, evals = roots._scan(poly, freq, ca, sb, amp, n, 1.0, 1.0, 0.0, 1e5, 1.0, 0.0, 1e-13, 100,
+                             d)
     assert tau == roots.STALLED and evals > 100
-    tau, evals = roots._scan(poly, freq, ca, sb, n, 1.0, 1.0, 0.0, 1e5, 1.0, 0.0, 1e-13,
-                             roots.MAX_EVALS, d)
+    tau, evals = roots.crossing_after(poly, freq, ca, sb, amp, n, 1.0, 1.0, 0.0, 1e5, 1.0, 0.0,
+                                      1e-13, d)
     assert tau == roots.NONE
