@@ -28,41 +28,36 @@ presets"):
   than ``dt_default`` (N = 200, one tap at ``dt_default`` = 0.02 ``dt_stable``, shortened by
   ``EPS_REF/eps`` for law B: residual 1e-2 of the floor work at e = 0.95, 5e-2 at e = 0.8).
 - Law B's zero-velocity dead band is ``DEAD_BAND sqrt(g d)`` (see ``tapcore.contact``).
+- ``integrator`` picks this Verlet integrator or the exact one (``tapcore.dem_exact``, no step);
+  ``"auto"`` takes the faster where the exact one applies (``tapcore.dem_choice``).
 
-Over 400 lines: the Verlet column's set-up (``KernelParams``, the residual rule), its state and
-the chunked loop over segments, which the reduced model's Verlet ball shares; the numba kernel
-is ``tapcore.dem_kernel``, the driving that every model shares ``tapcore.driver``.
+The column's set-up and state, which both integrators and the reduced model's Verlet ball share,
+are ``tapcore.dem_column``; the numba kernel is ``tapcore.dem_kernel``, the driving that every
+model shares ``tapcore.driver``.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
 
-from . import config
-from .contact import (
-    LAW_BILINEAR,
-    LAW_WB,
-    PASSED_THROUGH,
-    PENALTY_OMEGA_H,
-    RESIDUAL_KEEP,
-    RESIDUAL_RULES,
+from .contact import PASSED_THROUGH, PENALTY_OMEGA_H
+from .dem_choice import choose
+from .dem_column import (
+    DEMState,
+    VerletColumn,
+    dem_column,
+    dem_state,
+    equilibrium,
+    make_state,
+    overlaps,
+    verlet_column,
 )
-from .dem_kernel import (
-    KernelParams,
-    advance,
-    energy,
-    history_loss,
-    mean,
-    new_accumulators,
-    static_accelerations,
-)
+from .dem_kernel import advance, energy, history_loss, mean, new_accumulators, static_accelerations
 from .driver import (
-    TapState,
     check_dt,
     check_state,
     default_record_dt,
@@ -77,10 +72,6 @@ from .errors import SimulationError
 from .floor import tap_segments
 from .params import ColumnParams
 from .result import Result
-
-#: Law B's zero-velocity dead band, as a fraction of ``sqrt(g d)`` (~3e-10 m/s at the defaults:
-#: a thousand times the rounding noise of a resting column, 1e-9 of a typical impact speed).
-DEAD_BAND = 1e-9
 
 #: Sphere-steps per kernel call: ~30 ms of work, the granularity of NaN checks and cancellation.
 CHUNK_SPHERE_STEPS = 5_000_000
@@ -102,158 +93,6 @@ __all__ = [
     "simulate_dem",
     "verlet_column",
 ]
-
-# ----------------------------------------------------------------------------- state and set-up
-@dataclass(kw_only=True)
-class DEMState(TapState):
-    """The state at a tap start ``t = k T``: what ``state=`` accepts to continue exactly.
-
-    ``a_max[0]`` is the floor contact's history, ``a_max[i]`` that of the pair ``(i, i+1)``
-    (spheres counted from 1); ``acc`` the accelerations of the last force evaluation (Verlet's
-    first half-kick uses them); ``f_floor`` the last floor force (for the floor-work trapezoid).
-    ``model`` is ``"dem"``, or ``"reduced"`` for the reduced model's Verlet ball.
-    """
-
-    y: np.ndarray
-    v: np.ndarray
-    acc: np.ndarray
-    a_max: np.ndarray
-    f_floor: float
-
-    def copy(self) -> DEMState:
-        return replace(self, y=self.y.copy(), v=self.v.copy(), acc=self.acc.copy(),
-                       a_max=self.a_max.copy(), params=dict(self.params))
-
-
-@dataclass
-class VerletColumn:
-    """A column for the Verlet kernel: the DEM's ``N`` spheres, or the reduced model's one ball.
-
-    ``kernel`` is the kernel's view of it (``KernelParams``), ``law`` its contact-law code,
-    ``n`` the number of bodies; ``ybar_scale`` multiplies the mean centre in the results (the reduced model reports
-    ``z = N Y``); ``start`` is the ``(y, v)`` a fresh run starts from; ``extra`` goes to its
-    results.
-    """
-
-    name: str
-    params: ColumnParams
-    kernel: KernelParams
-    law: int
-    n: int
-    dt_stable: float
-    dt_default: float
-    start: tuple
-    ybar_scale: float = 1.0
-    extra: dict = field(default_factory=dict)
-
-
-def verlet_column(params: ColumnParams, *, name: str, mass: float, gravity: float, n: int,
-                  dt_stable: float, dt_default: float, start, ybar_scale=1.0,
-                  extra=None, residual=None) -> VerletColumn:
-    """``n`` bodies of ``mass`` under ``gravity`` on the floor spring (and, for ``n > 1``, the
-    pair springs) of ``params``; ``residual`` is law A's residual-overlap rule
-    (``residual_code``)."""
-    kernel = _kernel_params(params, mass, gravity, residual_code(params, residual))
-    return VerletColumn(name, params, kernel, _law_code(params), n, dt_stable, dt_default, start,
-                        ybar_scale, dict(extra or {}))
-
-
-def dem_column(params: ColumnParams, residual=None) -> VerletColumn:
-    """The DEM's column: ``N`` spheres of mass ``m`` under ``g``, from ``equilibrium``."""
-    return verlet_column(params, name="dem", mass=params.m, gravity=params.g, n=params.N,
-                         dt_stable=params.dt_stable, dt_default=params.dt_default,
-                         start=equilibrium(params), residual=residual)
-
-
-def residual_code(params: ColumnParams, residual) -> int:
-    """The kernel's code of law A's residual-overlap rule ``residual`` (``RESIDUAL_RULES``:
-    ``"keep"``, the default, holds ``a_max`` until the contact opens; ``"lower"``, LIGGGHTS'
-    ``edinburgh/stiffness`` rule, lowers the residual overlap to the current overlap whenever
-    the unloading force reaches zero while the bodies still overlap).  A rule other than the
-    default needs law A: law B has no residual overlap."""
-    if residual is None:
-        residual = RESIDUAL_RULES[0]
-    if not isinstance(residual, str) or residual not in RESIDUAL_RULES:
-        raise ValueError(f"residual = {residual!r} is not one of {RESIDUAL_RULES}")
-    if residual != RESIDUAL_RULES[0] and params.contact_law != "walton-braun":
-        raise ValueError(f"residual = {residual!r} needs contact_law = 'walton-braun' (law B, "
-                         f"{params.contact_law!r}, has no residual overlap)")
-    return RESIDUAL_RULES.index(residual)
-
-
-def _law_code(params: ColumnParams) -> int:
-    return LAW_WB if params.contact_law == "walton-braun" else LAW_BILINEAR
-
-
-def kappa_eps(K1: float, e: float) -> tuple[float, float]:
-    """Law B: ``kappa (1 + eps) = K1``, ``eps = (1 - e^2)/(1 + e^2)``."""
-    eps = (1.0 - e * e) / (1.0 + e * e)
-    return K1 / (1.0 + eps), eps
-
-
-def _kernel_params(params: ColumnParams, m: float, g: float,
-                   residual: int = RESIDUAL_KEEP) -> KernelParams:
-    """The kernel's view of the column: bodies of mass ``m`` under gravity ``g``."""
-    kapf, epsf = kappa_eps(params.K1, params.e_f)
-    kapp, epsp = kappa_eps(params.K1, params.e_p)
-    return KernelParams(
-        m=m, g=g, r=params.r, d=params.d, K1=params.K1, K2_floor=params.K2_floor,
-        K2_pair=params.K2_pair, kappa_floor=kapf, eps_floor=epsf, kappa_pair=kapp,
-        eps_pair=epsp, a=params.a, omega=params.omega, penalty_onset=config.PENALTY_ONSET,
-        v_band=DEAD_BAND * math.sqrt(params.g * params.d), law=_law_code(params),
-        penalty=1 if params.penalty else 0, residual=residual)
-
-
-def _rest_stiffness(params: ColumnParams) -> tuple[float, float]:
-    """Floor and pair stiffness at zero velocity: ``K1`` (law A's loading branch) or ``kappa``
-    (law B)."""
-    if params.contact_law == "walton-braun":
-        return params.K1, params.K1
-    return kappa_eps(params.K1, params.e_f)[0], kappa_eps(params.K1, params.e_p)[0]
-
-
-def equilibrium(params: ColumnParams) -> tuple[np.ndarray, np.ndarray]:
-    """The static start ``(y, v)`` (the paper's linear solve of eq. 2 at rest, floor at 0).
-
-    ``a_0 = N m g / k_f``, ``a_i = (N - i) m g / k_p``; ``k = K1`` for law A, ``kappa`` for B
-    (its stiffness at zero velocity).  Every model's rest height derives from it.
-    """
-    kf, kp = _rest_stiffness(params)
-    N, w = params.N, params.m * params.g
-    y = np.empty(N)
-    y[0] = params.r - N * w / kf
-    for i in range(1, N):
-        y[i] = y[i - 1] + params.d - (N - i) * w / kp
-    return y, np.zeros(N)
-
-
-def _overlaps(column: VerletColumn, y: np.ndarray, y0: float = 0.0) -> np.ndarray:
-    """Floor overlap then pair overlaps (index as ``DEMState.a_max``)."""
-    kp = column.kernel
-    return np.concatenate(([kp.r - (y[0] - y0)], kp.d - np.diff(y)))
-
-
-def make_state(column: VerletColumn, y, v, k: int = 0, a_max=None) -> DEMState:
-    """A state at ``t = kT`` from positions and velocities; ``a_max`` defaults to the current
-    overlaps (every closed contact on its loading branch)."""
-    y = np.array(y, dtype=float).reshape(-1)
-    v = np.array(v, dtype=float).reshape(-1)
-    if y.shape != (column.n,) or v.shape != (column.n,):
-        raise ValueError(f"state needs {column.n} positions and velocities, got {y.shape}, "
-                         f"{v.shape}")
-    if a_max is None:
-        a_max = np.maximum(_overlaps(column, y), 0.0)
-    a_max = np.array(a_max, dtype=float)
-    acc = np.empty(column.n)
-    f_floor = static_accelerations(y, a_max, 0.0, column.kernel, acc)
-    return DEMState(model=column.name, k=int(k), t=k * column.params.T, y=y, v=v, acc=acc,
-                    a_max=a_max, f_floor=float(f_floor), params=column.params.values())
-
-
-def dem_state(params: ColumnParams, y, v, k: int = 0, a_max=None) -> DEMState:
-    """A DEM state from positions and velocities at ``t = kT`` (e.g. to drop a column)."""
-    return make_state(dem_column(params), y, v, k, a_max)
-
 
 # ----------------------------------------------------------------------------- the run
 def _start(column: VerletColumn, state) -> DEMState:
@@ -326,7 +165,7 @@ def _run(column: VerletColumn, dt: float, taps: int, record: tuple, record_dt: f
         state.f_floor, state.floor_work, state.floor_work)
     acc0["dissipated_closed"] = state.dissipated - history_loss(a_max, kp)
     acc0["energy0"], acc0["dissipated0"] = E0, state.dissipated
-    acc0["max_overlap"] = max(0.0, _overlaps(column, y).max())
+    acc0["max_overlap"] = max(0.0, overlaps(column, y).max())
     taps_out = [(state.k, state.t, mean(y), mean(v))] if fresh else []
     impacts, steps, res_end = [], 0, 0.0
     for _ in range(taps):
@@ -416,7 +255,7 @@ def iterate_column(column: VerletColumn, taps=None, *, dt=None, record=("ybar",)
 
 
 def simulate_dem(params: ColumnParams, taps: int, *, dt=None, record=("ybar",), record_dt=None,
-                 state=None, residual="keep") -> Result:
+                 state=None, residual="keep", integrator="auto") -> Result:
     """Run the DEM for ``taps`` whole taps and return a ``Result`` (model ``"dem"``).
 
     ``dt=None`` uses ``params.dt_default``; a ``dt`` above ``params.dt_stable`` is a
@@ -429,19 +268,39 @@ def simulate_dem(params: ColumnParams, taps: int, *, dt=None, record=("ybar",), 
     over ``energy_scale``, the total absolute floor work or ``N m g d`` if none) and the absolute
     values.  ``floor_impacts.v`` is sphere 1's lab-frame velocity after the step that opened the
     floor contact.  ``residual`` is law A's residual-overlap rule, ``"keep"`` or ``"lower"``
-    (``residual_code``).  Raises ``SimulationError`` on NaN, a sphere passing through, or an
-    unstable penalty step.
+    (``residual_code``).  ``integrator`` is ``"auto"``, ``"verlet"`` or ``"exact"``
+    (``tapcore.dem_choice``; ``stats["integrator"]`` says which ran and
+    ``stats["integrator_choice"]`` why).  Raises ``SimulationError`` on NaN, a sphere passing
+    through, or an unstable penalty step.
     """
-    return simulate_column(dem_column(params, residual), taps, dt=dt, record=record,
-                           record_dt=record_dt, state=state)
+    name, why = choose(params, integrator, dt, residual)
+    if name == "exact":
+        from .dem_exact import simulate_dem_exact
+        res = simulate_dem_exact(params, taps, record=record, record_dt=record_dt, state=state)
+    else:
+        res = simulate_column(dem_column(params, residual), taps, dt=dt, record=record,
+                              record_dt=record_dt, state=state)
+    return _chosen(res, name, why)
+
+
+def _chosen(res: Result, name: str, why: str) -> Result:
+    res.stats["integrator"], res.stats["integrator_choice"] = name, why
+    res.extra["integrator"] = name
+    return res
 
 
 def iter_dem(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), record_dt=None,
-             state=None, residual="keep"):
+             state=None, residual="keep", integrator="auto"):
     """Yield one ``Result`` per tap (forever if ``taps`` is None); see ``simulate_dem``.
 
     Each chunk's ``final_state`` continues into the next, and the chunks concatenate to the one
     long run (only the first, when started fresh, holds the ``t = 0`` samples).
     """
-    return iterate_column(dem_column(params, residual), taps, dt=dt, record=record,
-                          record_dt=record_dt, state=state)
+    name, why = choose(params, integrator, dt, residual)
+    if name == "exact":
+        from .dem_exact import iter_dem_exact
+        chunks = iter_dem_exact(params, taps, record=record, record_dt=record_dt, state=state)
+    else:
+        chunks = iterate_column(dem_column(params, residual), taps, dt=dt, record=record,
+                                record_dt=record_dt, state=state)
+    return (_chosen(res, name, why) for res in chunks)

@@ -28,7 +28,7 @@ import numpy as np
 
 from . import config
 from . import dem_exact_kernel as K
-from .dem import DEMState, dem_column, make_state
+from .dem_column import DEMState, dem_column, make_state
 from .dem_kernel import static_accelerations
 from .driver import check_state, energy_stats, floor_impacts, iterate, simulate, tap_samples
 from .driver import result as driver_result
@@ -126,6 +126,10 @@ class ExactColumn:
         ST, CL, CA, EV, cst, WK, acc, err = (self.ST, self.CL, self.CA, self.EV, self.cst,
                                              self.WK, self.acc, self.err)
         EV[2][:] = 0
+        if not (np.isfinite(xi).all() and np.isfinite(vel).all()):
+            raise SimulationError(f"dem (exact): NaN or inf in the state at t = "
+                                  f"{t_base + u0:.9g} s; check the parameters and the start "
+                                  f"state")
         st = K.start_segment(pulse, u0, u1, xi, vel, ST, CL, CA, EV, self.LS, cst, WK, acc, err)
         if st != K.ST_DONE:
             raise SimulationError(self.message(int(err[0]), int(err[1]), t_base + err[2], err[3]))
@@ -144,6 +148,11 @@ class ExactColumn:
             if cancel is not None:
                 cancel()
         K.finish_segment(pulse, u1, xi, vel, ST, CL, cst, WK, acc, rec_u, rec_y, rec_pos, jr)
+        if rec_u.shape[0] and rec_u[-1] == u1:
+            # the sample at the segment's end is the state there, as the tap sample reads it
+            rec_y[-1] = np.mean(self.lattice + xi[:, 0])
+            if rec_pos.shape[0]:
+                rec_pos[-1] = self.lattice + xi[:, 0]
         if not (np.isfinite(xi).all() and np.isfinite(vel).all()):
             raise SimulationError(f"dem (exact): NaN or inf in the state by t = "
                                   f"{t_base + u1:.9g} s; check the parameters and the start "

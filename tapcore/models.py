@@ -28,6 +28,7 @@ from typing import ClassVar
 import numpy as np
 
 from . import checks
+from .dem_choice import INTEGRATORS as DEM_INTEGRATORS
 from .options import (
     CLOSURES,
     GAMMA_KINDS,
@@ -152,11 +153,22 @@ class Model:
 
 
 class DEM(Model):
-    """The whole column, eqs. 1-7 (``tapcore.dem``)."""
+    """The whole column, eqs. 1-7 (``tapcore.dem``); ``integrator`` ``"auto"`` (the faster of
+    the two where the exact one applies, ``tapcore.dem_choice``), ``"verlet"`` (steps ``dt``)
+    or ``"exact"`` (``tapcore.dem_exact``, no step)."""
 
     name = "dem"
     #: ``residual``: law A's residual-overlap rule (``tapcore.dem.residual_code``).
-    OPTIONS: ClassVar[dict] = {"dt": Step(), "residual": ("keep", "lower")}
+    OPTIONS: ClassVar[dict] = {"integrator": DEM_INTEGRATORS, "dt": Step(),
+                               "residual": ("keep", "lower")}
+
+    @classmethod
+    def check_options(cls, given):
+        out = super().check_options(given)
+        if out["integrator"] == "exact" and (out["dt"] is not None or out["residual"] != "keep"):
+            from .dem_choice import choose
+            choose(ColumnParams(), "exact", out["dt"], out["residual"])  # its ValueError
+        return out
 
     def _call(self, verb):
         from . import dem

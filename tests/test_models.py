@@ -31,7 +31,7 @@ def test_registry_lists_every_model_with_its_options():
 def test_unknown_model_or_option_or_value_lists_the_known_ones():
     with pytest.raises(ValueError, match=r"model = 'ball' is not one of \('map', 'hard_ball'"):
         model("ball")
-    with pytest.raises(ValueError, match=r"\['closure'\] are not options of model 'dem'.*\['dt', 'residual'\]"):
+    with pytest.raises(ValueError, match=r"\['closure'\] are not options of model 'dem'.*\['dt', 'integrator', 'residual'\]"):
         model("dem", closure="block")
     with pytest.raises(ValueError, match=r"gravity = 'g/2' is not one of \('g/N', 'g'\)"):
         model("hard_ball", gravity="g/2")

@@ -36,9 +36,10 @@ RESIDUAL_LAW_B = 2e-3
 RESIDUAL_PENALTY = 3e-2
 
 
-def _run(taps=1, dt=None, record_dt=None, **kw):
+def _run(taps=1, dt=None, record_dt=None, integrator="verlet", **kw):
     p = ColumnParams(**{"tau_r": 0.02, **kw})
-    res = simulate_dem(p, taps, dt=dt, record=("ybar", "positions"), record_dt=record_dt)
+    res = simulate_dem(p, taps, dt=dt, record=("ybar", "positions"), record_dt=record_dt,
+                       integrator=integrator)
     return p, res
 
 
