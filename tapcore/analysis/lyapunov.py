@@ -9,6 +9,15 @@
   coordinates of ``Model.coords`` (positions over ``d``, velocities over ``sqrt(g d)``) and
   the perturbed state is pulled back to distance ``delta0`` after every tap.
 
+- The DEM with ``method="tangent"``: the tap map's exponents from its tangent dynamics, which
+  the exact integrator (``tapcore.dem_exact``) propagates with the closed forms between events
+  (law A's force is continuous, so no event jumps; ``a_max`` set at a turn takes the overlap's
+  perturbation).  The map's state is the positions, the velocities and each contact's
+  ``a_max``, scaled as ``Model.coords`` (``a_max`` over ``d``); ``k`` vectors are propagated a
+  tap at a time and re-orthonormalised by QR, the logs of ``R``'s diagonal giving the ``k``
+  largest exponents (the spectrum, up to ``3 N``, for ``N <= MAX_SPECTRUM_N``).  No separation:
+  the exponent converges where Benettin's finite separation measured the integrator's ripple.
+
 A locked orbit (relaunched from rest, so that every tap forgets the state) has exponent
 ``-inf``: for the map a relaunch (zero Jacobian), for the simulated models two trajectories that
 become identical.  The result then says so in ``reason``; it is never NaN.
@@ -43,6 +52,12 @@ DELTA0 = {"hard_ball": 1e-7, "reduced": 0.03, "dem": 0.03}
 #: a random direction excites the column's internal modes: ~ +5 at Fig. 1, then ~ -0.3 per tap).
 ALIGN = 1
 
+#: The methods of the simulated models' exponents.
+METHODS = ("benettin", "tangent")
+
+#: The longest column whose whole spectrum (``k > 1``) the tangent method computes.
+MAX_SPECTRUM_N = 40
+
 
 @dataclass(frozen=True)
 class LyapunovResult:
@@ -73,22 +88,28 @@ class LyapunovResult:
 
 
 def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, theta0=0.0, v0=None,
-             state=None, delta0=None, seed=0, **options) -> LyapunovResult:
+             state=None, delta0=None, seed=0, method="benettin", k=1,
+             **options) -> LyapunovResult:
     """Lyapunov exponent(s) of ``model`` (a name with its ``options``, or a model value) at
     ``params`` (see the module docstring).
 
     The map: ``n`` iterates after ``transient`` from ``(theta0, v0)`` (``v0=None``: the physical
     start ``(0, gamma)``); ``gamma`` overrides ``params.gamma``/``gamma_N`` (``gamma_kind``).
-    Simulated models: ``n`` taps after ``transient`` taps from ``state`` (``None``: at rest),
-    separation ``delta0`` (default ``DELTA0[model]``) in a random direction (``seed``).
+    Simulated models: ``n`` taps after ``transient`` taps from ``state`` (``None``: at rest);
+    ``method="benettin"`` with separation ``delta0`` (default ``DELTA0[model]``) in a random
+    direction (``seed``), or for the DEM ``method="tangent"``, the ``k`` largest exponents
+    (``tangent``).
     """
     m = as_model(model, params, **options)
+    checks.choice("method", method, METHODS)
     if not m.simulated:
         return map_lyapunov(*m.map_args(gamma), N_MAP if n is None else n,
                             TRANSIENT_MAP if transient is None else transient, theta0, v0)
-    return benettin(m, n=N_SIM if n is None else n,
-                    transient=TRANSIENT_SIM if transient is None else transient, state=state,
-                    delta0=delta0, seed=seed)
+    n = N_SIM if n is None else n
+    transient = TRANSIENT_SIM if transient is None else transient
+    if method == "tangent":
+        return tangent(m, n=n, transient=transient, state=state, k=k, seed=seed)
+    return benettin(m, n=n, transient=transient, state=state, delta0=delta0, seed=seed)
 
 
 def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0, v0=None):
@@ -160,3 +181,50 @@ def _locked(model, logs, n, k):
     reason = (f"locked: the perturbed and reference trajectories coincide after tap {k + 1} "
               "(the orbit comes to rest and is relaunched), so the exponent is -inf")
     return LyapunovResult(model, (-math.inf,), running, "tap", True, reason)
+
+
+def tangent(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, k=1, seed=0,
+            align=ALIGN, **options) -> LyapunovResult:
+    """The ``k`` largest exponents per tap of the DEM's tap map from its tangent dynamics
+    (module docstring), after ``transient`` taps from ``state``; ``running`` is ``(n, k)``
+    (``(n,)`` for ``k = 1``).  The first ``align`` taps turn the random vectors (``seed``)
+    towards the most unstable directions and are not averaged.  The DEM runs with its exact
+    integrator (``integrator`` ``"auto"`` or ``"exact"``; ``"verlet"`` has no tangent)."""
+    from ..dem_exact import tangent_taps
+
+    m = as_model(model, params, **options)
+    if m.name != "dem":
+        raise ValueError(f"method = 'tangent' is for model 'dem', not {m.name!r}")
+    if m.options["integrator"] == "verlet":
+        raise ValueError("method = 'tangent' needs the exact integrator (integrator = 'exact' or "
+                         "'auto'): Verlet's steps have no tangent dynamics")
+    m = m.with_options(integrator="exact")
+    p = m.params
+    dim = 3 * p.N
+    n, transient = checks.integer("n", n, 1), checks.integer("transient", transient, 0)
+    align = checks.integer("align", align, 0)
+    k = checks.integer("k", k, 1)
+    if k > dim:
+        raise ValueError(f"k = {k} exceeds the dimension 3 N = {dim} of the tap map's state")
+    if k > 1 and p.N > MAX_SPECTRUM_N:
+        raise ValueError(f"k = {k}: the spectrum is computed for N <= {MAX_SPECTRUM_N} "
+                         f"(N = {p.N}); use k = 1 for the largest exponent")
+    ref = m.simulate(transient, state=state).final_state if transient or state is None \
+        else state
+    scale = np.concatenate((np.full(p.N, p.d), np.full(p.N, math.sqrt(p.g * p.d)),
+                            np.full(p.N, p.d)))
+    q, _ = np.linalg.qr(np.random.default_rng(seed).standard_normal((dim, k)))
+    logs = np.empty((align + n, k))
+    for tap in range(align + n):
+        ref, w, _ = tangent_taps(p, ref, q * scale[:, None], 1)
+        q, r = np.linalg.qr(w / scale[:, None])
+        diag = np.abs(np.diag(r))
+        if not np.all(diag > 0.0):
+            return _locked("dem", logs[align:tap, 0], n, tap)
+        logs[tap] = np.log(diag)
+        q = q * np.sign(np.diag(r))  # keep each vector's orientation from tap to tap
+    running = np.cumsum(logs[align:], axis=0) / np.arange(1, n + 1)[:, None]
+    order = np.argsort(-running[-1])
+    running = running[:, order]
+    return LyapunovResult("dem", tuple(float(x) for x in running[-1]),
+                          running[:, 0] if k == 1 else running, "tap", False, "")

@@ -34,6 +34,9 @@ def parser(prog="tapcore sweep") -> argparse.ArgumentParser:
                                     f"{', '.join(PRESET_NAMES)} (default: default)")
     p.add_argument("--batch-size", type=int, help="points per Dask task (default 8)")
     p.add_argument("--no-lyapunov", action="store_true", help="skip the Lyapunov exponent")
+    p.add_argument("--lyapunov-method", choices=("benettin", "tangent"),
+                   help="the simulated models' exponent: benettin (default), or tangent (the "
+                        "DEM's tangent dynamics, with --option integrator=exact)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on an existing Dask cluster (default: a local one)")
     p.add_argument("--workers", type=int, help="local cluster: worker processes (default: cores)")
@@ -57,7 +60,7 @@ def spec_from_args(args):
     if args.option:
         keys["options"] = {**keys.get("options", {}),
                            **dict(parse_setting(s) for s in args.option)}
-    for name in ("model", "taps", "transient", "preset", "batch_size"):
+    for name in ("model", "taps", "transient", "preset", "batch_size", "lyapunov_method"):
         if getattr(args, name) is not None:
             keys[name] = getattr(args, name)
     if args.no_lyapunov:

@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .. import checks, models, presets
+from ..analysis.lyapunov import METHODS
 from ..params import ALIASES, ColumnParams, expand_aliases
 
 MODELS = tuple(models.MODELS)
@@ -48,7 +49,10 @@ class GridSpec:
 
     ``base`` holds the fixed ``ColumnParams`` values; ``taps`` samples are kept per point after
     ``transient`` taps (iterates, for the map); ``preset`` picks the step of the stepped models;
-    ``lyapunov`` asks for the largest exponent per point; ``batch_size`` points make one task.
+    ``lyapunov`` asks for the largest exponent per point, by ``lyapunov_method`` for the
+    simulated models (``"benettin"``, or ``"tangent"`` for the DEM with
+    ``integrator = "exact"``: ``tapcore.analysis.lyapunov``); ``batch_size`` points make one
+    task.
     """
 
     model: str
@@ -60,6 +64,7 @@ class GridSpec:
     options: dict = field(default_factory=dict)
     lyapunov: bool = True
     batch_size: int = 8
+    lyapunov_method: str = "benettin"
 
     def __post_init__(self):
         axes = {str(k): _axis_values(k, v) for k, v in dict(self.axes).items()}
@@ -218,6 +223,11 @@ def _validate(spec: GridSpec) -> None:
         object.__setattr__(spec, name, checks.integer(name, getattr(spec, name), lo))
     if not isinstance(spec.lyapunov, bool):
         raise ValueError(f"lyapunov = {spec.lyapunov!r} must be true or false")
+    checks.choice("lyapunov_method", spec.lyapunov_method, METHODS)
+    if spec.lyapunov_method == "tangent" and (
+            spec.model != "dem" or spec.options.get("integrator") != "exact"):
+        raise ValueError("lyapunov_method = 'tangent' is the exact DEM's: give model = 'dem' "
+                         "with the option integrator = 'exact'")
     _check_base(spec)
     _check_options(spec)
     _check_axes(spec)

@@ -5,7 +5,8 @@ workers, so it only needs ``tapcore`` there.  What it records per point:
 
 * the last ``taps`` samples after ``transient``: ``ybar(kT)/d`` and ``w(kT)`` (m/s) for the
   simulated models (the Poincare map S of eq. 15), ``theta`` and ``v`` for the impact map;
-* the period class of ``tapcore.analysis.classify`` and the largest Lyapunov exponent per tap;
+* the period class of ``tapcore.analysis.classify`` and the largest Lyapunov exponent per tap
+  (Benettin's, or the exact DEM's tangent dynamics: the grid's ``lyapunov_method``);
 * the model's stats and the point's wall and CPU time;
 * a ``SimulationError``'s message: a point whose run failed is stored as failed, with NaN
   samples, never as a result; if only the exponent's runs failed, the samples and class stay,
@@ -19,7 +20,7 @@ import time
 import numpy as np
 
 from ..analysis import classify, classify_taps
-from ..analysis.lyapunov import benettin
+from ..analysis.lyapunov import benettin, tangent
 from ..errors import SimulationError
 from ..models import MODELS
 from .grid import GridSpec
@@ -116,9 +117,10 @@ def _simulated_point(spec, i, out):
         out[f"stat_{k}"] = np.nan if value is None else float(value)  # None: not applicable
     _store_class(out, classify_taps(m, p, samples))
     if spec.lyapunov:
-        # Benettin over ``taps`` taps from the end of the sampled run, as regime_map does.
-        _exponent(out, lambda: float(benettin(m, n=spec.taps, transient=0,
-                                              state=result.final_state).largest))
+        # over ``taps`` taps from the end of the sampled run, as regime_map does
+        method = tangent if spec.lyapunov_method == "tangent" else benettin
+        _exponent(out, lambda: float(method(m, n=spec.taps, transient=0,
+                                            state=result.final_state).largest))
 
 
 def _exponent(out, compute):

@@ -85,7 +85,21 @@ def provenance(spec: GridSpec) -> dict:
         "axes": json.dumps(list(spec.axes)),
         "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "lyapunov_method": _lyapunov_method(spec),
+        "integrator": _integrator(spec),
     }
+
+
+def _integrator(spec: GridSpec) -> str:
+    """What integrates the grid's model (its ``integrator`` option, or the step preset)."""
+    name = spec.options.get("integrator")
+    if spec.model == "dem":
+        if name in (None, "auto"):
+            return (f"auto (tapcore.dem_choice: the faster of Verlet at preset {spec.preset!r} "
+                    "and the exact integrator, per point)")
+        return name if name == "exact" else f"verlet at preset {spec.preset!r}"
+    if spec.model == "reduced":
+        return name or "the reduced model's default"
+    return "event-driven" if MODELS[spec.model].simulated else "the map's iteration"
 
 
 def _lyapunov_method(spec: GridSpec) -> str:
@@ -93,6 +107,10 @@ def _lyapunov_method(spec: GridSpec) -> str:
         return "not computed (lyapunov = false)"
     if not MODELS[spec.model].simulated:
         return "both exponents by QR of Jacobian products; stored: the largest, per iterate"
+    if spec.lyapunov_method == "tangent":
+        return ("largest, per tap: tangent dynamics of the exact integrator "
+                "(tapcore.analysis.lyapunov.tangent, no separation) over `taps` taps continuing "
+                "the sampled run")
     return ("largest, per tap: Benettin (tapcore.analysis.lyapunov.benettin) of the grid's model "
             "(its options and preset) over `taps` taps continuing the sampled run")
 
