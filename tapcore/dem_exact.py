@@ -81,11 +81,15 @@ def _consts(p: ColumnParams) -> np.ndarray:
     cst[[K.C_M, K.C_G, K.C_K1, K.C_K2F, K.C_K2P]] = p.m, p.g, p.K1, p.K2_floor, p.K2_pair
     cst[[K.C_A, K.C_OM, K.C_XLIMF, K.C_XLIMP]] = p.a, p.omega, onset * p.r, onset * p.d
     cst[[K.C_R, K.C_D, K.C_HALF]] = p.r, p.d, 0.5 * p.pulse_duration
+    cst[K.C_VTOL] = 1e-10 * math.sqrt(p.g * p.d)  # velocities of positions known to 1e-17 m
     return cst
 
 
 class ExactColumn:
     """The kernel's arrays for one column of ``N`` spheres and ``ncol - 1`` tangent vectors."""
+
+    #: Events allowed in one segment (pulse or rest) before the run stops as an event storm.
+    max_events = K.MAX_EVENTS_PER_SEGMENT
 
     def __init__(self, params: ColumnParams, ncol: int = 1):
         N = params.N
@@ -137,7 +141,7 @@ class ExactColumn:
         while True:
             st, jr, nimp, seg_events = K.run_events(
                 pulse, u1, t_base, ST, CL, CA, EV, self.LS, cst, WK, acc, rec_u, rec_y, rec_pos,
-                jr, self.imp, nimp, err, seg_events, K.CHUNK_EVENTS)
+                jr, self.imp, nimp, err, seg_events, K.CHUNK_EVENTS, self.max_events)
             if nimp and st in (K.ST_DONE, K.ST_CHUNK, K.ST_FULL):
                 impacts.append(self.imp[:nimp].copy())
                 nimp = 0
@@ -169,8 +173,8 @@ class ExactColumn:
             return (f"dem (exact): at t = {t:.9g} s a sphere passed through {where} (overlap "
                     f"reached the centre distance) with the penalty off")
         if status == K.ST_STORM:
-            return (f"dem (exact): event storm: more than {K.MAX_EVENTS_PER_SEGMENT} events in "
-                    f"one segment by t = {t:.9g} s, {int(detail)} of them at {where}")
+            return (f"dem (exact): event storm: more than {self.max_events} events in one "
+                    f"segment by t = {t:.9g} s, {int(detail)} of them at {where}")
         if status == K.ST_STALLED:
             return (f"dem (exact): the event search at {where} gave up at t = {t:.9g} s "
                     f"(more than {K.roots.MAX_EVALS} evaluations)")
@@ -242,6 +246,9 @@ def _run(params: ColumnParams, taps: int, record: tuple, record_dt: float, state
                 rec_y.append(ry)
                 rec_p.append(rp)
         per_tap.append(events)
+        # the state handed over at a tap start is y = lattice + xi: a run that goes on takes
+        # the same round trip, so that it equals its continuation bit for bit
+        xi[:, 0] = (col.lattice + xi[:, 0]) - col.lattice
         k = state.k + n + 1
         rows.append((k, k * p.T, float(np.mean(col.lattice + xi[:, 0])),
                      float(np.mean(vel[:, 0]))))

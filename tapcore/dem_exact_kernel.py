@@ -92,8 +92,9 @@ ROUND_OFF = 0.01
 CHUNK_EVENTS = 200_000
 
 # Layout of the constants vector.
-(C_M, C_G, C_K1, C_K2F, C_K2P, C_A, C_OM, C_XLIMF, C_XLIMP, C_R, C_D, C_HALF) = range(12)
-N_CONST = 12
+(C_M, C_G, C_K1, C_K2F, C_K2P, C_A, C_OM, C_XLIMF, C_XLIMP, C_R, C_D, C_HALF,
+ C_VTOL) = range(13)
+N_CONST = 13
 
 # Statuses of the kernel calls.
 ST_DONE, ST_CHUNK, ST_FULL, ST_LIMIT, ST_STORM, ST_STALLED, ST_RESONANT, ST_EIGEN = range(8)
@@ -350,7 +351,8 @@ def _add_sphere(j, sg, t, CL, cst, poly, freq, ca, sb, nt, extra):
     lo = head[j]
     dl = t - ct0[lo]
     poly[0] += sg * ys[j, 0]
-    extra[2] += abs(ys[j, 0])
+    # a state handed over as positions y = lattice + xi carries the lattice's round-off
+    extra[2] += abs(ys[j, 0]) + cst[C_R] + j * cst[C_D]
     if catt[lo] == 0:
         g = cst[C_G]
         r0 = crp0[lo, 0] + dl * (crp1[lo, 0] - 0.5 * g * dl)
@@ -417,7 +419,7 @@ def _pair_in_cluster(c, t, CL, cst, poly, freq, ca, sb, extra):
     lo = head[i]
     dl = t - ct0[lo]
     poly[0] += ys[i, 0] - ys[j, 0]
-    extra[2] += abs(ys[i, 0]) + abs(ys[j, 0])
+    extra[2] += abs(ys[i, 0]) + abs(ys[j, 0]) + 2.0 * cst[C_R] + (i + j) * cst[C_D]
     if catt[lo] == 0:  # the rigid motion cancels, its round-off in the states does not
         g = cst[C_G]
         extra[2] += 2.0 * abs(crp0[lo, 0] + dl * (crp1[lo, 0] - 0.5 * g * dl))
@@ -766,8 +768,8 @@ def _reform(lo, hi, t, pulse, XS, VS, ST, CL, CA, cst, WK, acc):
 @njit(cache=True, nogil=True)
 def start_segment(pulse, u_a, u_b, xi, vel, ST, CL, CA, EV, LS, cst, WK, acc, err):
     """Classify every contact from the state at ``u_a`` (law A: a contact at or above
-    ``a_max`` loads if it approaches, else it unloads from there), build the clusters and
-    search every contact's first event.  Returns a status."""
+    ``a_max`` loads if it approaches faster than ``C_VTOL``, else it unloads from there), build
+    the clusters and search every contact's first event.  Returns a status."""
     br, amax, astart, tam = ST
     N = xi.shape[0]
     for c in range(N):
@@ -783,7 +785,7 @@ def start_segment(pulse, u_a, u_b, xi, vel, ST, CL, CA, EV, LS, cst, WK, acc, er
             br[c] = FREE_H
         elif al < amax[c]:
             br[c] = UNLOAD
-        elif ad > 0.0:
+        elif ad > cst[C_VTOL]:  # round-off at rest is no approach (a reload would catch it)
             br[c] = LOAD
             astart[c] = amax[c]
         else:
@@ -826,8 +828,9 @@ def finish_segment(pulse, u_b, xi, vel, ST, CL, cst, WK, acc, rec_u, rec_y, rec_
 
 @njit(cache=True, nogil=True)
 def run_events(pulse, u_b, t_base, ST, CL, CA, EV, LS, cst, WK, acc, rec_u, rec_y, rec_pos, jr,
-               imp, nimp, err, seg_events, chunk):
-    """Process events up to ``u_b`` (at most ``chunk`` per call, ``CHUNK_EVENTS`` in runs).
+               imp, nimp, err, seg_events, chunk, max_events):
+    """Process events up to ``u_b`` (at most ``chunk`` per call, ``CHUNK_EVENTS`` in runs; more
+    than ``max_events`` in the segment, ``MAX_EVENTS_PER_SEGMENT`` in runs, is a storm).
 
     Returns ``(status, jr, nimp, seg_events)``: ``ST_DONE`` when no event is left before
     ``u_b``, ``ST_CHUNK`` / ``ST_FULL`` (impact buffer full) to be called again, otherwise an
@@ -859,7 +862,7 @@ def run_events(pulse, u_b, t_base, ST, CL, CA, EV, LS, cst, WK, acc, rec_u, rec_
         seg_events += 1
         cnt[c] += 1
         acc[A_EVENTS] += 1.0
-        if seg_events > MAX_EVENTS_PER_SEGMENT:
+        if seg_events > max_events:
             worst = 0
             for k in range(N):
                 if cnt[k] > cnt[worst]:
