@@ -56,8 +56,18 @@ class Fig5Taps:
 
 
 @dataclass(frozen=True)
+class Fig5Classes:
+    """The period class of each Fig. 5 run's tap samples after its first ``transient`` taps:
+    ``(strict, within atol)`` per run, ``atol`` in d (``tapcore.analysis.classify_taps``)."""
+
+    classes: dict  # "f" and "f2" -> (Classification, Classification)
+    transient: int
+    atol: float
+
+
+@dataclass(frozen=True)
 class ModelRun:
-    kind: str  # "reduced" or "hard_ball"
+    kind: str  # a name of runs.LIGHT
     result: Result
 
 

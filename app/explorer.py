@@ -18,6 +18,7 @@ from app import STATIC, stats, urlstate
 from app.accuracy_view import AccuracyView
 from app.atlas_view import AtlasView
 from app.bifurcation_view import BifurcationView
+from app.claims_view import ClaimsView
 from app.column_view import ColumnView
 from app.controls_view import ControlsView
 from app.export import figures_html, run_csv
@@ -32,16 +33,17 @@ from app.session import Session
 TITLES = {"column": "Column trajectories", "reference": "Reference run",
           "overlay": "Mass-centre overlay",
           "map": "Impact-map orbit", "bifurcation": "Bifurcation diagram",
-          "fig5": "Fig. 5: mass centre at two frequencies",
+          "fig5": "Fig. 5: mass centre at two frequencies", "claims": "The paper's claims",
           "accuracy": "Accuracy against run time", "atlas": "Parameter atlas"}
 VIEWS = {"column": ColumnView, "reference": partial(ColumnView, reference=True),
          "overlay": OverlayView, "map": MapView,
-         "bifurcation": BifurcationView, "fig5": Fig5View, "accuracy": AccuracyView,
+         "bifurcation": BifurcationView, "fig5": Fig5View, "claims": ClaimsView,
+         "accuracy": AccuracyView,
          "atlas": AtlasView}
 
 #: Views built only when a scene first shows them (most sessions never open them; they need
 #: no run events, reading the state's parameters and files when built).
-LAZY = ("accuracy", "atlas")
+LAZY = ("claims", "accuracy", "atlas")
 
 pn.extension(raw_css=[(STATIC / "style.css").read_text()])
 

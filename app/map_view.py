@@ -94,7 +94,9 @@ def describe(data: MapOrbit, mode: str, agreement=None) -> str:
     if data.branch is not None:
         lines.append(describe_branch(data.branch, mode))
     lines.append("**From rest** at a tap start (the physical start): " +
-                 _period(data.period, data.lyapunov, data.cycle_taps))
+                 _period(data.period, data.lyapunov, data.cycle_taps) +
+                 ". The map is one ball: its period counts impacts, several per tap, where a "
+                 "column's period counts taps.")
     if agreement is not None:
         lines.append("**Reduced model**: the map's rule, applied to each of its floor impacts, "
                      f"gives the next one to a median |Δθ| = **{agreement[0]:.2g} rad** and "

@@ -16,7 +16,12 @@ from . import branches
 
 #: The options the explorer runs each model at (the others: the registry's defaults). The hard
 #: ball stands in for the reduced model's ball, so it feels the same gravity ``g/N``.
-OPTIONS = {"dem": {}, "reduced": {}, "hard_ball": {"gravity": "g/N"}}
+#: ``reduced_column`` is the reduced model with the column closure (a ball of mass N m under g
+#: that tracks the column's mass centre, docs/closures.md), shown beside the paper's.
+OPTIONS = {"dem": {}, "reduced": {}, "reduced_column": {"closure": "column"},
+           "hard_ball": {"gravity": "g/N"}}
+#: The registry's name of each model the explorer runs (where it differs).
+REGISTRY = {"reduced_column": "reduced"}
 #: The models run at the accuracy preset's step (the others at their own default).
 PRESET_STEPPED = ("dem",)
 
@@ -31,7 +36,8 @@ class Models:
 
     def simulate(self, kind: str, p, taps: int, *, record, record_dt: float):
         """A whole run of a simulated model at the explorer's options."""
-        return model(kind, p, **OPTIONS[kind]).simulate(taps, record=record, record_dt=record_dt)
+        return model(REGISTRY.get(kind, kind), p, **OPTIONS[kind]).simulate(
+            taps, record=record, record_dt=record_dt)
 
     def map_orbit(self, p, gamma_kind: str, n: int):
         """``n`` impact-map iterates ``(theta, v)`` from rest at a tap start (eqs. 13-14)."""
@@ -58,6 +64,10 @@ class Models:
 
     def classify(self, samples, max_period: int):
         return analysis.classify(samples, max_period=max_period)
+
+    def classify_taps(self, kind: str, p, tap_samples, **kw):
+        """The period class of a run's tap samples (``tapcore.analysis.classify_taps``)."""
+        return analysis.classify_taps(kind, p, tap_samples, **kw)
 
     def step(self, p, preset: str) -> float:
         """The DEM step of accuracy preset ``preset`` (``tapcore.presets``)."""

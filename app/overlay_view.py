@@ -1,7 +1,8 @@
 """Panel 2: the mass centre by every model, with the discrepancy as numbers, on two plots that
 share their time axis, so that the DEM's curves stay readable whatever the models do.
 
-Near: the DEM's mass centre ``ybar``, on an axis of its own.  Far (log scale): the paper's
+Near: the DEM's mass centre ``ybar``, on an axis of its own, with the reduced model under the
+column closure (``closure="column"``: one ball of mass ``N m`` under ``g``), which tracks it.  Far (log scale): the paper's
 postulate ``N y_1`` (``y_1 ~ ybar/N``) and closure, the reduced model's ``z`` (eqs. 8-11), and
 the hard ball's equivalent height (gravity ``g/N``), which fly about ``N^2`` times higher than
 the column; the DEM's ``ybar`` again, thin, for reference.  Each plot's y axis follows the
@@ -16,12 +17,15 @@ from bokeh.models import ColumnDataSource, DataRange1d
 from .events import DemTap, ModelRun, RunStarted
 from .plotting import MODEL_COLORS, LiveText, clone_source, legend_outside, new_figure
 
-LABELS = {"dem": "DEM ybar/d", "reduced": "reduced model z/d (paper's closure)",
+LABELS = {"dem": "DEM ybar/d", "reduced_column": "reduced model z/d (column closure)",
+          "reduced": "reduced model z/d (paper's closure, eq. 10)",
           "hard_ball": "hard ball (g/N)", "N y_1": "N y_1/d (DEM)"}
 
-GAP_LABELS = {"reduced": "z", "hard_ball": "hard ball", "N y_1": "N y_1"}
-#: The curves of each plot (the DEM's ybar also in the far plot, for reference).
-NEAR, FAR = ("dem",), ("N y_1", "reduced", "hard_ball")
+GAP_LABELS = {"reduced_column": "z (column closure)", "reduced": "z (eq. 10)",
+              "hard_ball": "hard ball", "N y_1": "N y_1"}
+#: The curves of each plot (the DEM's ybar also in the far plot, for reference): near, the
+#: closure that tracks the column; far, those that fly off it.
+NEAR, FAR = ("dem", "reduced_column"), ("N y_1", "reduced", "hard_ball")
 
 
 def _line(fig, source, kind, **kw):
@@ -33,9 +37,11 @@ def _line(fig, source, kind, **kw):
 def overlay_figures(sources: dict):
     """The near and the far plot, sharing their time axis."""
     y_near = DataRange1d(only_visible=True, range_padding=0.08)
-    near = new_figure("overlay-figure", "Mass centre of the DEM column", "t (s)", "ybar / d",
+    near = new_figure("overlay-figure", "Mass centre of the DEM column, and the closure that "
+                      "tracks it", "t (s)", "ybar / d",
                       height=300, y_range=y_near)
-    y_near.renderers = [_line(near, sources["dem"], "dem", line_width=2.5)]
+    y_near.renderers = [_line(near, sources["dem"], "dem", line_width=2.5),
+                        _line(near, sources["reduced_column"], "reduced_column")]
     y_far = DataRange1d(only_visible=True)
     far = new_figure("overlay-far-figure", "The paper's postulate and closure, against the "
                      "DEM's ybar (log scale)", "t (s)", "height / d", height=300,
@@ -44,7 +50,7 @@ def overlay_figures(sources: dict):
         [_line(far, sources[k], k) for k in FAR]
     for fig in (near, far):
         fig.legend.click_policy = "hide"
-        legend_outside(fig, ncols=4)
+        legend_outside(fig, ncols=2)
     return near, far
 
 
@@ -84,8 +90,8 @@ class OverlayView(pn.viewable.Viewer):
 
     def _show_numbers(self):
         gaps = self.record().discrepancy()
-        parts = [f"max |ybar − {GAP_LABELS[k]}| = **{v:.3g} d**"
-                 for k, v in gaps.items() if v is not None]
+        parts = [f"max |ybar − {label}| = **{gaps[k]:.3g} d**"
+                 for k, label in GAP_LABELS.items() if gaps.get(k) is not None]
         self.numbers.object = " · ".join(parts) or "*waiting for the first tap…*"
 
     def export_figure(self):

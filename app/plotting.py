@@ -12,7 +12,8 @@ SPHERE_COLORS = Category20_20
 #: choice reads at a glance (the default style differs by a few grey levels).
 TOGGLE = {"button_type": "primary", "variant": "outline"}
 
-MODEL_COLORS = {"dem": "#222222", "reduced": "#e6550d", "hard_ball": "#3182bd",
+MODEL_COLORS = {"dem": "#222222", "reduced": "#e6550d", "reduced_column": "#d6308e",
+                "hard_ball": "#3182bd",
                 "N y_1": "#31a354", "map": "#756bb1"}
 
 

@@ -12,10 +12,14 @@ import numpy as np
 
 from tapcore import ColumnParams
 
-from .events import DemTap, Fig5Taps, ModelRun, Problem, RefTap, RunDone, RunStarted
+from .events import DemTap, Fig5Classes, Fig5Taps, ModelRun, Problem, RefTap, RunDone, RunStarted
 
 #: Samples recorded per tap for the plots (the kernel's own step is much finer).
 SAMPLES_PER_TAP = 400
+#: Fig. 5's runs are classified after this many taps (they start from rest).
+FIG5_TRANSIENT = 10
+#: The cheap models, each run whole after the DEM's first tap.
+LIGHT = ("reduced", "reduced_column", "hard_ball")
 #: The controls a run depends on (any change starts a new one).
 RUN_INPUTS = ("a_over_d", "f", "e", "N", "tau_r", "e_f", "contact_law", "d", "K1", "taps",
               "preset", "scene", "gamma_mode", "bif_axis", "bif_model", "f2")
@@ -29,7 +33,7 @@ class RunRecord:
     dem: list = field(default_factory=list)  # one Result per tap
     fig5: dict = field(default_factory=lambda: {"f": [], "f2": []})
     reference: list = field(default_factory=list)  # the reference run's taps
-    light: dict = field(default_factory=dict)  # "reduced", "hard_ball" -> Result
+    light: dict = field(default_factory=dict)  # LIGHT's names -> Result
 
     def dem_series(self) -> dict | None:
         """The DEM run so far, joined: ``t``, ``ybar`` and (if recorded) ``positions``, in SI."""
@@ -55,7 +59,7 @@ class RunRecord:
         if dem is None or p is None:
             return out
         t, ybar = dem["t"], dem["ybar"]
-        for kind in ("reduced", "hard_ball"):
+        for kind in LIGHT:
             other = self.light.get(kind)
             if other is not None and other.t is not None and len(t):
                 inside = t <= other.t[-1]
@@ -64,6 +68,13 @@ class RunRecord:
         if dem.get("positions") is not None and len(t):
             out["N y_1"] = float(np.max(np.abs(p.N * dem["positions"][:, 0] - ybar)) / p.d)
         return out
+
+
+def tap_samples(chunks) -> np.ndarray:
+    """The tap samples of a list of per-tap ``Result`` chunks, each tap once."""
+    taps = np.concatenate([c.tap_samples for c in chunks])
+    _, first = np.unique(taps["k"], return_index=True)
+    return taps[first]
 
 
 def join_chunks(chunks) -> dict | None:
@@ -152,8 +163,7 @@ class Runs:
         def after_first():  # the map and the cheap models, once the first tap is shown
             if "map" in wanted:
                 self._maps(alive, gen, p)
-            self._run_light(alive, gen, p, record_dt, [k for k in ("reduced", "hard_ball")
-                                                       if k in wanted])
+            self._run_light(alive, gen, p, record_dt, [k for k in LIGHT if k in wanted])
 
         if "dem" in wanted:
             self._stream_dem(alive, gen, p, record_dt, positions, after_first)
@@ -233,4 +243,16 @@ class Runs:
             for it in runs.values():
                 it.close()
         if alive():
+            self.outbox.send(self._fig5_classes(p), gen)
             self.outbox.send(RunDone(dict(self.calls)), gen)
+
+    def _fig5_classes(self, p) -> Fig5Classes:
+        """Each Fig. 5 run's class, strict and to within a perceptible 0.1 d (the paper
+        report's tolerance for claim C5)."""
+        from tapcore.paper.measures import PERCEPTIBLE  # the report's package: only here
+        classes = {}
+        for label, q in (("f", p), ("f2", p.copy(f=self.state.f2))):
+            taps = tap_samples(self.record.fig5[label])[FIG5_TRANSIENT:]
+            classes[label] = tuple(self.state.models.classify_taps("dem", q, taps, atol=atol)
+                                   for atol in (0.0, PERCEPTIBLE))
+        return Fig5Classes(classes, FIG5_TRANSIENT, PERCEPTIBLE)

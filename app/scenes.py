@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-PANELS = ("column", "reference", "overlay", "map", "bifurcation", "fig5", "accuracy", "atlas")
+PANELS = ("column", "reference", "overlay", "map", "bifurcation", "fig5", "claims", "accuracy",
+          "atlas")
 
 
 @dataclass(frozen=True)
@@ -29,13 +30,17 @@ class Scene:
     reference_title: str = ""
 
 
+#: The Fig. 5 panel's second scene: where this DEM does show a periodic window.
+FIG5_WINDOW = "Fig. 5: the DEM's window"
+
 _FIG_BASE = {"N": 20, "tau_r": 0.4, "e": 0.95, "e_f": None, "taps": 10}
 
 SCENES = {s.name: s for s in [
     Scene("Explore", ("column", "overlay", "map", "bifurcation"),
-          "Move the sliders: the column (DEM) streams tap by tap, the mass centre is compared with "
-          "the reduced model and the hard ball, and the impact map shows where the parameters sit "
-          "in the bifurcation diagram. Click the diagram to jump there."),
+          "Move the sliders: the column (DEM) streams tap by tap, its mass centre is compared "
+          "with the reduced model (two closures) and the hard ball, and the impact map shows "
+          "where the parameters sit in the bifurcation diagram (a single ball: its period "
+          "counts impacts, the column's counts taps). Click the diagram to jump there."),
     Scene("Fig. 1", ("column",),
           "The paper's Fig. 1: f = 15 Hz, a/d = 0.5. The column settles into the same state "
           "before every tap: the mass centre (bold dots) is periodic with period 1. The triangles "
@@ -58,9 +63,20 @@ SCENES = {s.name: s for s in [
           {**_FIG_BASE, "f": 30.0, "a_over_d": 1.0}),
     Scene("Fig. 5", ("fig5",),
           "The paper's Fig. 5: the mass centre over 50 taps at a/d = 1 for f = 15 Hz (solid) and "
-          "f = 20 Hz (dotted). One might expect chaos at these large gammas, yet periodic motion "
-          "can appear: the impact map has windows of stable periodic orbits at large gamma.",
-          {**_FIG_BASE, "f": 15.0, "a_over_d": 1.0, "taps": 50}),
+          "f = 20 Hz (dotted), where the paper finds periodic windows at large gamma. This DEM "
+          "shows none here: the header classifies each run's tap samples (the dots), and the "
+          "paper report finds no window near these values (claim C5, in the scene “The paper's "
+          "claims”). Where this DEM's column does repeat at large gamma, at a/d = 0.5 and "
+          "f = 30 Hz: switch to “this DEM's window”.",
+          {**_FIG_BASE, "f": 15.0, "a_over_d": 1.0, "f2": 20.0, "taps": 50}),
+    Scene(FIG5_WINDOW, ("fig5",),
+          "Where this DEM's column repeats at large gamma (the paper report's claim C5): "
+          "a/d = 0.5 at f = 30 Hz (solid), beside Fig. 1's f = 15 Hz at the same amplitude "
+          "(dotted). At 30 Hz the column is still in flight at every other tap start, so its tap "
+          "samples (the dots) alternate: period 2 to within 0.1 d, though not to the analysis' "
+          "strict tolerance; at 15 Hz it is back at rest at every tap start (period 1). The "
+          "header gives the numbers. The paper's own Fig. 5 values show no such window here.",
+          {**_FIG_BASE, "f": 30.0, "a_over_d": 0.5, "f2": 15.0, "taps": 50}),
     Scene("Period-doubling route", ("map", "bifurcation"),
           "The impact map at e = 0.95, f = 10 Hz. In red, the period-1 branch (v = ωT), "
           "followed in small steps of γ from the middle of its stable range, each step from "
@@ -87,10 +103,19 @@ SCENES = {s.name: s for s in [
            "taps": 30},
           extra_models=("reduced",), gamma_mode="gamma_N", diagram_range=(0.0, 100.0)),
     Scene("Reduced model vs DEM", ("column", "overlay", "map"),
-          "The paper's postulate y_1 ~ ybar/N: compare N y_1 with the DEM's mass centre ybar, and "
-          "both with the reduced model's z and the hard ball. They agree while the column moves "
-          "as a block (periodic cases) and part when it spreads out.",
+          "Fig. 1's column against two reduced models (the header gives max |ybar − z| for "
+          "each). The paper's closure y_1 ≈ ybar/N (eq. 10) makes its ball one of mass N² m "
+          "under g/N: its z flies far above the column's mass centre ybar (lower plot, log "
+          "scale); N y_1, the postulate tested on the DEM's own spheres, also rises several times "
+          "higher than ybar. The column closure (y_1 = ybar − (N − 1) d/2, with the column's own "
+          "restitutions; docs/closures.md) is a ball of mass N m under g: its z follows ybar "
+          "(upper plot).",
           {**_FIG_BASE, "f": 15.0, "a_over_d": 0.5}),
+    Scene("The paper's claims", ("claims",),
+          "The paper's claims C1-C8, tested on this DEM by the paper report (tapcore paper, "
+          "in assets/paper): each claim's verdict and what was measured, from the report "
+          "itself. A button opens the claim's parameters in the explorer. Nothing is "
+          "simulated here."),
     Scene("Accuracy", ("accuracy",),
           "Error against the step and the cost, from the shipped work-precision report (nothing "
           "is simulated here). The launch (pulse) error converges at order 2 in the step for "
@@ -113,7 +138,7 @@ def needs(scene: Scene) -> set[str]:
     if "column" in panels or "reference" in panels:
         out |= {"dem", "dem_positions"}
     if "overlay" in panels:
-        out |= {"dem", "reduced", "hard_ball"}
+        out |= {"dem", "reduced", "reduced_column", "hard_ball"}
     if "fig5" in panels:
         out |= {"dem"}
     if "map" in panels or "bifurcation" in panels:

@@ -160,3 +160,78 @@ def test_the_atlas_frames_the_explorers_current_point(app_server, page):
     k = [n for n in range(len(cells["i"])) if (cells["i"][n], cells["j"][n]) ==
          (cur["i"][0], cur["j"][0])]
     assert len(k) == 1 and (cells["xv"][k[0]], cells["yv"][k[0]]) == (a, f)
+
+
+# -- the paper's verdicts in the scenes ---------------------------------------------------------
+
+#: The text of an element, into its shadow roots (Bokeh renders panes inside them).
+DEEP_TEXT = """e => { const walk = n => (n.shadowRoot ? walk(n.shadowRoot) : "") +
+    [...n.childNodes].map(c => c.nodeType === 3 ? c.textContent :
+                          c.nodeName === "STYLE" ? "" : walk(c)).join("");
+    return walk(e) }"""
+
+
+def tap_gap(y, period: int, transient=10) -> float:
+    y = np.asarray(y)[transient:]
+    return float(np.max(np.abs(y[period:] - y[:-period])))
+
+
+def test_fig_5_switches_to_the_dems_period_2_window(app_server, page):
+    url, _ = app_server
+    taps = 50
+    full = f"{MODEL}('fig5-taps-f').data.y.length > {taps} && " \
+           f"{MODEL}('fig5-taps-f2').data.y.length > {taps}"
+    open_page(page, url, "?scene=Fig.+5", ("fig5-taps-f", full))
+    for key in ("f", "f2"):  # the paper's values: no period, even to within 0.1 d
+        y = source(page, f"fig5-taps-{key}")["y"]
+        assert min(tap_gap(y, k) for k in range(1, 11)) > 0.1, key
+    page.locator(".fig5-toggle button", has_text="this DEM's window").click()
+    period = ColumnParams(f=30.0).T  # the window's taps: their samples' times tell them apart
+    page.wait_for_function(f"""() => {{ const t = {MODEL}('fig5-taps-f').data.t;
+        return t.length > {taps} && Math.abs(t[1] - {period}) < 1e-9 }}""", polling=200,
+                           timeout=180000)
+    page.wait_for_function(f"() => {full}", polling=200, timeout=180000)
+    sliders = page.evaluate("""() => Object.fromEntries([...Bokeh.documents[0].all_models]
+        .filter(m => m.type === "Slider").map(m => [m.title, m.value]))""")
+    assert (sliders["a/d"], sliders["f (Hz)"], sliders["N"]) == (0.5, 30, 20)
+    y30, y15 = source(page, "fig5-taps-f")["y"], source(page, "fig5-taps-f2")["y"]
+    assert tap_gap(y30, 2) < 0.1 < 1.0 < tap_gap(y30, 1)  # a flight every other tap
+    assert tap_gap(y15, 1) < 0.1
+
+
+def test_reduced_model_vs_dem_shows_the_column_closure_on_the_dem(app_server, page):
+    url, _ = app_server
+    taps = 10
+    open_page(page, url, "?scene=Reduced+model+vs+DEM",
+              ("overlay-dem", f"{MODEL}('overlay-dem').data.y.length >= {taps * SAMPLES_PER_TAP}"
+                              f" && {MODEL}('overlay-reduced_column').data.y.length > 0 && "
+                              f"{MODEL}('overlay-reduced').data.y.length > 0"))
+    dem = source(page, "overlay-dem")
+
+    def gap(name):
+        other = source(page, name)
+        t = np.asarray(dem["t"])
+        inside = t <= other["t"][-1]
+        return float(np.max(np.abs(np.asarray(dem["y"])[inside] -
+                                   np.interp(t[inside], other["t"], other["y"]))))
+
+    column, paper = gap("overlay-reduced_column"), gap("overlay-reduced")
+    assert column < 1.0 and paper > 100 * column, (column, paper)
+
+
+def test_the_claims_scene_shows_the_reports_verdicts_and_opens_a_claim(app_server, page):
+    from app.claims_view import REPORT
+    from tapcore.paper import load_report
+    url, _ = app_server
+    report = load_report(REPORT)
+    open_page(page, url, "?scene=The+paper%27s+claims",
+              ("column-lines", "document.querySelector('body') !== null"))
+    page.locator(".claim-C1").first.wait_for(timeout=60000)
+    for key, claim in report["claims"].items():
+        text = page.locator(f".claim-{key}").first.evaluate(DEEP_TEXT).strip()
+        assert text.startswith(key) and claim["verdict"] in text, (key, text[:200])
+    page.locator(".claim-open-C5 button").click()
+    page.wait_for_function("""() => { const s = Object.fromEntries([...Bokeh.documents[0]
+        .all_models].filter(m => m.type === "Slider").map(m => [m.title, m.value]));
+        return s["a/d"] === 0.5 && s["f (Hz)"] === 30 }""", timeout=60000)
+    assert page.locator(".panel-fig5").is_visible()

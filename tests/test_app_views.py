@@ -54,9 +54,10 @@ def test_overlay_draws_each_model_and_n_y1(explorer_page):
     p = s.state.column_params()
     np.testing.assert_allclose(src["N y_1"].data["y"],
                                p.N * s.record.dem_series()["positions"][:, 0] / p.d)
-    for kind in ("reduced", "hard_ball"):
+    for kind in ("reduced", "reduced_column", "hard_ball"):
         np.testing.assert_allclose(src[kind].data["y"], s.record.light[kind].ybar / p.d)
-    assert "max |ybar − z|" in ex.views["overlay"].numbers.object
+    numbers = ex.views["overlay"].numbers.object
+    assert "max |ybar − z (eq. 10)|" in numbers and "max |ybar − z (column closure)|" in numbers
 
 
 def test_map_source_is_the_orbit_and_the_toggle_rescales_the_impacts(explorer_page):
