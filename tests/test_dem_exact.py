@@ -181,6 +181,17 @@ def test_the_auto_choice_and_its_reason_are_in_the_stats():
     assert stiff.stats["integrator"] == "exact" and stiff.stats["dt"] is None
 
 
+def test_the_default_at_the_papers_column_is_verlet_bit_for_bit():
+    # N = 20 at the defaults: 'auto' runs Verlet, so the atlas and the paper report's DEM runs
+    # are those of integrator = 'verlet'
+    p = ColumnParams()
+    auto = simulate_dem(p, 1, record_dt=1e-3)
+    verlet = simulate_dem(p, 1, record_dt=1e-3, integrator="verlet")
+    assert auto.stats["integrator"] == "verlet"
+    np.testing.assert_array_equal(auto.ybar, verlet.ybar)
+    np.testing.assert_array_equal(auto.tap_samples, verlet.tap_samples)
+
+
 # ----------------------------------------------------------------------------- bad input
 def test_what_it_does_not_model_is_a_value_error_before_any_work():
     with pytest.raises(ValueError, match="law A"):

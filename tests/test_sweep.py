@@ -253,6 +253,36 @@ def _n_done(store):
         return 0
 
 
+def test_cli_sweep_of_the_exact_dem_with_tangent_exponents(tmp_path, capsys):
+    from tapcore.analysis.lyapunov import tangent
+    from tapcore.dem import simulate_dem
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  protocol="tcp", dashboard_address=":0") as cluster:
+        code = sweep_cli.main([str(tmp_path / "x.zarr"), "--model", "dem", "--axis", "N=2,3",
+                               "--taps", "4", "--transient", "1", "--option", "integrator=exact",
+                               "--lyapunov-method", "tangent", "--scheduler",
+                               cluster.scheduler_address, "--no-progress"])
+    assert code == 0, capsys.readouterr().err
+    ds = open_atlas(tmp_path / "x.zarr")
+    assert ds.attrs["integrator"] == "exact" and "tangent dynamics" in ds.attrs["lyapunov_method"]
+    for N in (2, 3):
+        p = ColumnParams(N=N)
+        r = simulate_dem(p, 5, record=(), integrator="exact")
+        assert r.stats["integrator"] == "exact"
+        np.testing.assert_array_equal(ds.ybar.sel(N=N).values, r.tap_samples["ybar"][-4:] / p.d)
+        lam = tangent("dem", p, n=4, transient=0, state=r.final_state, integrator="exact")
+        np.testing.assert_allclose(ds.lyapunov.sel(N=N).item(), lam.largest, rtol=1e-12)
+
+
+def test_tangent_exponents_need_the_exact_dem_and_a_verlet_grid_says_so(tmp_path):
+    with pytest.raises(ValueError, match="integrator = 'exact'"):
+        GridSpec("dem", {"N": [2]}, lyapunov_method="tangent")
+    from tapcore.sweep.store import provenance
+    spec = GridSpec("dem", {"N": [2]}, options={"integrator": "verlet"}, preset="interactive")
+    assert provenance(spec)["integrator"] == "verlet at preset 'interactive'"
+    assert "Benettin" in provenance(spec)["lyapunov_method"]
+
+
 # -- bad grids are refused before any work -------------------------------------------------
 BAD_GRIDS = [
     (["--model", "dem", "--axis", "alpha=1,2"], "axis 'alpha' is not a parameter"),

@@ -1,0 +1,111 @@
+"""The exact DEM's tangent dynamics (tapcore.dem_exact.tangent_taps) and the Lyapunov exponents
+computed from them (lyapunov(..., method='tangent')): the derivative of the flow against finite
+differences, a contact's analytic phase-area contraction, Benettin's finite separations against
+the tangent, convergence and the exponent's sign at the paper's irregular figures."""
+
+import copy
+
+import numpy as np
+import pytest
+
+from tapcore import ColumnParams
+from tapcore.analysis import classify_taps
+from tapcore.analysis.lyapunov import benettin, tangent
+from tapcore.dem import dem_state, simulate_dem
+from tapcore.dem_exact import simulate_dem_exact, tangent_taps
+
+
+def _flat(state):
+    return np.concatenate((state.y, state.v, state.a_max))
+
+
+def _state(p, x, k):
+    N = p.N
+    return dem_state(p, x[:N], x[N:2 * N], k, x[2 * N:])
+
+
+def _scales(p):
+    N = p.N
+    return np.concatenate((np.full(N, p.d), np.full(N, np.sqrt(p.g * p.d)), np.full(N, p.d)))
+
+
+def test_the_tangent_is_the_derivative_of_the_tap_map():
+    # Fig. 1, three spheres, one tap (pulse and rest, ~90 events): central differences of the
+    # exact flow (error ~h^2) against the propagated tangent, each column of the 3N x 3N map
+    p = ColumnParams(N=3)
+    s = simulate_dem_exact(p, 3, record=()).final_state
+    x0, sc = _flat(s), _scales(p)
+    _, w, events = tangent_taps(p, copy.deepcopy(s), np.diag(sc), 1)
+    assert events > 50
+    h = 1e-5
+    fd = np.empty_like(w)
+    for j in range(x0.size):
+        dx = np.zeros_like(x0)
+        dx[j] = h * sc[j]
+        ends = [_flat(simulate_dem_exact(p, 1, record=(), state=_state(p, x0 + s_ * dx, s.k))
+                     .final_state) for s_ in (1, -1)]
+        fd[:, j] = (ends[0] - ends[1]) / (2 * h)
+    err = np.abs((fd - w) / sc[:, None]).max() / np.abs(w / sc[:, None]).max()
+    assert err < 1e-6, err
+
+
+@pytest.mark.parametrize("e", (0.5, 0.9, 1.0))
+def test_a_floor_bounce_contracts_phase_area_by_e_squared(e):
+    # A linear contact under no gravity on a still floor: the sphere leaves with -e v and a
+    # position shift e times the incoming one, so the (y, v) Jacobian has determinant e^2; the
+    # contact opens, so a_max's row is zero (it forgets).
+    p = ColumnParams(N=1, e_f=e, g=1e-9, a_over_d=0.0, f=1000.0, tau_r=1e-3)
+    s = dem_state(p, [p.r + 1e-5], [-0.1], 0, np.zeros(1))
+    _, w, events = tangent_taps(p, s, np.eye(3), 1)
+    assert events >= 3  # onset, turn, (force ends,) opening
+    assert np.linalg.det(w[:2, :2]) == pytest.approx(e * e, rel=1e-9)
+    np.testing.assert_array_equal(w[2], 0.0)
+
+
+@pytest.mark.parametrize("e", (0.5, 0.95))
+def test_a_pair_collision_contracts_phase_volume_by_e_squared(e):
+    # Two free spheres colliding (far above the floor): the mass centre's motion is kept and
+    # the relative motion contracts as a floor bounce does, so the 4 x 4 (y, v) Jacobian has
+    # determinant e^2.
+    p = ColumnParams(N=2, e_p=e, g=1e-9, a_over_d=0.0, f=1000.0, tau_r=1e-3)
+    y = np.array([p.r + 0.1, p.r + 0.1 + p.d + 1e-5])
+    s = dem_state(p, y, [0.1, -0.1], 0, np.zeros(2))
+    _, w, _ = tangent_taps(p, s, np.eye(6), 1)
+    J = w[:4, :4]
+    assert abs(np.linalg.det(J)) == pytest.approx(e * e, rel=1e-9)
+    assert abs(np.linalg.det(J)) < 1.0 or e == 1.0
+
+
+def test_benettin_on_the_exact_flow_agrees_with_the_tangent_at_every_separation():
+    # Fig. 1 with three spheres (chaotic, ~150 events per tap): the exact integrator has no
+    # step, so no ripple; Benettin's estimate stays on the tangent's from 1e-9 to 1e-4 d
+    # (both from the same state after 20 taps)
+    p = ColumnParams(N=3)
+    lam = tangent("dem", p, n=40, transient=20, integrator="exact").largest
+    assert lam > 0.5
+    for delta0 in (1e-9, 1e-7, 1e-5, 1e-4):
+        b = benettin("dem", p, n=40, transient=20, delta0=delta0, integrator="exact").largest
+        assert b == pytest.approx(lam, rel=0.01), delta0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("fig", [{"a_over_d": 1.5, "f": 15.0}, {"a_over_d": 1.0, "f": 30.0}])
+def test_tangent_exponent_converges_and_is_positive_where_classify_says_chaotic(fig):
+    # Figs. 2 and 4 at N = 20: classify_taps reads the tap samples as chaotic; the tangent
+    # exponent over 40 and over 80 taps (the same run continued) differ by less than 5%
+    p = ColumnParams(N=20, **fig)
+    s = simulate_dem(p, 20, record=(), integrator="exact")
+    samples = simulate_dem(p, 100, record=(), integrator="exact", state=s.final_state).tap_samples
+    assert classify_taps("dem", p, samples).kind == "chaotic"
+    run = tangent("dem", p, n=80, transient=0, state=s.final_state, integrator="exact").running
+    assert run[-1] > 0
+    assert abs(run[39] - run[79]) < 0.05 * abs(run[79]), (run[39], run[79])
+
+
+def test_the_tangent_needs_the_exact_integrator():
+    with pytest.raises(ValueError, match="exact integrator"):
+        tangent("dem", ColumnParams(N=2), n=1, integrator="verlet")
+    with pytest.raises(ValueError, match="'dem'"):
+        tangent("reduced", ColumnParams(N=2), n=1)
+    with pytest.raises(ValueError, match="k = 7"):
+        tangent("dem", ColumnParams(N=2), n=1, k=7)
