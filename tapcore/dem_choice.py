@@ -7,9 +7,11 @@ the steps of a tap at ``dt_default``) and the exact integrator's, ``EXACT_COST``
 one run of ``benchmarks/bench_dem.py`` at the paper's Fig. 1 parameters, as the exact run's time
 over Verlet's time per sphere-step).  Fig. 1 is the costliest case measured: its upper spheres
 rattle through the whole rest window (12600 events per tap at ``N = 20``, against 2000-4000 at
-Figs. 2 and 4), so the choice errs towards Verlet.  The exact integrator's cost hardly depends
-on ``K1`` (its events are the collisions, whatever their duration) while Verlet's grows as
-``sqrt(K1)``: a stiff column goes exact at larger ``N``.  ``auto`` picks exact only where it is
+Figs. 2 and 4), so the choice errs towards Verlet.  Verlet's cost grows as ``sqrt(K1)``, the
+exact integrator's more slowly, as its rattling events multiply (measured at Fig. 1: ``N = 8``,
+2380 events per tap at the default ``K1``, 4700 at ``1e7``; ``N = 12``, 4100, 7600 and 9400 at
+``1e8``), bounded above by ``(K1/K1_ref)^K1_SLOPE``: a stiff column goes exact at somewhat
+larger ``N``.  ``auto`` picks exact only where it is
 at least ``MARGIN`` times cheaper, and only where the exact integrator applies: law A with the
 ``"keep"`` residual rule and no step given (a ``dt`` means Verlet).
 """
@@ -31,14 +33,22 @@ INTEGRATORS = ("auto", "verlet", "exact")
 EXACT_COST = {1: 2.6e4, 2: 5.3e4, 3: 1.6e5, 4: 3.9e5, 6: 8.7e5, 8: 2.6e6, 10: 5.9e6,
               12: 1.1e7, 16: 8.8e7, 20: 2.0e8}
 
+#: ``EXACT_COST``'s stiffness, and the exponent of its growth with ``K1`` (the upper envelope
+#: of the ``N = 8`` and ``N = 12`` costs measured at ``K1 = 1e7`` and ``1e8``).
+K1_REF, K1_SLOPE = 2.8e5, 1.0 / 3.0
+
 #: How much cheaper the exact integrator must be for ``auto`` to pick it.
 MARGIN = 2.0
 
-__all__ = ["EXACT_COST", "INTEGRATORS", "MARGIN", "choose", "exact_cost", "verlet_cost"]
+__all__ = ["EXACT_COST", "INTEGRATORS", "K1_REF", "K1_SLOPE", "MARGIN", "choose", "exact_cost", "verlet_cost"]
 
 
-def exact_cost(N: int) -> float:
-    """``EXACT_COST`` at ``N`` (sphere-steps per tap)."""
+def exact_cost(N: int, K1: float = K1_REF) -> float:
+    """``EXACT_COST`` at ``N`` and ``K1`` (sphere-steps per tap)."""
+    return _table_cost(N) * max(1.0, K1 / K1_REF) ** K1_SLOPE
+
+
+def _table_cost(N: int) -> float:
     n = np.array(sorted(EXACT_COST), dtype=float)
     c = np.log([EXACT_COST[k] for k in sorted(EXACT_COST)])
     x = math.log(N)
@@ -75,7 +85,7 @@ def choose(params, integrator=None, dt=None, residual="keep") -> tuple[str, str]
         return "verlet", "auto: a step dt was given"
     if params.contact_law != "walton-braun" or residual != "keep":
         return "verlet", "auto: the exact integrator models law A with residual 'keep' only"
-    v, e = verlet_cost(params), exact_cost(params.N)
+    v, e = verlet_cost(params), exact_cost(params.N, params.K1)
     if e * MARGIN <= v:
         return "exact", (f"auto: exact is ~{v / e:.1g}x cheaper here (Verlet {v:.2g} "
                          f"sphere-steps per tap, exact ~{e:.2g} at Fig. 1)")

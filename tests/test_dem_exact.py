@@ -177,7 +177,7 @@ def test_the_auto_choice_and_its_reason_are_in_the_stats():
     assert simulate_dem(small, 1, record=(), dt=small.dt_default).stats["integrator"] == "verlet"
     assert simulate_dem(small.copy(contact_law="bilinear"), 1,
                         record=()).stats["integrator"] == "verlet"
-    stiff = simulate_dem(ColumnParams(N=8, K1=1e8, tau_r=0.05), 1, record=())
+    stiff = simulate_dem(ColumnParams(N=8, K1=1e8), 1, record=())  # exact the cheaper (bench_dem_exact)
     assert stiff.stats["integrator"] == "exact" and stiff.stats["dt"] is None
 
 

@@ -15,8 +15,10 @@
   perturbation).  The map's state is the positions, the velocities and each contact's
   ``a_max``, scaled as ``Model.coords`` (``a_max`` over ``d``); ``k`` vectors are propagated a
   tap at a time and re-orthonormalised by QR, the logs of ``R``'s diagonal giving the ``k``
-  largest exponents (the spectrum, up to ``3 N``, for ``N <= MAX_SPECTRUM_N``).  No separation:
-  the exponent converges where Benettin's finite separation measured the integrator's ripple.
+  largest exponents (the spectrum, up to ``3 N``, for ``N <= MAX_SPECTRUM_N``).  No separation
+  and no step, so no ripple.  It is the infinitesimal exponent: where contacts graze (the
+  paper's column rattles through its rest windows) it is far above Benettin's finite-size one
+  and positive even where the tap samples rest (docs/physics.md, "The exact integrators").
 
 A locked orbit (relaunched from rest, so that every tap forgets the state) has exponent
 ``-inf``: for the map a relaunch (zero Jacobian), for the simulated models two trajectories that

@@ -1,0 +1,133 @@
+"""The exact DEM integrator (``tapcore.dem_exact``) against Verlet at the interactive preset, and
+its tangent Lyapunov exponents beside Benettin's finite-size ones.
+
+    python benchmarks/bench_dem_exact.py [--repeat 3] [--N 1,2,3,4,6,8,12,16,20]
+        [--lyapunov-taps 40,80] [--skip-lyapunov] [--json out.json]
+
+Cost: CPU time per tap (best of ``--repeat`` rounds; this process's CPU time, the machine is
+shared) of two taps without recording, continuing each integrator's own state after one tap,
+at the paper's Figs. 1, 2 and 4 (``tau_r = 0.4 s``, law A): Verlet at ``dt_default`` (the
+interactive preset) and the exact integrator, their ratio (Verlet / exact: above 1 the exact
+integrator is faster; issue target 10 at ``N = 20``, Fig. 1), the exact run's events per tap,
+its cost in Verlet sphere-steps (``tapcore.dem_choice.EXACT_COST``'s unit) and what ``auto``
+picks.  The last ``N`` where the exact integrator is faster is printed per figure.  numba's
+compile is excluded (one warm-up run of each before the clock).
+
+Lyapunov (``N = 20``): the largest exponent per tap from the tangent dynamics of the exact
+integrator after 20 transient taps, over each of ``--lyapunov-taps`` run lengths (their relative
+difference is the convergence), beside Benettin's finite-size estimate (Verlet at the default
+step, ``delta0 = 0.03``, 100 taps after 20) and ``classify_taps``' class.
+
+Prints tables, then the same numbers as JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+from tapcore import ColumnParams
+from tapcore.analysis import classify_taps
+from tapcore.analysis.lyapunov import benettin, tangent
+from tapcore.dem import simulate_dem
+from tapcore.dem_choice import choose, verlet_cost
+
+FIGS = {"fig1": {"a_over_d": 0.5, "f": 15.0}, "fig2": {"a_over_d": 1.5, "f": 15.0},
+        "fig4": {"a_over_d": 1.0, "f": 30.0}}
+#: Stiffer columns at Fig. 1, where ``auto``'s table picks the exact integrator at larger N.
+STIFF = [(8, 1e7), (12, 1e7), (8, 1e8), (12, 1e8)]
+
+
+def per_tap(p, integrator, repeat):
+    """``(CPU seconds per tap, events per tap)`` of two taps continuing one."""
+    state = simulate_dem(p, 1, record=(), integrator=integrator).final_state
+    best, events = float("inf"), None
+    for _ in range(repeat):
+        t0 = time.process_time()
+        res = simulate_dem(p, 2, record=(), integrator=integrator, state=state)
+        best = min(best, (time.process_time() - t0) / 2)
+        events = res.stats.get("events_per_tap")
+    return best, (None if events is None else sum(events) / len(events))
+
+
+def cost_rows(Ns, repeat):
+    cases = [(fig, ColumnParams(N=N, **kw)) for fig, kw in FIGS.items() for N in Ns]
+    cases += [(f"fig1 K1={K1:.0e}", ColumnParams(N=N, K1=K1)) for N, K1 in STIFF]
+    rows = []
+    for fig, p in cases:
+        N = p.N
+        tv, _ = per_tap(p, "verlet", repeat)
+        te, ev = per_tap(p, "exact", repeat)
+        rows.append({"fig": fig, "N": N, "verlet_s": tv, "exact_s": te, "ratio": tv / te,
+                     "events_per_tap": ev, "exact_sphere_steps": te / tv * verlet_cost(p),
+                     "auto": choose(p)[0]})
+        r = rows[-1]
+        print(f"{fig:13s} {N:4d} {tv:10.4f} {te:10.4f} {r['ratio']:8.2f} {ev:10.0f} "
+              f"{r['exact_sphere_steps']:12.3g} {r['auto']:>7s}", flush=True)
+    return rows
+
+
+def lyapunov_rows(lengths):
+    rows = []
+    for fig, kw in FIGS.items():
+        p = ColumnParams(N=20, **kw)
+        t0 = time.process_time()
+        b = benettin("dem", p, integrator="verlet")
+        tb = time.process_time() - t0
+        samples = simulate_dem(p, 120, record=(), integrator="verlet").tap_samples[20:]
+        cls = classify_taps("dem", p, samples).kind
+        row = {"fig": fig, "benettin": b.largest, "benettin_cpu_s": tb, "class": cls}
+        for n in lengths:
+            t0 = time.process_time()
+            row[f"tangent_{n}"] = tangent("dem", p, n=n, integrator="exact").largest
+            row[f"tangent_{n}_cpu_s"] = time.process_time() - t0
+        a, b2 = row[f"tangent_{lengths[0]}"], row[f"tangent_{lengths[-1]}"]
+        row["tangent_rel_change"] = abs(a - b2) / max(abs(b2), 1e-300)
+        rows.append(row)
+        print(f"{fig:5s} {cls:>15s} {row['benettin']:10.4f} "
+              + " ".join(f"{row[f'tangent_{n}']:10.4f}" for n in lengths)
+              + f" {row['tangent_rel_change']:8.3f}", flush=True)
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--N", default="1,2,3,4,6,8,12,16,20")
+    ap.add_argument("--lyapunov-taps", default="40,80")
+    ap.add_argument("--skip-lyapunov", action="store_true")
+    ap.add_argument("--json", help="also write the JSON here")
+    args = ap.parse_args()
+    Ns = [int(x) for x in args.N.split(",")]
+    for integ in ("verlet", "exact"):  # compile / load the kernels before any clock
+        simulate_dem(ColumnParams(N=2), 1, record=(), integrator=integ)
+    print("cost per tap (CPU s), tau_r = 0.4 s, law A; ratio = Verlet / exact")
+    print(f"{'fig':13s} {'N':>4s} {'verlet':>10s} {'exact':>10s} {'ratio':>8s} {'events':>10s} "
+          f"{'exact (s-s)':>12s} {'auto':>7s}")
+    out = {"cost": cost_rows(Ns, args.repeat)}
+    for fig in FIGS:
+        paying = [r["N"] for r in out["cost"] if r["fig"] == fig and r["ratio"] > 1.0]
+        slower = [r["N"] for r in out["cost"] if r["fig"] == fig and r["ratio"] <= 1.0]
+        print(f"{fig}: exact faster at N = {paying}, slower at N = {slower}")
+    picked = [r for r in out["cost"] if r["auto"] == "exact"]
+    print(f"auto picks exact in {len(picked)} cases; exact slower in "
+          f"{sum(r['ratio'] <= 1.0 for r in picked)} of them, min ratio there "
+          f"{min((r['ratio'] for r in picked), default=float('nan')):.2f}")
+    if not args.skip_lyapunov:
+        lengths = [int(x) for x in args.lyapunov_taps.split(",")]
+        print("\nlargest Lyapunov exponent per tap, N = 20 (tangent: exact integrator)")
+        print(f"{'fig':5s} {'class':>15s} {'benettin':>10s} "
+              + " ".join(f"{'tangent ' + str(n):>10s}" for n in lengths) + f" {'rel.chg':>8s}")
+        out["lyapunov"] = lyapunov_rows(lengths)
+    print(json.dumps(out, indent=1))
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=1)
+
+
+if __name__ == "__main__":
+    main()
