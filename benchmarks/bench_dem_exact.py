@@ -2,7 +2,7 @@
 its tangent Lyapunov exponents beside Benettin's finite-size ones.
 
     python benchmarks/bench_dem_exact.py [--repeat 3] [--N 1,2,3,4,6,8,12,16,20]
-        [--lyapunov-taps 40,80] [--skip-lyapunov] [--json out.json]
+        [--lyapunov-taps 100,200] [--skip-lyapunov] [--json out.json]
 
 Cost: CPU time per tap (best of ``--repeat`` rounds; this process's CPU time, the machine is
 shared) of two taps without recording, continuing each integrator's own state after one tap,
@@ -14,8 +14,8 @@ picks.  The last ``N`` where the exact integrator is faster is printed per figur
 compile is excluded (one warm-up run of each before the clock).
 
 Lyapunov (``N = 20``): the largest exponent per tap from the tangent dynamics of the exact
-integrator after 20 transient taps, over each of ``--lyapunov-taps`` run lengths (their relative
-difference is the convergence), beside Benettin's finite-size estimate (Verlet at the default
+integrator after 20 transient taps, the running average after each of ``--lyapunov-taps`` taps
+of one run (their relative difference is the convergence), beside Benettin's finite-size estimate (Verlet at the default
 step, ``delta0 = 0.03``, 100 taps after 20) and ``classify_taps``' class.
 
 Prints tables, then the same numbers as JSON.
@@ -81,10 +81,11 @@ def lyapunov_rows(lengths):
         samples = simulate_dem(p, 120, record=(), integrator="verlet").tap_samples[20:]
         cls = classify_taps("dem", p, samples).kind
         row = {"fig": fig, "benettin": b.largest, "benettin_cpu_s": tb, "class": cls}
+        t0 = time.process_time()
+        running = tangent("dem", p, n=max(lengths), integrator="exact").running
+        row["tangent_cpu_s"] = time.process_time() - t0
         for n in lengths:
-            t0 = time.process_time()
-            row[f"tangent_{n}"] = tangent("dem", p, n=n, integrator="exact").largest
-            row[f"tangent_{n}_cpu_s"] = time.process_time() - t0
+            row[f"tangent_{n}"] = float(running[n - 1])
         a, b2 = row[f"tangent_{lengths[0]}"], row[f"tangent_{lengths[-1]}"]
         row["tangent_rel_change"] = abs(a - b2) / max(abs(b2), 1e-300)
         rows.append(row)
@@ -98,7 +99,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--N", default="1,2,3,4,6,8,12,16,20")
-    ap.add_argument("--lyapunov-taps", default="40,80")
+    ap.add_argument("--lyapunov-taps", default="100,200")
     ap.add_argument("--skip-lyapunov", action="store_true")
     ap.add_argument("--json", help="also write the JSON here")
     args = ap.parse_args()

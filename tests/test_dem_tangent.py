@@ -92,14 +92,15 @@ def test_benettin_on_the_exact_flow_agrees_with_the_tangent_at_every_separation(
 @pytest.mark.parametrize("fig", [{"a_over_d": 1.5, "f": 15.0}, {"a_over_d": 1.0, "f": 30.0}])
 def test_tangent_exponent_converges_and_is_positive_where_classify_says_chaotic(fig):
     # Figs. 2 and 4 at N = 20: classify_taps reads the tap samples as chaotic; the tangent
-    # exponent over 40 and over 80 taps (the same run continued) differ by less than 5%
+    # exponent over 200 and over 400 taps (the same run continued) differ by less than 5%
+    # (over 40 and 80 taps they differ by 6-9%: a finite-time exponent fluctuates as 1/sqrt(n))
     p = ColumnParams(N=20, **fig)
     s = simulate_dem(p, 20, record=(), integrator="exact")
     samples = simulate_dem(p, 100, record=(), integrator="exact", state=s.final_state).tap_samples
     assert classify_taps("dem", p, samples).kind == "chaotic"
-    run = tangent("dem", p, n=80, transient=0, state=s.final_state, integrator="exact").running
+    run = tangent("dem", p, n=400, transient=0, state=s.final_state, integrator="exact").running
     assert run[-1] > 0
-    assert abs(run[39] - run[79]) < 0.05 * abs(run[79]), (run[39], run[79])
+    assert abs(run[199] - run[399]) < 0.05 * abs(run[399]), (run[199], run[399])
 
 
 def test_the_tangent_needs_the_exact_integrator():
