@@ -11,7 +11,7 @@ import pytest
 from tapcore import ColumnParams
 from tapcore.analysis import classify_taps
 from tapcore.analysis.lyapunov import benettin, tangent
-from tapcore.dem import dem_state, simulate_dem
+from tapcore.dem import dem_state, equilibrium, simulate_dem
 from tapcore.dem_exact import simulate_dem_exact, tangent_taps
 
 
@@ -74,6 +74,21 @@ def test_a_pair_collision_contracts_phase_volume_by_e_squared(e):
     J = w[:4, :4]
     assert abs(np.linalg.det(J)) == pytest.approx(e * e, rel=1e-9)
     assert abs(np.linalg.det(J)) < 1.0 or e == 1.0
+
+
+def test_the_spectrum_of_a_column_on_fixed_branches_sums_to_zero():
+    # Three spheres at rest on unloading lines (a_max 1% above the static overlaps), stirred
+    # by 1e-7 m/s, floor still: no event in five taps, so the tap map is the flow of a linear
+    # Hamiltonian system with a_max as constants, volume-preserving (Liouville): the whole QR
+    # spectrum (9 exponents) sums to zero
+    p = ColumnParams(N=3, a_over_d=0.0, tau_r=0.05)
+    y, v = equilibrium(p)
+    overlaps = np.concatenate(([p.r - y[0]], p.d - np.diff(y)))
+    s = dem_state(p, y, v + 1e-7 * np.array([1.0, -2.0, 0.5]), 0, 1.01 * overlaps)
+    assert simulate_dem_exact(p, 5, record=(), state=s).stats["events"] == 0
+    lam = tangent("dem", p, n=5, transient=0, state=s, k=9, align=0, integrator="exact")
+    assert len(lam.exponents) == 9 and max(lam.exponents) > 0.1
+    assert abs(sum(lam.exponents)) < 1e-10
 
 
 def test_benettin_on_the_exact_flow_agrees_with_the_tangent_at_every_separation():
