@@ -8,7 +8,7 @@ Cost: CPU time per tap (best of ``--repeat`` rounds; this process's CPU time, th
 shared) of two taps without recording, continuing each integrator's own state after one tap,
 at the paper's Figs. 1, 2 and 4 (``tau_r = 0.4 s``, law A): Verlet at ``dt_default`` (the
 interactive preset) and the exact integrator, their ratio (Verlet / exact: above 1 the exact
-integrator is faster; issue target 10 at ``N = 20``, Fig. 1), the exact run's events per tap,
+integrator is faster; the target is 10 at ``N = 20``, Fig. 1), the exact run's events per tap,
 its cost in Verlet sphere-steps (``tapcore.dem_choice.EXACT_COST``'s unit) and what ``auto``
 picks.  The last ``N`` where the exact integrator is faster is printed per figure.  numba's
 compile is excluded (one warm-up run of each before the clock).
