@@ -18,6 +18,7 @@ import numpy as np
 
 from .balls import Ball, block_ball
 from .dem import dem_state, simulate_dem
+from .errors import SimulationError
 from .params import ColumnParams
 from .reduced_exact import simulate_reduced_exact
 
@@ -40,20 +41,26 @@ def column_restitution(params: ColumnParams) -> float:
     return _column_restitution(*_column_key(params))
 
 
+#: Windows tried for the column's rebound, in wave round trips ``2 N sqrt(m/K1)``: at small ``e``
+#: sphere 1 clears its residual overlap slowly (``e = 0.05``, N = 20: after about 30).
+REBOUND_WINDOWS = (2, 8, 32)
+
+
 @lru_cache(maxsize=64)
 def _column_restitution(N, d, rho, K1, e_p, e_f, g, law, penalty) -> float:
     p = ColumnParams(N=N, d=d, rho=rho, K1=K1, e_p=e_p, e_f=e_f, g=g * 1e-9, a_over_d=0.0,
                      f=1e3, contact_law=law, penalty=penalty)
-    p.tau_r = 4.0 * N * math.sqrt(p.m / K1)  # twice the wave's round trip
     v = math.sqrt(g * d)
-    gap = 1e-9 * d
-    y = p.r + gap + p.d * np.arange(N)
-    res = simulate_dem(p, 1, record=(), state=dem_state(p, y, np.full(N, -v), 0, np.zeros(N)))
-    y_end = res.final_state.y
-    if res.floor_impacts.size == 0 or y_end[0] - p.r <= 0.0:
-        raise RuntimeError(f"column_restitution: the column of N = {N} is still on the floor "
-                           f"after {p.T:.3g} s")
-    return float(res.tap_samples["w"][-1] / v)
+    y = p.r + 1e-9 * d + p.d * np.arange(N)
+    for trips in REBOUND_WINDOWS:
+        p.tau_r = trips * 2.0 * N * math.sqrt(p.m / K1)
+        res = simulate_dem(p, 1, record=(),
+                           state=dem_state(p, y, np.full(N, -v), 0, np.zeros(N)))
+        if res.floor_impacts.size and res.final_state.y[0] - p.r > 0.0:
+            return float(res.tap_samples["w"][-1] / v)
+    raise SimulationError(f"the column closure's e_kick: the compact column of N = {N} "
+                          f"(e_p = {e_p:g}, e_f = {e_f:g}) is still on the floor {p.T:.3g} s "
+                          f"after its impact ({REBOUND_WINDOWS[-1]} wave round trips)")
 
 
 def landing_restitution(params: ColumnParams) -> float:

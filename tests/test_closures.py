@@ -159,6 +159,13 @@ def test_compact_column_restitution_is_one_spheres_for_one_sphere_and_below_e_fo
     assert 0.85 < e20 < 0.95
 
 
+
+def test_a_very_inelastic_column_rebounds_slowly_but_is_measured():
+    # At e = 0.05 sphere 1 clears its residual overlap long after the mass centre's velocity is
+    # fixed: the measure waits for it, and the column keeps below one contact's restitution.
+    e = closures.column_restitution(ColumnParams(N=20, e_p=0.05, e_f=0.05))
+    assert 0.0 < e < 0.05
+
 @pytest.mark.slow
 def test_column_closure_of_one_sphere_is_the_dem():
     # N = 1: the block closure is exact and the column's restitutions are the sphere's own, so
