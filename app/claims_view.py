@@ -35,7 +35,7 @@ UNITS = {"a_over_d": ("a/d", ""), "f": ("f", " Hz"), "e_f": ("e_f", "")}
 def button_label(key: str) -> str:
     scene, values = OPEN[key]
     where = ", ".join(f"{UNITS[k][0]} = {v:g}{UNITS[k][1]}" for k, v in values.items())
-    return f"Open {key} in the explorer: {scene}" + (f" ({where})" if where else "")
+    return f"Open {key}: {scene}" + (f" ({where})" if where else "")
 
 
 def claim_text(key: str, claim: dict) -> str:
@@ -46,7 +46,7 @@ def claim_text(key: str, claim: dict) -> str:
     return (f"**{key}** <span class='claim-verdict' style='color: {color}'>**{verdict}**</span>"
             f" · {claim.get('statement', '')}\n\n"
             f"Measured: {reason}\n\n"
-            f"Reproduce: `{claim.get('command', '')}`")
+            f"Reproduce: {claim.get('command', '')}")
 
 
 def read_report(path: Path) -> tuple[dict | None, str]:
@@ -71,7 +71,8 @@ class ClaimsView(pn.viewable.Viewer):
             button = pn.widgets.Button(label=button_label(key) if key in OPEN else
                                        "no parameters to open", disabled=key not in OPEN,
                                        css_classes=[f"claim-open-{key}"], color="primary",
-                                       variant="outline", width=420)
+                                       variant="outline", sizing_mode="stretch_width",
+                                       max_width=440)
             button.on_click(lambda _ev, key=key: self.open(key))
             self.buttons[key] = button
             self.rows.append(pn.Column(
@@ -84,7 +85,7 @@ class ClaimsView(pn.viewable.Viewer):
         if self.report is None:
             return ""
         s = self.report.get("settings", {})
-        return (f"The paper report (`tapcore paper`, settings *{s.get('name', '?')}*, tapcore "
+        return (f"The paper report (tapcore paper, settings *{s.get('name', '?')}*, tapcore "
                 f"{self.report.get('tapcore_version', '?')}): {len(self.rows)} claims.")
 
     def open(self, key: str) -> None:

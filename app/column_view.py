@@ -21,10 +21,11 @@ DOT_EVERY = 10
 
 
 def title(p) -> str:
-    """The run's parameters, restitutions included (Fig. 3 differs from Fig. 2 by e_f only)."""
+    """The run's parameters, restitutions included (Fig. 3 differs from Fig. 2 by e_f only), on
+    two lines: a narrow plot cuts a title off (Bokeh does not wrap it)."""
     if p is None:
         return "Column trajectories (DEM)"
-    return (f"Column trajectories (DEM): a/d = {p.a_over_d:g}, f = {p.f:g} Hz, N = {p.N}, "
+    return (f"DEM: a/d = {p.a_over_d:g}, f = {p.f:g} Hz, N = {p.N},\n"
             f"e_p = {p.e_p:g}, e_f = {p.e_f:g}")
 
 

@@ -9,7 +9,7 @@ from bokeh.core.property.vectorization import value
 from bokeh.models import ColumnDataSource
 
 from .events import Fig5Classes, Fig5Taps, RunStarted
-from .plotting import TOGGLE, LiveText, clone_source, new_figure
+from .plotting import TOGGLE, LiveText, clone_source, legend_outside, new_figure
 from .scenes import FIG5_WINDOW
 
 KEYS = ("f", "f2")
@@ -25,8 +25,8 @@ def fig5_figure(sources: dict, labels: dict):
                  line_dash=dash, legend_label=labels[key])
         fig.scatter("t", "y", source=sources[f"taps-{key}"], color=COLORS[key], size=6,
                     legend_label=f"{labels[key]}: tap samples")
-    fig.legend.location = "top_left"
     fig.legend.click_policy = "hide"
+    legend_outside(fig, ncols=2)
     return fig
 
 

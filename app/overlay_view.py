@@ -37,14 +37,14 @@ def _line(fig, source, kind, **kw):
 def overlay_figures(sources: dict):
     """The near and the far plot, sharing their time axis."""
     y_near = DataRange1d(only_visible=True, range_padding=0.08)
-    near = new_figure("overlay-figure", "Mass centre of the DEM column, and the closure that "
-                      "tracks it", "t (s)", "ybar / d",
+    near = new_figure("overlay-figure", "DEM mass centre and the column closure", "t (s)",
+                      "ybar / d",
                       height=300, y_range=y_near)
     y_near.renderers = [_line(near, sources["dem"], "dem", line_width=2.5),
                         _line(near, sources["reduced_column"], "reduced_column")]
     y_far = DataRange1d(only_visible=True)
-    far = new_figure("overlay-far-figure", "The paper's postulate and closure, against the "
-                     "DEM's ybar (log scale)", "t (s)", "height / d", height=300,
+    far = new_figure("overlay-far-figure", "Eq. 10, hard ball, N y_1 (log scale)", "t (s)",
+                     "height / d", height=300,
                      x_range=near.x_range, y_range=y_far, y_axis_type="log")
     y_far.renderers = [_line(far, sources["dem"], "dem", line_width=1, alpha=0.7)] + \
         [_line(far, sources[k], k) for k in FAR]
