@@ -48,11 +48,12 @@ class Diagrams:
             lam = models.map_lyapunov(p, s.gamma_mode, MAP_ITERATES)
             run = models.map_walk(p, s.gamma_mode, taps=s.taps)
             branch = self._branch_orbit(p)
+        ball = models.ball(p, "column") if "reduced_column" in s.needs() else None
         # A locked orbit (relaunched from rest, lambda = -inf) is periodic from its relaunch
         # on, often beyond the usual 32: look up to the window's half.
         period = models.classify(rest.v, MAP_KEEP // 2 if lam == -math.inf else 32)
         self.map_data = MapOrbit(rest.theta, rest.v, gamma, p.omega_T, p.e_f, period, lam,
-                                 rest.cycle_taps(period.period), run, branch)
+                                 rest.cycle_taps(period.period), run, branch, ball)
         self.outbox.send(self.map_data, gen)
 
     def _branch_orbit(self, p: ColumnParams) -> BranchOrbit:

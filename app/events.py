@@ -91,7 +91,8 @@ class MapOrbit:
     """The map at the current parameters: from rest at a tap start (the physical start), its
     last iterates ``theta``, ``v`` with their period and exponent and the taps one period spans;
     ``run`` the same start over the run's taps (an ``app.branches.Walk``); ``branch`` the
-    period-1 branch."""
+    period-1 branch; ``column_ball`` the column closure's ball (``tapcore.closures.Ball``: its
+    gravity, restitutions and map parameter) where the scene runs that closure."""
 
     theta: Any
     v: Any
@@ -103,6 +104,7 @@ class MapOrbit:
     cycle_taps: float | None = None
     run: Any = None
     branch: BranchOrbit | None = None
+    column_ball: Any = None
 
 
 @dataclass(frozen=True)

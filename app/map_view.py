@@ -97,8 +97,14 @@ def describe(data: MapOrbit, mode: str, agreement=None) -> str:
                  _period(data.period, data.lyapunov, data.cycle_taps) +
                  ". The map is one ball: its period counts impacts, several per tap, where a "
                  "column's period counts taps.")
+    if data.column_ball is not None:
+        b = data.column_ball
+        lines.append("**Column closure** (the overlay's tracking model): a ball of mass N m "
+                     f"under g, restitution **{b.e_kick:.3g}** when kicked from the floor and "
+                     f"**{b.e_land:.3g}** when it lands; its map parameter 2aω²(1 + e_land)/g "
+                     f"= **{b.gamma:.4g}**.")
     if agreement is not None:
-        lines.append("**Reduced model**: the map's rule, applied to each of its floor impacts, "
+        lines.append("**Reduced model** (eq. 10): the map's rule, applied to each of its floor impacts, "
                      f"gives the next one to a median |Δθ| = **{agreement[0]:.2g} rad** and "
                      f"|Δv|/v = **{100 * agreement[1]:.2g} %** (+ beside ○).")
     return "\n\n".join(lines)

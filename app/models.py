@@ -7,7 +7,7 @@ stand-in (a slow or counting DEM) instead of patching a module.
 
 from __future__ import annotations
 
-from tapcore import analysis
+from tapcore import analysis, closures
 from tapcore.impact_map import impact_map_orbit
 from tapcore.models import model
 from tapcore.presets import preset_dt
@@ -64,6 +64,11 @@ class Models:
 
     def classify(self, samples, max_period: int):
         return analysis.classify(samples, max_period=max_period)
+
+    def ball(self, p, closure: str):
+        """The reduced model's ball under ``closure`` (``tapcore.closures.ball``; the column
+        closure calibrates once per column)."""
+        return closures.ball(p, closure)
 
     def classify_taps(self, kind: str, p, tap_samples, **kw):
         """The period class of a run's tap samples (``tapcore.analysis.classify_taps``)."""

@@ -137,3 +137,15 @@ def test_a_missing_or_malformed_report_shows_a_plain_message(tmp_path, content, 
     assert view.alert.visible and words in view.alert.object
     assert str(tmp_path) not in view.alert.object  # no server path in the page
     assert view.rows == []
+
+
+def test_the_map_panel_names_the_column_closures_gravity_restitutions_and_gamma():
+    from tapcore.closures import ball
+    s, ex = shown("Reduced model vs DEM", taps=2)
+    b = ball(s.state.column_params(), "column")
+    assert s.diagrams.map_data.column_ball == b
+    assert b.gravity == s.state.column_params().g and b.e_land < b.e_kick < 1
+    assert f"**{b.gamma:.4g}**" in ex.views["map"].header.object
+    s.state.apply_scene("Period-doubling route")  # no column closure run: none named
+    assert s.wait_idle(120) and s.diagrams.map_data.column_ball is None
+    s.close()
