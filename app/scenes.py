@@ -59,7 +59,8 @@ SCENES = {s.name: s for s in [
           reference={"e_f": None}, reference_title="Fig. 2: the same column with e_f = e_p"),
     Scene("Fig. 4", ("column",),
           "The paper's Fig. 4: a/d = 1 at f = 30 Hz. A higher frequency at fixed amplitude raises "
-          "gamma, and the column's motion is chaotic.",
+          "gamma, and the column's motion is irregular: its mass centre does not repeat from tap "
+          "to tap (the paper report classifies it as chaotic, claim C2).",
           {**_FIG_BASE, "f": 30.0, "a_over_d": 1.0}),
     Scene("Fig. 5", ("fig5",),
           "The paper's Fig. 5: the mass centre over 50 taps at a/d = 1 for f = 15 Hz (solid) and "

@@ -149,3 +149,34 @@ def test_the_map_panel_names_the_column_closures_gravity_restitutions_and_gamma(
     s.state.apply_scene("Period-doubling route")  # no column closure run: none named
     assert s.wait_idle(120) and s.diagrams.map_data.column_ball is None
     s.close()
+
+
+# -- Figs. 1-4: the column plot's mass-centre dots at the tap starts ----------------------------
+
+def tap_starts(view) -> np.ndarray:
+    """``ybar/d`` at each tap start, from the column plot's mass-centre dots."""
+    dots, taps = view.sources["dots"].data, view.sources["taps"].data["t"]
+    t, y = np.asarray(dots["t"]), np.asarray(dots["ybar"])
+    return np.array([y[np.argmin(np.abs(t - tk))] for tk in taps if tk <= t[-1]])
+
+
+def test_fig_1_repeats_every_tap_and_figs_2_and_4_do_not():
+    s, ex = shown("Fig. 1")
+    y = tap_starts(ex.views["column"])
+    assert len(y) == s.state.taps and np.ptp(y[1:]) < PERCEPTIBLE  # period 1
+    for scene in ("Fig. 2", "Fig. 4"):
+        s.state.apply_scene(scene)
+        assert s.wait_idle(300)
+        y = tap_starts(ex.views["column"])
+        assert len(y) == s.state.taps
+        assert min(tap_gaps(y, transient=1, periods=range(1, 5)).values()) > PERCEPTIBLE, scene
+    s.close()
+
+
+def test_fig_3s_elastic_floor_parts_the_whole_column_from_fig_2():
+    s, ex = shown("Fig. 3")
+    run, ref = ex.views["column"].sources["dots"].data, ex.views["reference"].sources["dots"].data
+    n = min(len(run["t"]), len(ref["t"]))
+    gap = np.abs(np.asarray(run["ybar"][:n]) - np.asarray(ref["ybar"][:n]))
+    assert gap[: n // 10].max() < gap.max() and gap.max() > 1.0  # small at first, then d's
+    s.close()
