@@ -22,7 +22,7 @@ from tapcore.accuracy import (
     work_precision_curves,
 )
 
-from .plotting import TOGGLE, LiveText, clone_source, new_figure
+from .plotting import TOGGLE, LiveText, clone_source, legend_outside, new_figure
 
 #: Plot axes: the step (transferable between parameters) or the measured cost.
 X_AXES = {"dt": ("dt_over_stable", "dt / dt_stable"),
@@ -101,7 +101,7 @@ def describe(summary: dict, preset: str) -> str:
 
 
 def accuracy_figure(sources: dict, axis: str, current_x: float):
-    fig = new_figure("accuracy-figure", "Work-precision: DEM error against the step (report)",
+    fig = new_figure("accuracy-figure", "DEM error against the step (report)",
                      X_AXES[axis][1], "max |ybar − ybar_ref| / d", height=380,
                      x_axis_type="log", y_axis_type="log")
     for case, (case_label, color) in CASES.items():
@@ -120,7 +120,8 @@ def accuracy_figure(sources: dict, axis: str, current_x: float):
                         line_width=2, line_dash="dotdash", name="accuracy-step-line",
                         visible=axis == "dt", level="underlay"))
     fig.legend.click_policy = "hide"
-    fig.add_layout(fig.legend[0], "right")  # outside the frame: the curves fill it
+    legend_outside(fig, ncols=3)  # off the frame, which the curves fill; above, so that a
+    # narrow page keeps the plot's width
     return fig
 
 

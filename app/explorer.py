@@ -109,7 +109,7 @@ class Explorer:
         pair = pn.FlexBox(self.cards["column"], self.cards["reference"], flex_wrap="wrap",
                           sizing_mode="stretch_width", gap="10px")
         for key in ("column", "reference"):
-            self.cards[key].styles = {"flex": "1 1 520px", "min-width": "0"}
+            self.cards[key].styles = {"flex": "1 1 440px", "min-width": "0"}
         rest = [card for key, card in self.cards.items() if key not in ("column", "reference")]
         return [pn.Column(self.scene_text, self.alert, pair, *rest,
                           sizing_mode="stretch_width")]
