@@ -17,8 +17,8 @@ from bokeh.models import ColumnDataSource, DataRange1d
 from .events import DemTap, ModelRun, RunStarted
 from .plotting import MODEL_COLORS, LiveText, clone_source, legend_outside, new_figure
 
-LABELS = {"dem": "DEM ybar/d", "reduced_column": "reduced model z/d (column closure)",
-          "reduced": "reduced model z/d (paper's closure, eq. 10)",
+LABELS = {"dem": "DEM ybar/d", "reduced_column": "reduced z/d (column closure)",
+          "reduced": "reduced z/d (eq. 10)",
           "hard_ball": "hard ball (g/N)", "N y_1": "N y_1/d (DEM)"}
 
 GAP_LABELS = {"reduced_column": "z (column closure)", "reduced": "z (eq. 10)",
