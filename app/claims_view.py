@@ -11,8 +11,6 @@ from pathlib import Path
 
 import panel as pn
 
-from tapcore.paper import load_report
-
 from . import ASSETS
 from .scenes import FIG5_WINDOW
 
@@ -51,6 +49,7 @@ def claim_text(key: str, claim: dict) -> str:
 
 def read_report(path: Path) -> tuple[dict | None, str]:
     """The report, or ``None`` and a plain message saying why it could not be read."""
+    from tapcore.paper import load_report  # the report's package: only when the scene opens
     try:
         return load_report(path), ""
     except ValueError as exc:
