@@ -1,8 +1,9 @@
 """``ColumnParams``: the parameters of the tapped column and the quantities derived from them.
 
 Every model takes a ``ColumnParams``.  Bad values raise ``ValueError`` naming the parameter, the
-value and the allowed range, when the object is built and whenever a value is set.  ``e`` is a
-shorthand for both restitutions (``ALIASES``), accepted wherever values are given.
+value and the allowed range, when the object is built and whenever a value is set; so does a tap
+the models cannot resolve (``docs/physics.md``, "Resolvable taps").  ``e`` is a shorthand for both
+restitutions (``ALIASES``), accepted wherever values are given.
 """
 
 from __future__ import annotations
@@ -15,6 +16,11 @@ from . import checks, config, presets
 
 #: Names that set several parameters at once: ``e`` sets ``e_p`` and ``e_f``.
 ALIASES = {"e": ("e_p", "e_f")}
+#: A pulse must last at least this many floor contact times (docs/physics.md, "Resolvable taps").
+PULSE_CONTACTS = 3.0
+#: The parameters a pulse's resolution depends on, and how the ratio pulse / (PULSE_CONTACTS
+#: contact times) scales with each: ``ratio ~ value**power`` (``e_f`` enters as ``1 + e_f``).
+TAP_POWERS = {"f": -1.0, "K1": 0.5, "d": -1.5, "rho": -0.5, "e_f": -1.0}
 
 
 def expand_aliases(values: dict) -> dict:
@@ -40,6 +46,20 @@ class _Checked(param.Number):
         self.lo, self.hi, self.lo_open, self.hi_open = lo, hi, lo_open, hi_open
         self.integer = integer
         super().__init__(default=default, **kw)
+
+    def __set__(self, obj, val):
+        """Set, then check the tap as a whole; a value that leaves the tap unresolvable is undone
+        and refused (an object is never left half-set)."""
+        initialized = obj is not None and obj._param__private.initialized
+        if not initialized or self.name not in TAP_POWERS:
+            return super().__set__(obj, val)
+        old = getattr(obj, self.name)
+        super().__set__(obj, val)
+        try:
+            obj.check_tap(self.name)
+        except ValueError:
+            super().__set__(obj, old)
+            raise
 
     def _validate(self, val):
         name = self.name or "value"
@@ -83,6 +103,34 @@ class ColumnParams(param.Parameterized):
             raise ValueError(f"contact_law = {law!r} is not one of {config.CONTACT_LAWS}")
         super().__init__(**params)
         self.N = int(self.N)
+        self.check_tap()
+
+    def check_tap(self, name: str = "f") -> None:
+        """``ValueError`` naming ``name``, its value and the range of it that resolves the tap,
+        if the pulse lasts under ``PULSE_CONTACTS`` floor contact times (docs/physics.md,
+        "Resolvable taps"); a floor at rest (``a_over_d = 0``) has no pulse to resolve."""
+        ratio = self.pulse_duration / (PULSE_CONTACTS * self.contact_time_floor)
+        if self.a_over_d == 0 or ratio >= 1.0:
+            return
+        value = getattr(self, name)
+        power = TAP_POWERS[name]
+        if name == "e_f":  # ratio ~ 1/(1 + e_f)
+            top = (1.0 + value) * ratio - 1.0
+            allowed = f"(0, {top:.4g}]" if top > 0 else "empty (no e_f in (0, 1] resolves it)"
+        else:
+            edge = value * ratio ** (-1.0 / power)  # where the ratio reaches 1
+            allowed = f"[{edge:.4g}, inf)" if power > 0 else f"(0, {edge:.4g}]"
+        raise ValueError(
+            f"{name} = {value!r} is outside the range that resolves the tap, {allowed}: a "
+            f"pulse lasts 1/(2f) = {self.pulse_duration:.3g} s, under {PULSE_CONTACTS:g} floor "
+            f"contact times ({PULSE_CONTACTS:g} x {self.contact_time_floor:.3g} s at "
+            f"d = {self.d:g} m, rho = {self.rho:g} kg/m^3, K1 = {self.K1:g} N/m, "
+            f"e_f = {self.e_f:g}); lower f, or raise K1, or lower d or rho")
+
+    @property
+    def f_max(self) -> float:
+        """The highest pulse frequency the models resolve at these values (``check_tap``)."""
+        return 1.0 / (2.0 * PULSE_CONTACTS * self.contact_time_floor)
 
     # -- geometry and drive ------------------------------------------------------------------
     @property

@@ -24,7 +24,7 @@ class _Run:
 
 def test_interpolation_error_estimate_is_exact_for_a_parabola():
     # Linear interpolation of y = c t^2 between samples h apart errs by c h^2/4 at midpoints.
-    p = ColumnParams(d=1.0)
+    p = ColumnParams(d=1.0, K1=2.8e11)  # K1 scaled with the mass: the default contacts
     h, c = 1e-3, 7.0
     t = np.arange(0.0, p.T, h)
     est = acc.interpolation_error(_Run(t, c * t**2), p)
@@ -32,7 +32,7 @@ def test_interpolation_error_estimate_is_exact_for_a_parabola():
 
 
 def test_divergence_time_and_first_tap_error():
-    p = ColumnParams(d=1.0)
+    p = ColumnParams(d=1.0, K1=2.8e11)  # K1 scaled with the mass: the default contacts
     t = np.linspace(0, 2 * p.T, 2001)
     ref = _Run(t, np.zeros_like(t))
     run = _Run(t, 1e-3 * np.exp(10 * t))  # reaches 0.1 at t = ln(100)/10

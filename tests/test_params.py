@@ -62,3 +62,38 @@ def test_unknown_parameter_and_law():
         ColumnParams(alpha=1)
     with pytest.raises(ValueError, match="contact_law"):
         ColumnParams(contact_law="hertz")
+
+
+def test_a_pulse_shorter_than_three_contact_times_is_refused_with_its_range():
+    """docs/physics.md, "Resolvable taps": f <= 1/(6 t_c), t_c the floor contact time."""
+    p = ColumnParams()
+    f_max = 1.0 / (6.0 * 0.5 * math.pi * math.sqrt(p.m / p.K1) * (1.0 + p.e_f))
+    assert p.f_max == pytest.approx(f_max)
+    assert ColumnParams(f=0.999 * f_max).f == pytest.approx(0.999 * f_max)
+    with pytest.raises(ValueError) as err:
+        ColumnParams(f=1e9)
+    text = str(err.value)
+    assert "f = 1000000000.0" in text and f"(0, {f_max:.4g}]" in text and "contact" in text
+
+
+@pytest.mark.parametrize("name,value", [("f", 2000.0), ("K1", 1e5), ("d", 0.02),
+                                        ("rho", 3000.0)])
+def test_each_tap_parameter_gets_the_range_that_resolves_the_tap(name, value):
+    p = ColumnParams(f=1000.0)
+    with pytest.raises(ValueError) as err:
+        setattr(p, name, value)
+    assert getattr(p, name) == getattr(ColumnParams(f=1000.0), name)  # undone
+    text = str(err.value)
+    assert text.startswith(f"{name} = {value!r}")
+    low, high = text.split("resolves the tap, ")[1].split(":")[0].strip("[]()").split(", ")
+    edge = float(high if low == "0" else low)
+    # the edge named is the edge: just inside it the tap resolves, just outside it does not
+    inside = edge * (0.999 if name != "K1" else 1.001)
+    assert getattr(ColumnParams(**{"f": 1000.0, name: inside}), name) == inside
+    outside = edge * (1.001 if name != "K1" else 0.999)
+    with pytest.raises(ValueError):
+        ColumnParams(**{"f": 1000.0, name: outside})
+
+
+def test_a_floor_at_rest_has_no_pulse_to_resolve():
+    assert ColumnParams(a_over_d=0.0, f=1e6).f == 1e6

@@ -131,13 +131,13 @@ def test_exact_is_a_reduced_model_integrator():
 
 
 def test_exact_without_penalty_refuses_a_ball_through_the_floor():
-    p = ColumnParams(N=20, a_over_d=5.0, f=200.0, K1=1e3, penalty=False, tau_r=0.01)
+    p = ColumnParams(N=20, a_over_d=16.7, f=60.0, K1=1e3, penalty=False, tau_r=0.01)
     with pytest.raises(SimulationError, match="passed through the floor"):
         simulate_reduced_exact(p, 1, record=())
 
 
 def test_exact_rejects_a_resonant_closed_form():
-    p = ColumnParams(N=1)
-    w = math.sqrt(p.K1 / p.m)
+    p = ColumnParams(N=20)  # the ball (mass N^2 m) resonates at a pulse ColumnParams resolves
+    w = math.sqrt(p.K1 / (p.N**2 * p.m))
     with pytest.raises(ValueError, match="omega"):
         simulate_reduced_exact(p.copy(f=w / (2 * math.pi)), 1)

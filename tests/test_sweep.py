@@ -147,10 +147,10 @@ def test_model_options_reach_the_model(client, tmp_path, model, options):
 
 
 def test_failed_point_is_recorded_not_hidden(client, tmp_path):
-    # Without the penalty, a tap of 20 d at 100 Hz on soft springs drives sphere 1 through the
+    # Without the penalty, a tap of 20 d at 50 Hz on soft springs drives sphere 1 through the
     # floor: simulate_dem raises SimulationError there, and the sweep must say so per point.
     spec = GridSpec("dem", {"a_over_d": [0.5, 20.0]}, taps=4, lyapunov=False,
-                    base={"N": 2, "K1": 1e3, "f": 100.0, "penalty": False})
+                    base={"N": 2, "K1": 1e3, "f": 50.0, "penalty": False})
     run_sweep(spec, tmp_path / "f.zarr", client=client, progress=False)
     ds = open_atlas(tmp_path / "f.zarr")
     bad, good = ds.sel(a_over_d=20.0), ds.sel(a_over_d=0.5)
