@@ -15,7 +15,8 @@ Its modules are rooms, each importing only rooms below it (``tests/test_app_room
 11. ``export``: the CSV and HTML downloads.
 12. ``stats``: the ``/tapcolumn-stats`` route.
 13. ``testing``: helpers for tests and benchmarks that serve the explorer.
-14. the views (``plotting`` and ``*_view``), then ``explorer`` (the page), then ``launch``.
+14. the views (``plotting`` and ``*_view``; ``status_view``: the status line and the panels'
+    failure messages), then ``explorer`` (the page), then ``launch``.
 """
 
 from pathlib import Path

@@ -1,8 +1,9 @@
 """The sidebar: scene, the five sliders and the taps, advanced settings, live derived numbers.
 
-Every widget is made from its parameter on the state (label, range, step).  The sliders set the
-state (the heavy work) only on release, through ``value_throttled``; the derived numbers follow
-the slider while it moves.
+Every widget is made from its parameter on the state (label, range, step) and sets it through
+``state.set_values``: a value the state refuses is named in the page's message and the widget
+goes back to the state's value.  The sliders set the state (the heavy work) only on release,
+through ``value_throttled``; the derived numbers follow the slider while it moves.
 """
 
 from __future__ import annotations
@@ -30,8 +31,7 @@ class ControlsView(pn.viewable.Viewer):
         self.scene.param.watch(lambda ev: state.apply_scene(ev.new), "value")
         state.param.watch(lambda ev: setattr(self.scene, "value", ev.new), "scene")
         self.sliders = {k: self._slider(k) for k in SLIDERS}
-        self.inputs = {k: INPUT_WIDGETS[k].from_param(state.param[k], description=None,
-                                                      **TOGGLES.get(k, {})) for k in INPUTS}
+        self.inputs = {k: self._input(k) for k in INPUTS}
         # e_f is optional (None: it follows e): a checkbox and a slider stand for it.
         self.separate_e_f = pn.widgets.Checkbox(label="separate floor restitution e_f",
                                                 value=state.e_f is not None)
@@ -42,7 +42,7 @@ class ControlsView(pn.viewable.Viewer):
                                           css_classes=["slider-e_f"])
         self.separate_e_f.param.watch(self._set_e_f, "value")
         self.e_f.param.watch(self._set_e_f, "value_throttled")
-        state.param.watch(self._show_e_f, "e_f")
+        state.param.watch(lambda _ev: self._show_e_f(), "e_f")
         self.derived = LiveText("", css_classes=["derived"], margin=(0, 5))
         state.param.watch(self._show_derived, ["a_over_d", "f", "e", "N", "tau_r", "e_f",
                                                "contact_law", "preset", "d", "K1"])
@@ -51,21 +51,65 @@ class ControlsView(pn.viewable.Viewer):
     def _slider(self, key):
         p = self.state.param[key]
         cls = pn.widgets.IntSlider if isinstance(p, param.Integer) else pn.widgets.FloatSlider
-        w = cls.from_param(p, throttled=True, css_classes=[f"slider-{key}"])
+        lo, hi = p.softbounds
+        kw = {} if p.step is None else {"step": p.step}
+        w = cls(label=p.label, start=lo, end=hi, value=getattr(self.state, key),
+                css_classes=[f"slider-{key}"], **kw)
         w.param.watch(lambda ev: self._show_derived(**{key: ev.new}), "value")
-        # a value from a link beyond the slider's range widens it
-        self.state.param.watch(lambda ev: setattr(w, "end", max(w.end, ev.new)), key)
+        w.param.watch(lambda ev: self._set(key, ev.new, w), "value_throttled")
+        self.state.param.watch(lambda ev: self._show(w, ev.new), key)
         return w
+
+    def _input(self, key):
+        p = self.state.param[key]
+        cls = INPUT_WIDGETS[key]
+        kw = {"options": list(p.objects)} if isinstance(p, param.Selector) else \
+            {"step": p.step}
+        w = cls(label=p.label, value=getattr(self.state, key), **kw, **TOGGLES.get(key, {}))
+        w.param.watch(lambda ev: self._set(key, ev.new, w), "value")
+        self.state.param.watch(lambda ev: self._show(w, ev.new), key)
+        return w
+
+    def released(self):
+        """Every control whose change starts a run (the page acknowledges it at once)."""
+        yield from self.sliders.values()
+        yield from self.inputs.values()
+        yield from (self.scene, self.separate_e_f, self.e_f)
+
+    def _set(self, key, value, widget) -> None:
+        """A widget's value, through the state's checks; a refused one is named and undone."""
+        errors = self.state.set_values({key: value}, "control")
+        if errors:
+            self.state.fail(" · ".join(errors))
+            self._show(widget, getattr(self.state, key))
+
+    @staticmethod
+    def _show(widget, value) -> None:
+        """The state's value in ``widget``; a slider widens for a link's value (the state holds
+        only values that run: the slider never stretches past the hard bounds).  A value only
+        rounded to the step is not sent back: mid-drag, that echo would move the handle."""
+        if value is None:
+            return
+        if isinstance(widget, pn.widgets.IntSlider | pn.widgets.FloatSlider):
+            widget.param.update(start=min(widget.start, value), end=max(widget.end, value))
+            if abs(widget.value - value) <= 1e-9 * abs(widget.step):
+                return
+        widget.value = value
 
     def _set_e_f(self, _event):
         self.e_f.disabled = not self.separate_e_f.value
-        self.state.e_f = self.e_f.value if self.separate_e_f.value else None
+        value = self.e_f.value if self.separate_e_f.value else None
+        errors = self.state.set_values({"e_f": value}, "control")
+        if errors:
+            self.state.fail(" · ".join(errors))
+            self._show_e_f()
 
-    def _show_e_f(self, event):
-        self.separate_e_f.value = event.new is not None
-        self.e_f.disabled = event.new is None
-        if event.new is not None:
-            self.e_f.value = event.new
+    def _show_e_f(self):
+        value = self.state.e_f
+        self.separate_e_f.value = value is not None
+        self.e_f.disabled = value is None
+        if value is not None:
+            self.e_f.value = value
 
     def _show_derived(self, *_events, **override):
         try:

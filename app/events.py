@@ -133,6 +133,27 @@ class Problem:
     text: str
 
 
+@dataclass(frozen=True)
+class Asked:
+    """A control changed: the plots shown are stale until the new run's first result."""
+
+
+@dataclass(frozen=True)
+class Progress:
+    """What the run computes now ("reduced model"), for the status line."""
+
+    text: str
+
+
+@dataclass(frozen=True)
+class ModelFailed:
+    """One model (``kind``: "dem", "reduced", "hard_ball", "map", "bifurcation") could not
+    finish; ``text`` says why in plain words.  Its panels say so; the others go on."""
+
+    kind: str
+    text: str
+
+
 @dataclass
 class FirstTapClock:
     """Seconds from a refresh to its run's first DEM tap handed to the views (``drained``) and

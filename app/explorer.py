@@ -13,6 +13,7 @@ from functools import partial
 
 import panel as pn
 from panel.io.state import set_curdoc
+from panel.theme import fast
 
 from app import STATIC, stats, urlstate
 from app.accuracy_view import AccuracyView
@@ -29,6 +30,7 @@ from app.overlay_view import OverlayView
 from app.plotting import TOGGLE
 from app.scenes import SCENES
 from app.session import Session
+from app.status_view import PanelMessage, StatusView
 
 TITLES = {"column": "Column trajectories", "reference": "Reference run",
           "overlay": "Mass-centre overlay",
@@ -44,8 +46,19 @@ VIEWS = {"column": ColumnView, "reference": partial(ColumnView, reference=True),
 #: Views built only when a scene first shows them (most sessions never open them; they need
 #: no run events, reading the state's parameters and files when built).
 LAZY = ("claims", "accuracy", "atlas")
+#: The models whose failure each panel reports in its own message.
+FAILS_IN = {"column": ("dem",), "reference": ("dem",), "overlay": ("dem", "reduced", "hard_ball"),
+            "map": ("map",), "bifurcation": ("bifurcation",), "fig5": ("dem",)}
 
 pn.extension(raw_css=[(STATIC / "style.css").read_text()])
+
+
+class Fast(fast.Fast):
+    """Panel's Fast design without its web font: the page asks no host but its server (a
+    classroom may have no internet), and the system's sans-serif reads as well.  (Panel finds
+    the design's bundled files by the class's name, so the name stays.)"""
+
+    _resources = {**fast.Fast._resources, "font": {}}
 
 
 class Explorer:
@@ -56,7 +69,10 @@ class Explorer:
         self.state = state = session.state
         self.views = {k: cls(session) for k, cls in VIEWS.items() if k not in LAZY}
         self.views["reference"].share_ranges(self.views["column"])
-        self.cards = {k: pn.Card(*([self.views[k]] if k in self.views else []),
+        self.status = StatusView(session)
+        self.cards = {k: pn.Card(*([PanelMessage(session, FAILS_IN[k])] if k in FAILS_IN
+                                   else []),
+                                 *([self.views[k]] if k in self.views else []),
                                  title=TITLES[k], collapsible=False,
                                  css_classes=[f"panel-{k}"], sizing_mode="stretch_width")
                       for k in VIEWS}
@@ -65,6 +81,9 @@ class Explorer:
                                    css_classes=["app-message"])
         self.gamma_toggle = pn.widgets.RadioButtonGroup.from_param(
             state.param.gamma_mode, name="map parameter", **TOGGLE)
+        bif = self.views["bifurcation"]
+        for widget in (self.gamma_toggle, bif.axis_select, bif.model_select):
+            self.status.acknowledge(widget)
         state.param.watch(self._show_scene, "scene")
         state.param.watch(self._show_message, "message")
         self._show_scene()
@@ -104,14 +123,17 @@ class Explorer:
 
     def main(self):
         self.cards["map"].insert(0, self.gamma_toggle)
-        # One column: hidden panels then take no room (the template frames each main item).
-        # A run and its reference sit side by side where the page is wide enough.
+        # The status line on its own (it stays in view); the panels in one column: hidden
+        # panels then take no room (the template frames each main item).  A run and its
+        # reference sit side by side where the page is wide enough.
         pair = pn.FlexBox(self.cards["column"], self.cards["reference"], flex_wrap="wrap",
                           sizing_mode="stretch_width", gap="10px")
         for key in ("column", "reference"):
             self.cards[key].styles = {"flex": "1 1 440px", "min-width": "0"}
         rest = [card for key, card in self.cards.items() if key not in ("column", "reference")]
-        return [pn.Column(self.scene_text, self.alert, pair, *rest,
+        return [pn.Column(self.status, css_classes=["tc-status-bar"],
+                          sizing_mode="stretch_width"),
+                pn.Column(self.scene_text, self.alert, pair, *rest, css_classes=["tc-plots"],
                           sizing_mode="stretch_width")]
 
 
@@ -126,12 +148,14 @@ def _held(doc, fn, sent) -> None:
 
 
 def bind_url(state) -> None:
-    """The URL follows the applied controls (Panel's ``pn.state.location``)."""
+    """The URL follows the applied controls (Panel's ``pn.state.location``), whole: a value
+    the state refused, or one a scene replaced, leaves the link."""
     location = pn.state.location
 
     def write(*_):
-        if location is not None and state.problem() is None:
-            location.update_query(**urlstate.query(state))
+        search = urlstate.search(state)
+        if location is not None and location.search != search:
+            location.search = search
 
     state.param.watch(write, list(urlstate.SYNCED))
     write()
@@ -150,13 +174,19 @@ def serve_session():
     location = pn.state.location
     urlstate.apply_query(session.state, location.query_params if location else {})
     explorer = Explorer(session)
+    if doc is not None:
+        explorer.status.bind(doc)
     controls = ControlsView(session.state)
+    for widget in controls.released():
+        explorer.status.acknowledge(widget)
     # No busy spinner: Panel syncs every template's spinner to one process-wide busy flag, so
     # each event of any session sent a change to every page (k^2 messages for k sessions).
     template = pn.template.FastListTemplate(
         title="tapcolumn: the tapped granular column", favicon=str(STATIC / "icon.svg"),
         sidebar=[controls, explorer.downloads()], main=explorer.main(),
-        accent="#3182bd", sidebar_width=330, busy_indicator=None)
+        accent="#3182bd", sidebar_width=330, busy_indicator=None, design=Fast,
+        font="sans-serif")
+    template.config.raw_css.append((STATIC / "page.css").read_text())  # in <head>: first paint
 
     def start():
         session.start()

@@ -12,7 +12,19 @@ import numpy as np
 
 from tapcore import ColumnParams
 
-from .events import DemTap, Fig5Classes, Fig5Taps, ModelRun, Problem, RefTap, RunDone, RunStarted
+from .events import (
+    Asked,
+    DemTap,
+    Fig5Classes,
+    Fig5Taps,
+    ModelFailed,
+    ModelRun,
+    Problem,
+    Progress,
+    RefTap,
+    RunDone,
+    RunStarted,
+)
 
 #: Samples recorded per tap for the plots (the kernel's own step is much finer).
 SAMPLES_PER_TAP = 400
@@ -23,6 +35,17 @@ LIGHT = ("reduced", "reduced_column", "hard_ball")
 #: The controls a run depends on (any change starts a new one).
 RUN_INPUTS = ("a_over_d", "f", "e", "N", "tau_r", "e_f", "contact_law", "d", "K1", "taps",
               "preset", "scene", "gamma_mode", "bif_axis", "bif_model", "f2")
+#: The models' names in the page's words.
+NAMES = {"dem": "the DEM", "reduced": "the reduced model", "hard_ball": "the hard ball",
+         "map": "the impact map", "bifurcation": "the orbit diagram"}
+
+
+def failure_text(kind: str, exc: BaseException) -> str:
+    """A model's failure in plain words: which model, what happened, what to try."""
+    what = str(exc) or type(exc).__name__
+    return (f"{NAMES.get(kind, kind).capitalize()} could not finish this run: {what}. The other "
+            "panels are not affected; a gentler tap (lower a/d or f) or stiffer springs (K1) "
+            "may run.")
 
 
 @dataclass
@@ -117,6 +140,7 @@ class Runs:
                 s.fail(problem)
                 return
             s.message, s.sticky = s.sticky, ""  # the URL's complaints, until the next change
+            self.outbox.send(Asked())
             self._submit(s.column_params(), s.needs(), asked)
         except Exception as exc:  # noqa: BLE001 -- shown in the page; the server lives on
             s.fail(f"{type(exc).__name__}: {exc}")
@@ -160,24 +184,42 @@ class Runs:
             self._run_fig5(alive, gen, p)
             return
 
+        pending = [True]
+
         def after_first():  # the map and the cheap models, once the first tap is shown
+            pending.clear()
             if "map" in wanted:
                 self._maps(alive, gen, p)
             self._run_light(alive, gen, p, record_dt, [k for k in LIGHT if k in wanted])
 
         if "dem" in wanted:
-            self._stream_dem(alive, gen, p, record_dt, positions, after_first)
-        else:
+            self._guarded("dem", gen, self._stream_dem, alive, gen, p, record_dt, positions,
+                          after_first)
+        if pending:  # no DEM, or it failed before its first tap
             after_first()
         if "bifurcation" in s.scene_obj.panels and s.bif_model != "map" and alive():
-            self.diagrams.stream_bifurcation(self.runner, alive, gen, p)  # last: it fills in
+            self.outbox.send(Progress(f"{s.bif_model} orbit diagram"), gen, flush=False)
+            self._guarded("bifurcation", gen, self.diagrams.stream_bifurcation, self.runner,
+                          alive, gen, p)  # last: it fills in
         if alive():
             self.outbox.send(RunDone(dict(self.calls)), gen)
 
+    def _guarded(self, kind: str, gen, fn, *args) -> bool:
+        """``fn(*args)``; a failure of that model is told to its panels (``ModelFailed``)
+        and the run goes on with the others.  ``False`` if it failed."""
+        try:
+            fn(*args)
+        except Exception as exc:  # noqa: BLE001 -- shown in the model's panels
+            self.outbox.send(ModelFailed(kind, failure_text(kind, exc)), gen)
+            return False
+        return True
+
     def _maps(self, alive, gen, p) -> None:
-        self.runner.call(alive, self.diagrams.compute_map, p, gen)
+        self.outbox.send(Progress("the impact map"), gen, flush=False)
+        self._guarded("map", gen, self.runner.call, alive, self.diagrams.compute_map, p, gen)
         if "bifurcation" in self.state.scene_obj.panels and self.state.bif_model == "map":
-            self.runner.call(alive, self.diagrams.compute_bifurcation, p, gen)
+            self._guarded("bifurcation", gen, self.runner.call, alive,
+                          self.diagrams.compute_bifurcation, p, gen)
 
     def _dem_taps(self, p, record, record_dt):
         self.calls["dem"] += 1
@@ -216,13 +258,24 @@ class Runs:
             if not alive():
                 return
             self.calls[kind] += 1
-            result = self.runner.call(alive, self.state.models.simulate, kind, p,
-                                      self.state.taps, record=("ybar",), record_dt=record_dt)
+            self.outbox.send(Progress(NAMES[kind]), gen, flush=False)
+            try:
+                result = self.runner.call(alive, self.state.models.simulate, kind, p,
+                                          self.state.taps, record=("ybar",),
+                                          record_dt=record_dt)
+            except Exception as exc:  # noqa: BLE001 -- shown in its panels; the others go on
+                self.outbox.send(ModelFailed(kind, failure_text(kind, exc)), gen)
+                continue
             if alive():
                 self.record.light[kind] = result
                 self.outbox.send(ModelRun(kind, result), gen)
 
     def _run_fig5(self, alive, gen, p) -> None:
+        self._guarded("dem", gen, self._stream_fig5, alive, gen, p)
+        if alive():
+            self.outbox.send(RunDone(dict(self.calls)), gen)
+
+    def _stream_fig5(self, alive, gen, p) -> None:
         """Fig. 5: two DEM runs, at ``f`` and ``f2``, advanced tap by tap together."""
         s = self.state
         runs = {}
@@ -244,7 +297,6 @@ class Runs:
                 it.close()
         if alive():
             self.outbox.send(self._fig5_classes(p), gen)
-            self.outbox.send(RunDone(dict(self.calls)), gen)
 
     def _fig5_classes(self, p) -> Fig5Classes:
         """Each Fig. 5 run's class, strict and to within a perceptible 0.1 d (the paper

@@ -2,15 +2,19 @@
 derived from them, and what is wrong with them.
 
 Every control and its range is declared here once; the sidebar's widgets are made from these
-parameters.  A value the models or the server's limits refuse is named in ``message`` with its
-allowed range, and nothing runs on it.
+parameters.  Values are set through ``set_values``, which refuses (and names, with the allowed
+range, in ``message``) any value the models or the server's limits refuse: the state only ever
+holds values that run, rounded to their slider's step.
 """
 
 from __future__ import annotations
 
+import math
+
 import param
 
 from tapcore import ColumnParams
+from tapcore.params import TAP_POWERS
 
 from .limits import Limits
 from .models import Models
@@ -22,6 +26,14 @@ PHYSICAL = ("a_over_d", "f", "e", "N", "tau_r", "e_f", "contact_law", "d", "K1")
 SLIDERS = ("a_over_d", "f", "e", "N", "tau_r", "taps")
 #: The advanced inputs, made from their parameters too.
 INPUTS = ("contact_law", "preset", "d", "K1", "f2")
+#: Controls held to their slider's step (a keyboard step lands on 0.5599999999999999).
+STEPPED = ("a_over_d", "f", "e", "tau_r", "e_f")
+#: Digits finer than the step that a source sets (a click on the diagram places a/d finer
+#: than the slider's step; it is a widget of its own).
+FINER = {"click": 2}
+#: What a scene resets: every control and view setting (a scene is a preset, its link is clean).
+RESET = ("a_over_d", "f", "e", "N", "tau_r", "taps", "e_f", "contact_law", "preset", "d", "K1",
+         "gamma_mode", "bif_axis", "bif_model", "f2")
 #: Diagram models: the map, or a simulated model's ``(registry name, values, transient taps,
 #: kept taps)``.
 BIF_MODELS = {"map": None, "reduced": ("reduced", 80, 40, 30), "DEM": ("dem", 30, 10, 10)}
@@ -57,6 +69,7 @@ class ExplorerState(param.Parameterized):
                       doc="Fig. 5 scene: the dotted run's frequency")
     # Output
     message = param.String("", doc="a problem to show in the page (bad input, failed run)")
+    refused = param.Integer(0, doc="counts the changes refused (nothing runs on them)")
 
     def __init__(self, limits: Limits | None = None, models: Models | None = None, **kw):
         super().__init__(**kw)
@@ -93,51 +106,76 @@ class ExplorerState(param.Parameterized):
 
     # -- checks ---------------------------------------------------------------------------------
     def set_values(self, values: dict, source="input", base=None) -> list[str]:
-        """Set control values (over ``base``, unchecked) in one batch, after checking each
-        against ``ColumnParams`` and the limits; the bad ones are left out and described."""
+        """Set control values (over ``base``, unchecked) in one batch, after checking each, in
+        turn, against ``ColumnParams`` and the limits together with those accepted before it;
+        the bad ones are left out and described."""
         errors = []
         if source != "URL":
             self.sticky = ""
-        for key, value in list(values.items()):
-            problem = self.check(key, value)
+        accepted = dict(base or {})
+        for key, value in values.items():
+            value = self.rounded(key, value, FINER.get(source, 0))
+            problem = self.check(key, value, accepted)
             if problem:
                 errors.append(f"{source} {key}={value!r}: {problem}")
-                values.pop(key)
-        values = {**(base or {}), **values}
-        if values:
-            self.param.update(**values)
+            else:
+                accepted[key] = value
+        if accepted:
+            self.param.update(**accepted)
         return errors
 
-    def check(self, key, value) -> str | None:
-        """What is wrong with setting ``key`` to ``value``, or ``None``."""
-        if key == "taps":
-            return self.limits.taps_problem(self.N, value)
-        if key in PHYSICAL:
-            try:
-                p = self.column_params(**{key: value})
-            except ValueError as exc:
-                return str(exc)
-            if key == "N":
-                return self.limits.taps_problem(p.N, self.taps)
+    def rounded(self, key, value, finer: int = 0):
+        """``value`` held to ``key``'s step, or ``finer`` digits finer (sliders only; a typed
+        value is left as it is)."""
+        if key not in STEPPED or not isinstance(value, float) or not math.isfinite(value):
+            return value
+        step = self.param[key].step
+        return round(value, max(0, -math.floor(math.log10(step))) + finer)
+
+    def check(self, key, value, pending: dict | None = None) -> str | None:
+        """What is wrong with setting ``key`` to ``value`` (beside the ``pending`` values), or
+        ``None``: its own range, the tap's resolution, the server's limits, all together."""
         if key == "f2" and not (isinstance(value, (int, float)) and 0 < value < 1e3):
             return f"f2 = {value} is outside the allowed range (0, 1000)"
-        return None
+        if key not in PHYSICAL and key not in ("taps", "preset", "scene", "f2"):
+            return None
+        values = {**(pending or {}), key: value}
+        problem = self.problem(**values)
+        if problem and key in TAP_POWERS and value is not None:
+            try:  # the tap's range of the value set, rather than of the pulse frequency
+                p = self.column_params(**{k: v for k, v in values.items()
+                                          if k != key and k in PHYSICAL})
+                setattr(p, key, value)
+            except ValueError as exc:
+                return str(exc)
+        return problem
 
-    def problem(self) -> str | None:
-        """What stops the current controls from running, or ``None``."""
+    def problem(self, **override) -> str | None:
+        """What stops the current controls (with ``override``) from running, or ``None``."""
+        get = lambda k: override.get(k, getattr(self, k))  # noqa: E731
         try:
-            p = self.column_params()
+            p = self.column_params(**{k: v for k, v in override.items() if k in PHYSICAL})
         except ValueError as exc:
             return str(exc)
-        problem = self.limits.taps_problem(p.N, self.taps)
-        if problem or "dem" not in self.needs():
+        problem = self.limits.taps_problem(p.N, get("taps"))
+        scene = SCENES[get("scene")]
+        if problem or "dem" not in needs(scene):
             return problem
         # Fig. 5 and a reference panel run two columns
-        columns = 2 if {"fig5", "reference"} & set(self.scene_obj.panels) else 1
-        return self.limits.run_problem(p, self.taps, self.dt(p), columns)
+        columns = 2 if {"fig5", "reference"} & set(scene.panels) else 1
+        dt = self.models.step(p, get("preset"))
+        problem = self.limits.run_problem(p, get("taps"), dt, columns)
+        if problem is None and "fig5" in scene.panels:
+            try:
+                p.copy(f=get("f2"))
+            except ValueError as exc:
+                return f"Fig. 5's second frequency: {exc}"
+        return problem
 
     def fail(self, text: str) -> None:
+        """Nothing runs: ``text`` says why."""
         self.message = text
+        self.refused += 1
 
     # -- scenes ---------------------------------------------------------------------------------
     @property
@@ -147,10 +185,12 @@ class ExplorerState(param.Parameterized):
     def needs(self) -> set[str]:
         return needs(self.scene_obj)
 
-    @staticmethod
-    def scene_values(name: str) -> dict:
+    @classmethod
+    def scene_values(cls, name: str) -> dict:
+        """Every control as scene ``name`` sets it: the defaults, then the scene's values."""
         scene = SCENES[name]
-        return {"scene": name, "gamma_mode": scene.gamma_mode, **scene.values}
+        return {**{k: cls.param[k].default for k in RESET}, "scene": name,
+                "gamma_mode": scene.gamma_mode, **scene.values}
 
     def apply_scene(self, name: str) -> None:
         """Show scene ``name`` with its values (nothing to do if it is shown already)."""

@@ -8,6 +8,7 @@ The served page reads and writes the query through Panel's ``pn.state.location``
 from __future__ import annotations
 
 import math
+import urllib.parse
 
 import param
 
@@ -20,14 +21,18 @@ SYNCED = tuple(k for k in URL_KEYS if k != "e_p")
 
 def query(state) -> dict:
     """The state as URL parameters; values the scene itself sets are left out (short links)."""
-    implied = {k: state.param[k].default for k in SYNCED}
-    implied.update(state.scene_values(state.scene))
+    implied = state.scene_values(state.scene)
     out = {"scene": state.scene}
-    for key, ref in implied.items():
+    for key in SYNCED:
         value = getattr(state, key)
-        if value != ref:
+        if value != implied.get(key, state.param[key].default):
             out[key] = "none" if value is None else value
     return out
+
+
+def search(state) -> str:
+    """The whole query string of the state (``?scene=...``): a link holds only these values."""
+    return "?" + urllib.parse.urlencode(query(state))
 
 
 def apply_query(state, values: dict) -> list[str]:
