@@ -36,6 +36,7 @@ class RunStarted:
     params: ColumnParams
     taps: int
     positions: bool  # whether the DEM records every sphere (the column plot)
+    ybar0: float = float("nan")  # the mass centre at rest, where every run starts (m)
 
 
 @dataclass(frozen=True)

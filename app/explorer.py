@@ -10,6 +10,7 @@ from __future__ import annotations
 import io
 import sys
 from functools import partial
+from typing import ClassVar
 
 import panel as pn
 from panel.io.state import set_curdoc
@@ -58,7 +59,7 @@ class Fast(fast.Fast):
     classroom may have no internet), and the system's sans-serif reads as well.  (Panel finds
     the design's bundled files by the class's name, so the name stays.)"""
 
-    _resources = {**fast.Fast._resources, "font": {}}
+    _resources: ClassVar[dict] = {**fast.Fast._resources, "font": {}}
 
 
 class Explorer:

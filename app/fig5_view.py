@@ -8,6 +8,7 @@ import panel as pn
 from bokeh.core.property.vectorization import value
 from bokeh.models import ColumnDataSource
 
+from .decimate import decimated_line
 from .events import Fig5Classes, Fig5Taps, RunStarted
 from .plotting import TOGGLE, LiveText, clone_source, legend_outside, new_figure
 from .scenes import FIG5_WINDOW
@@ -60,6 +61,9 @@ class Fig5View(pn.viewable.Viewer):
         self.state = session.state
         self.sources = {k: ColumnDataSource({"t": [], "y": []}, name=f"fig5-{k}")
                         for k in (*KEYS, *(f"taps-{k}" for k in KEYS))}
+        p = session.state.column_params()  # drawn before a run: at rest (never without ranges)
+        self.sources["f"].data = {"t": [0.0], "y": [session.state.models.rest_height(p) / p.d]}
+        self.d, self.taps = p.d, session.state.taps
         self.labels = {"f": "f", "f2": "f2"}
         self.header = LiveText("", name="fig5-header", margin=(0, 10))
         self.pane = pn.pane.Bokeh(fig5_figure(self.sources, self.labels),
@@ -81,10 +85,11 @@ class Fig5View(pn.viewable.Viewer):
 
     def on_event(self, event):
         if isinstance(event, RunStarted):
-            self.d = event.params.d
+            self.d, self.taps = event.params.d, event.taps
             for s in self.sources.values():
                 s.data = {"t": [], "y": []}
             self.header.object = "*Classified when the run is done.*"
+            self.sources["f"].data = {"t": [0.0], "y": [event.ybar0 / self.d]}  # at rest
             labels = {"f": f"f = {self.state.f:g} Hz", "f2": f"f = {self.state.f2:g} Hz"}
             if labels != self.labels:  # relabel in place: building a figure costs ~0.3 s
                 self.labels = labels
@@ -94,7 +99,9 @@ class Fig5View(pn.viewable.Viewer):
                                        f"{': tap samples' if key.startswith('taps') else ''}")
         elif isinstance(event, Fig5Taps):
             for key, chunk in event.chunks.items():
-                self.sources[key].stream({"t": chunk.t, "y": chunk.ybar / self.d})
+                T = 0.5 / chunk.params["f"] + chunk.params["tau_r"]  # its run's tap period
+                self.sources[key].stream(decimated_line(chunk.t, chunk.ybar / self.d,
+                                                        (0.0, self.taps * T)))
                 taps = chunk.tap_samples[chunk.tap_samples["k"] >= len(self.sources[
                     f"taps-{key}"].data["t"])]
                 self.sources[f"taps-{key}"].stream({"t": taps["t"], "y": taps["ybar"] / self.d})

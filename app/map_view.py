@@ -129,6 +129,7 @@ class MapView(pn.viewable.Viewer):
         self.sources = {k: ColumnDataSource({"theta": [], "v": []}, name=f"map-{k}")
                         for k in LAYERS}
         self.sources["run"].data = EMPTY_RUN
+        self.sources["orbit"].data = {"theta": [0.0], "v": [0.0]}  # at rest at a tap start
         self.header = LiveText("", name="map-header", margin=(0, 10))
         self.data = None
         self.omega_T = 2 * math.pi

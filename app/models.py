@@ -74,6 +74,10 @@ class Models:
         """The period class of a run's tap samples (``tapcore.analysis.classify_taps``)."""
         return analysis.classify_taps(kind, p, tap_samples, **kw)
 
+    def rest_height(self, p) -> float:
+        """``ybar`` at rest, the start of every run (``Model.rest_height``)."""
+        return model("dem", p).rest_height()
+
     def step(self, p, preset: str) -> float:
         """The DEM step of accuracy preset ``preset`` (``tapcore.presets``)."""
         return preset_dt(p, preset, "dem")

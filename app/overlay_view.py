@@ -12,8 +12,9 @@ curves shown in it (hidden ones in the legend drop out).
 from __future__ import annotations
 
 import panel as pn
-from bokeh.models import ColumnDataSource, DataRange1d
+from bokeh.models import ColumnDataSource, DataRange1d, Range1d
 
+from .decimate import decimated_line
 from .events import DemTap, ModelRun, RunStarted
 from .plotting import MODEL_COLORS, LiveText, clone_source, legend_outside, new_figure
 
@@ -38,8 +39,7 @@ def overlay_figures(sources: dict):
     """The near and the far plot, sharing their time axis."""
     y_near = DataRange1d(only_visible=True, range_padding=0.08)
     near = new_figure("overlay-figure", "DEM mass centre and the column closure", "t (s)",
-                      "ybar / d",
-                      height=300, y_range=y_near)
+                      "ybar / d", height=300, x_range=Range1d(0.0, 1.0), y_range=y_near)
     y_near.renderers = [_line(near, sources["dem"], "dem", line_width=2.5),
                         _line(near, sources["reduced_column"], "reduced_column")]
     y_far = DataRange1d(only_visible=True)
@@ -58,10 +58,12 @@ class OverlayView(pn.viewable.Viewer):
     def __init__(self, session, **params):
         super().__init__(**params)
         self.record = lambda: session.record
-        self.params = None
+        self.params, self.x_range = None, (0.0, 1.0)
         self.sources = {k: ColumnDataSource({"t": [], "y": []},
                                             name=f"overlay-{k.replace(' ', '')}")
                         for k in LABELS}
+        p = session.state.column_params()  # drawn before a run: at rest (never without ranges)
+        self._at_rest(session.state.models.rest_height(p) / p.d)
         self.numbers = LiveText("", name="overlay-numbers", margin=(0, 10))
         near, far = overlay_figures(self.sources)
         self.panes = [pn.pane.Bokeh(f, sizing_mode="stretch_width") for f in (near, far)]
@@ -73,20 +75,29 @@ class OverlayView(pn.viewable.Viewer):
 
     def on_event(self, event):
         match event:
-            case RunStarted(params=p):
-                self.params = p
+            case RunStarted(params=p, taps=taps):
+                self.params, self.x_range = p, (0.0, taps * p.T)  # the run fills it in
+                x = self.pane.object.x_range
+                x.update(start=0.0, end=taps * p.T, reset_start=0.0, reset_end=taps * p.T)
                 for s in self.sources.values():
                     s.data = {"t": [], "y": []}
+                self._at_rest(event.ybar0 / p.d)
             case DemTap(chunk=c):
                 p = self.params
-                self.sources["dem"].stream({"t": c.t, "y": c.ybar / p.d})
+                self.sources["dem"].stream(decimated_line(c.t, c.ybar / p.d, self.x_range))
                 if c.positions is not None:
-                    self.sources["N y_1"].stream({"t": c.t, "y": p.N * c.positions[:, 0] / p.d})
+                    self.sources["N y_1"].stream(decimated_line(
+                        c.t, p.N * c.positions[:, 0] / p.d, self.x_range))
             case ModelRun(kind=kind, result=r) if r.t is not None:
-                self.sources[kind].data = {"t": r.t, "y": r.ybar / self.params.d}
+                self.sources[kind].data = decimated_line(r.t, r.ybar / self.params.d,
+                                                         self.x_range)
             case _:
                 return
         self._show_numbers()
+
+    def _at_rest(self, ybar0) -> None:
+        """The DEM's curve starts at rest: a plot never drawn without data (nor ranges)."""
+        self.sources["dem"].data = {"t": [0.0], "y": [ybar0]}
 
     def _show_numbers(self):
         gaps = self.record().discrepancy()

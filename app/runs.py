@@ -149,6 +149,8 @@ class Runs:
         if not wanted & {"dem", "reduced", "hard_ball", "map"}:
             self.runner.cancel()
             self._idle.set()
+            self.outbox.send(Progress("nothing: this scene reads shipped results"))
+            self.outbox.send(RunDone(dict(self.calls)))
             return
         self._idle.clear()
         gen = self.runner.submit(lambda alive, gen: self._run(alive, gen, p, wanted),
@@ -179,7 +181,8 @@ class Runs:
         record_dt = p.T / SAMPLES_PER_TAP
         self.record = RunRecord(params=p)
         positions = "dem_positions" in wanted
-        self.outbox.send(RunStarted(p, s.taps, positions), gen, flush=False)
+        self.outbox.send(RunStarted(p, s.taps, positions, s.models.rest_height(p)), gen,
+                         flush=False)
         if "fig5" in s.scene_obj.panels:
             self._run_fig5(alive, gen, p)
             return

@@ -152,7 +152,7 @@ class ExplorerState(param.Parameterized):
 
     def problem(self, **override) -> str | None:
         """What stops the current controls (with ``override``) from running, or ``None``."""
-        get = lambda k: override.get(k, getattr(self, k))  # noqa: E731
+        get = lambda k: override.get(k, getattr(self, k))
         try:
             p = self.column_params(**{k: v for k, v in override.items() if k in PHYSICAL})
         except ValueError as exc:

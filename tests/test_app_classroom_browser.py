@@ -14,7 +14,6 @@ from pathlib import Path
 
 import pytest
 
-from app.runs import SAMPLES_PER_TAP
 from app.testing import cpu_seconds, free_port, start_server, stop_server, wait_for, wait_for_http
 from app.workers import JOB_THREADS
 
@@ -99,9 +98,8 @@ def slider_value(page, label: str) -> float:
 
 
 def settled(page, taps: int):
-    """Wait until the column plot holds ``taps`` taps' samples (the run finished)."""
-    n = taps * SAMPLES_PER_TAP
-    page.wait_for_function(f"() => {MODEL}('column-lines').data.t.length >= {n}",
+    """Wait until the column plot has drawn ``taps`` taps (the run finished)."""
+    page.wait_for_function(f"() => {MODEL}('column-lines').tags[0] >= {taps}",
                            polling=100, timeout=120000)
 
 

@@ -65,9 +65,11 @@ def test_chunks_stay_in_time_order_and_share_event_loop_callbacks():
     finally:
         stop.set()
         loop.join()
-    t = np.array(ex.views["column"].sources["lines"].data["t"])
-    assert len(t) >= 6 * SAMPLES_PER_TAP and np.all(np.diff(t) > 0)
-    sent = 1 + 6 + 1  # run start, 6 taps, run done (Fig. 1 shows the column only)
+    lines = ex.views["column"].sources["lines"]
+    t = np.array(lines.data["t"])
+    assert lines.tags[0] == 6 and len(s.record.dem_series()["t"]) >= 6 * SAMPLES_PER_TAP
+    assert np.all(np.diff(t) > 0)
+    sent = 2 + 6 + 1  # asked, run start, 6 taps, run done (Fig. 1 shows the column only)
     assert 1 <= ran[0] < sent, ran[0]
     s.close()
 
@@ -89,7 +91,6 @@ def test_a_lost_event_loop_callback_does_not_stall_the_page(monkeypatch):
     s.outbox.dispatch = lossy
     s.start()
     assert s.wait_idle(120)
-    assert wait_for(lambda: len(ex.views["column"].sources["lines"].data["t"])
-                    >= 3 * SAMPLES_PER_TAP, 30)
+    assert wait_for(lambda: ex.views["column"].sources["lines"].tags[0] >= 3, 30)
     assert len(handed) >= 2
     s.close()

@@ -21,6 +21,8 @@ pytestmark = pytest.mark.browser
 
 MODEL = "Bokeh.documents[0].get_model_by_name"
 READY = "window.Bokeh && Bokeh.documents.length > 0"
+#: Taps the column plot has drawn (its lines' source counts them: the samples are decimated).
+TAPS_DRAWN = f"{MODEL}('column-lines').tags[0]"
 #: The column plot's data in a few numbers: sphere count, samples, a checksum, tap times.
 FINGERPRINT = f"""() => {{
   const s = {MODEL}('column-lines'), taps = {MODEL}('column-taps');
@@ -59,12 +61,12 @@ def test_page_loads_with_controls_plots_and_no_traceback(app_server, page):
 def test_each_slider_moves_and_the_plot_data_change(app_server, page, key):
     url, _ = app_server
     open_page(page, url, "?taps=2&N=8")
-    page.wait_for_function(f"() => {MODEL}('column-lines').data.t.length > 600")
+    page.wait_for_function(f"() => {TAPS_DRAWN} >= 2")
     before = page.evaluate(FINGERPRINT)
     press(page, key, times=2 if key == "e" else 1)  # e starts at 0.95: two steps stay <= 1
     page.wait_for_function(
         f"() => {{ const f = ({FINGERPRINT})(); return f !== {before!r} && "
-        f"{MODEL}('column-lines').data.t.length > 600 }}", timeout=30000)
+        f"{TAPS_DRAWN} >= 2 }}", timeout=30000)
     query = urllib.parse.parse_qs(urllib.parse.urlparse(page.url).query)
     assert key in query  # the URL follows the slider
 
@@ -129,13 +131,13 @@ def test_bad_url_values_show_a_message_and_the_server_keeps_serving(app_server, 
 
 
 def test_the_downloads_hold_the_run_and_the_shown_figures(app_server, page):
-    """Click both download buttons: the CSV holds the plotted run (every sample, every sphere,
-    the parameters in its comment line), the HTML the shown scene's figures with their data."""
+    """Click both download buttons: the CSV holds the plotted run (every recorded sample, not
+    only those drawn, every sphere, the parameters in its comment line), the HTML the shown
+    scene's figures with their data."""
     url, _ = app_server
     taps, n = 2, 5
-    open_page(page, url, f"?scene=Fig.+1&taps={taps}&N={n}",
-              wait=f"{MODEL}('column-lines').data.t.length >= {taps * SAMPLES_PER_TAP}")
-    samples = page.evaluate(f"() => {MODEL}('column-lines').data.t.length")
+    open_page(page, url, f"?scene=Fig.+1&taps={taps}&N={n}", wait=f"{TAPS_DRAWN} >= {taps}")
+    drawn = page.evaluate(f"() => {MODEL}('column-lines').data.t.length")
     y_last = page.evaluate(f"() => {{ const y = {MODEL}('column-lines').data.y{n - 1};"
                            " return y[y.length - 1] }")
     with page.expect_download(timeout=60000) as info:
@@ -145,7 +147,7 @@ def test_the_downloads_hold_the_run_and_the_shown_figures(app_server, page):
     assert lines[0].startswith("# tapcolumn Fig. 1:") and f"N={n}" in lines[0]
     assert lines[1].split(",") == ["t_s", "ybar_over_d"] + [f"y{i}_over_d" for i in
                                                             range(1, n + 1)]
-    assert len(lines) - 2 == samples  # the rows are the plotted samples
+    assert len(lines) - 2 >= taps * SAMPLES_PER_TAP > drawn  # the record, not what was drawn
     assert float(lines[-1].split(",")[-1]) == pytest.approx(y_last, rel=1e-8)
     with page.expect_download(timeout=60000) as info:
         page.get_by_text("Download figures (HTML)").click()
@@ -184,8 +186,8 @@ def test_screenshots_of_every_scene(app_server, page, tmp_path_factory):
     out.mkdir(parents=True, exist_ok=True)
     for name, scene in SCENES.items():
         first = scene.panels[0]
-        wait = {"column": f"{MODEL}('column-lines').data.t.length >= {10 * SAMPLES_PER_TAP}",
-                "fig5": f"{MODEL}('fig5-f2').data.t.length >= {50 * SAMPLES_PER_TAP}",
+        wait = {"column": f"{TAPS_DRAWN} >= 10",
+                "fig5": f"{MODEL}('run-status').text.includes('done')",
                 "map": f"{MODEL}('map-orbit').data.v.length > 0"}.get(first, "true")
         open_page(page, url, "?scene=" + urllib.parse.quote_plus(name), wait=wait)
         page.locator(f".panel-{first}").wait_for(state="visible", timeout=30000)

@@ -12,7 +12,7 @@ VIEWS = ("plotting", "accuracy_view", "atlas_view", "bifurcation_view", "claims_
 #: Bottom to top; modules in one tuple are one room (they do not import each other).
 ROOMS = [("__init__",), ("limits",), ("workers",), ("branches",), ("models",), ("events",), ("scenes",),
          ("state",), ("urlstate",), ("diagrams",), ("runs",), ("session",), ("export",),
-         ("stats",), ("testing",), ("plotting",), VIEWS[1:], ("explorer",), ("launch",)]
+         ("stats",), ("testing",), ("decimate",), ("plotting",), VIEWS[1:], ("explorer",), ("launch",)]
 
 
 def app_imports(path: Path) -> set[str]:

@@ -23,14 +23,25 @@ def settle(session):
     assert session.wait_idle(120)
 
 
+def assert_drawn_from(t, y, t_record, y_record):
+    """The plotted ``(t, y)`` are samples of the record (decimated: a subset), its first and
+    last among them."""
+    t, y = np.asarray(t), np.asarray(y)
+    idx = np.searchsorted(t_record, t)
+    np.testing.assert_array_equal(t_record[idx], t)
+    np.testing.assert_allclose(y, y_record[idx])
+    assert t[-1] == t_record[-1] and t[0] == t_record[0]
+
+
 def test_column_sources_hold_every_sphere_over_d(explorer_page):
     s, ex = explorer_page
     src = ex.views["column"].sources["lines"].data
     dem = s.record.dem_series()
     p = s.state.column_params()
-    assert len(src["t"]) == len(dem["t"]) > 3 * 100  # three taps streamed
+    assert ex.views["column"].sources["lines"].tags == [3, 3]  # three taps streamed
+    assert len(dem["t"]) > 3 * 100 > len(src["t"])  # decimated to the plot's pixels
     for i in (0, p.N - 1):
-        np.testing.assert_allclose(src[f"y{i}"], dem["positions"][:, i] / p.d)
+        assert_drawn_from(src["t"], src[f"y{i}"], dem["t"], dem["positions"][:, i] / p.d)
     taps = ex.views["column"].sources["taps"].data["t"]
     np.testing.assert_allclose(taps, [0.0, p.T, 2 * p.T])  # the tap-start triangles
 
@@ -41,21 +52,22 @@ def test_a_slider_change_replaces_the_plotted_run(explorer_page):
     s.state.a_over_d = 1.0
     settle(s)
     after = np.array(ex.views["column"].sources["lines"].data["y0"])
-    assert len(after) == len(before)
     assert np.max(after) > np.max(before)  # a larger tap throws sphere 1 higher
     # the overlay's DEM curve is the same run's mass centre
-    np.testing.assert_allclose(ex.views["overlay"].sources["dem"].data["y"],
-                               s.record.dem_series()["ybar"] / s.state.d)
+    dem, src = s.record.dem_series(), ex.views["overlay"].sources["dem"].data
+    assert_drawn_from(src["t"], src["y"], dem["t"], dem["ybar"] / s.state.d)
 
 
 def test_overlay_draws_each_model_and_n_y1(explorer_page):
     s, ex = explorer_page
     src = ex.views["overlay"].sources
     p = s.state.column_params()
-    np.testing.assert_allclose(src["N y_1"].data["y"],
-                               p.N * s.record.dem_series()["positions"][:, 0] / p.d)
+    dem = s.record.dem_series()
+    assert_drawn_from(src["N y_1"].data["t"], src["N y_1"].data["y"], dem["t"],
+                      p.N * dem["positions"][:, 0] / p.d)
     for kind in ("reduced", "reduced_column", "hard_ball"):
-        np.testing.assert_allclose(src[kind].data["y"], s.record.light[kind].ybar / p.d)
+        r = s.record.light[kind]
+        assert_drawn_from(src[kind].data["t"], src[kind].data["y"], r.t, r.ybar / p.d)
     numbers = ex.views["overlay"].numbers.object
     assert "max |ybar − z (eq. 10)|" in numbers and "max |ybar − z (column closure)|" in numbers
 
