@@ -170,8 +170,13 @@ class BifurcationView(pn.viewable.Viewer):
                           "Impact-map orbit diagram") + " (click to set, zoom to refine)"
 
     def export_figure(self):
-        return bifurcation_figure({k: clone_source(s) for k, s in self.sources.items()},
-                                  self.axis, self.marker.location, self.state.gamma_mode)
+        fig = bifurcation_figure({k: clone_source(s) for k, s in self.sources.items()},
+                                 self.axis, self.marker.location, self.state.gamma_mode)
+        shown = self.pane.object  # the ranges drawn (the new figure's are a placeholder)
+        fig.x_range.start, fig.x_range.end = shown.x_range.start, shown.x_range.end
+        fig.y_range.start, fig.y_range.end = shown.y_range.start, shown.y_range.end
+        fig.yaxis.axis_label, fig.title.text = shown.yaxis.axis_label, shown.title.text
+        return fig
 
     def __panel__(self):
         return pn.Column(pn.Row(self.model_select, self.axis_select), self.header, self.pane,

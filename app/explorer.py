@@ -23,12 +23,12 @@ from app.bifurcation_view import BifurcationView
 from app.claims_view import ClaimsView
 from app.column_view import ColumnView
 from app.controls_view import ControlsView
-from app.export import figures_html, run_csv
+from app.export import describe_html, figures_html, run_csv
 from app.fig5_view import Fig5View
 from app.limits import Limits
 from app.map_view import MapView
 from app.overlay_view import OverlayView
-from app.plotting import TOGGLE
+from app.plotting import TOGGLE, markdown_html
 from app.scenes import SCENES
 from app.session import Session
 from app.status_view import PanelMessage, StatusView
@@ -110,9 +110,11 @@ class Explorer:
         return io.StringIO(run_csv(self.session))
 
     def html(self):
-        shown = [k for k in self.views if k in SCENES[self.state.scene].panels]
+        scene = SCENES[self.state.scene]
+        shown = [k for k in self.views if k in scene.panels]
+        text = describe_html(self.state, markdown_html(scene.text))
         return io.StringIO(figures_html([self.views[k].export_figure() for k in shown],
-                                        f"tapcolumn: {self.state.scene}"))
+                                        f"tapcolumn: {self.state.scene}", text))
 
     def downloads(self):
         return pn.Column(

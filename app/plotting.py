@@ -98,6 +98,11 @@ class LiveText:
         return pn.pane.Bokeh(self.div, sizing_mode="stretch_width")
 
 
+def markdown_html(text: str) -> str:
+    """Markdown as HTML, with the renderer the page uses."""
+    return _markdown().render(text)
+
+
 def _markdown():
     from markdown_it import MarkdownIt  # Panel's own Markdown renderer
     global _MD
