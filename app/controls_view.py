@@ -65,7 +65,8 @@ class ControlsView(pn.viewable.Viewer):
         cls = INPUT_WIDGETS[key]
         kw = {"options": list(p.objects)} if isinstance(p, param.Selector) else \
             {"step": p.step}
-        w = cls(label=p.label, value=getattr(self.state, key), **kw, **TOGGLES.get(key, {}))
+        w = cls(label=p.label, value=getattr(self.state, key), css_classes=[f"input-{key}"],
+                **kw, **TOGGLES.get(key, {}))
         w.param.watch(lambda ev: self._set(key, ev.new, w), "value")
         self.state.param.watch(lambda ev: self._show(w, ev.new), key)
         return w

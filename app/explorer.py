@@ -164,9 +164,10 @@ def bind_url(state) -> None:
     write()
 
 
-def serve_session():
+def serve_session(models=None):
+    """This session's page; ``models``: tapcore's (a test may serve a stand-in)."""
     limits = Limits.parse(sys.argv[1:])  # bokeh sets sys.argv to the --args while it runs
-    session = Session(limits=limits)
+    session = Session(limits=limits, models=models)
     stats.register(session)
     doc = pn.state.curdoc
     if doc is not None and doc.session_context is not None:

@@ -20,6 +20,7 @@ from tapcore.floor import floor_position
 
 from .scenes import SCENES
 
+
 class Inline(Resources):
     """BokehJS inline, without the files other libraries' models declare (Panel's ESM shim is a
     path on the server: the figures here are Bokeh's own and need none of them)."""

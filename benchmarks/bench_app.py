@@ -55,7 +55,7 @@ TAPS_DRAWN = f"""(() => {{ const s = {MODEL}('column-lines');
 CANVAS = """() => { const walk = n => { for (const c of n.children || []) {
     if (c.tagName === 'CANVAS' && c.width > 0) return true;
     if ((c.shadowRoot && walk(c.shadowRoot)) || walk(c)) return true; } return false; };
-  return walk(document.body) }"""
+  return walk(document.documentElement) }"""
 LONG_TASKS = """() => { window._long = []; new PerformanceObserver(l => { for (const e of
   l.getEntries()) window._long.push([e.startTime, e.duration]) }).observe({type: 'longtask'}) }"""
 

@@ -51,18 +51,19 @@ from app.testing import (
 MODEL = "Bokeh.documents[0].get_model_by_name"
 LINES = f"{MODEL}('column-lines')"
 TAPS = 10
-FULL = TAPS * SAMPLES_PER_TAP  # a finished run's samples in the column plot
 QUERY = f"?scene=Explore&taps={TAPS}"
-DONE = f"() => window.Bokeh && Bokeh.documents.length > 0 && {LINES} && " \
-       f"{LINES}.data.t.length >= {FULL}"
-#: Arms the page: the latency is taken when the source first holds fewer samples than before
-#: (the new run's first tap), checked on every change of the source (no polling, no timers).
+#: Taps the column plot has drawn: its source counts them in ``tags`` where the samples are
+#: decimated, else every tap is SAMPLES_PER_TAP samples (either code can be measured).
+DRAWN = f"(s => s.tags.length ? s.tags[0] : s.data.t.length / {SAMPLES_PER_TAP})({LINES})"
+DONE = f"() => window.Bokeh && Bokeh.documents.length > 0 && {LINES} && {DRAWN} >= {TAPS}"
+#: Arms the page: the latency is taken when the plot first holds fewer taps than before (the
+#: new run's first tap), checked on every change of the source (no polling, no timers).
 ARM = f"""() => {{
   const s = {LINES};
-  const old = s.data.t.length;
+  const old = {DRAWN};
   window._latency = null;
   window._check = () => {{
-    const n = s.data.t.length;
+    const n = {DRAWN};
     if (window._latency === null && n > 0 && n < old)
       window._latency = (performance.now() - window._t0) / 1000;
   }};
@@ -70,6 +71,7 @@ ARM = f"""() => {{
     window._hooked = true;
     const fire = () => window._check();
     s.change.connect(fire); s.streaming.connect(fire); s.properties.data.change.connect(fire);
+    s.properties.tags.change.connect(fire);
   }}
   window._t0 = performance.now();
 }}"""
@@ -143,6 +145,7 @@ class ClientPage:
         self.hit, self.done = threading.Event(), threading.Event()
         self.error = None
         self.n, self.old, self.t0, self.latency = 0, None, None, None
+        self.samples, self.taps = 0, None
         self.thread = threading.Thread(target=self._serve, daemon=True)
         self.thread.start()
 
@@ -175,15 +178,18 @@ class ClientPage:
         for ev in message.content.get("events", ()):
             if not isinstance(ev.get("model"), dict) or ev["model"].get("id") != self.lines_id:
                 continue
-            if ev["kind"] == "ColumnsStreamed":
-                self.n += samples(ev["data"])
+            if ev.get("attr") == "tags":  # the taps drawn (decimated samples)
+                self.taps = ev["new"][0]
+            elif ev["kind"] == "ColumnsStreamed":
+                self.samples += samples(ev["data"])
             elif ev["kind"] == "ColumnDataChanged" or ev.get("attr") == "data":
-                self.n = samples(ev.get("data", ev.get("new")))
+                self.samples = samples(ev.get("data", ev.get("new")))
+        self.n = self.taps if self.taps is not None else self.samples / SAMPLES_PER_TAP
         if self.old is not None and self.latency is None:
             if 0 < self.n < self.old:  # the new run's first tap
                 self.latency = time.perf_counter() - self.t0
                 self.hit.set()
-        elif self.n >= FULL:  # the first run, or a timed one, finished
+        elif self.n >= TAPS:  # the first run, or a timed one, finished
             self.done.set()
 
     def press(self) -> None:

@@ -23,14 +23,14 @@ def settle(session):
     assert session.wait_idle(120)
 
 
-def assert_drawn_from(t, y, t_record, y_record):
+def assert_drawn_from(t, y, t_record, y_record, ends=True):
     """The plotted ``(t, y)`` are samples of the record (decimated: a subset), its first and
-    last among them."""
+    last among them unless only a window is drawn (``ends=False``)."""
     t, y = np.asarray(t), np.asarray(y)
     idx = np.searchsorted(t_record, t)
     np.testing.assert_array_equal(t_record[idx], t)
     np.testing.assert_allclose(y, y_record[idx])
-    assert t[-1] == t_record[-1] and t[0] == t_record[0]
+    assert not ends or (t[-1] == t_record[-1] and t[0] == t_record[0])
 
 
 def test_column_sources_hold_every_sphere_over_d(explorer_page):
@@ -136,3 +136,27 @@ def test_standalone_html_has_the_shown_figures(explorer_page):
     for name in ("column-figure", "overlay-figure", "map-figure", "bifurcation-figure"):
         assert name in html
     assert "fig5-figure" not in html
+
+
+def test_a_zoom_redraws_the_record_finer_and_a_reset_the_whole_run(explorer_page):
+    s, ex = explorer_page
+    view = ex.views["column"]
+    lines = view.sources["lines"]
+    p, dem = s.state.column_params(), s.record.dem_series()
+    window = (0.02, 0.12)  # the first flight
+
+    def inside(t):
+        t = np.asarray(t)
+        return int(np.sum((t >= window[0]) & (t <= window[1])))
+
+    coarse = inside(lines.data["t"])
+    lo, hi = view._y
+    zoom = {"x0": window[0], "x1": window[1], "y0": lo, "y1": lo + (hi - lo) / 5}
+    view._on_ranges(type("Zoom", (), zoom))  # a box zoom onto the first flight
+    fine = inside(lines.data["t"])
+    assert fine > 2 * coarse  # refined to the zoomed window's pixels
+    assert_drawn_from(lines.data["t"], lines.data["y0"], dem["t"], dem["positions"][:, 0] / p.d,
+                      ends=False)
+    view._on_ranges(type("Zoom", (), {"x0": 0.0, "x1": 3 * p.T, "y0": lo, "y1": hi}))  # zoomed out: the whole run
+    assert inside(lines.data["t"]) < fine / 2  # back at the whole run's resolution
+    assert_drawn_from(lines.data["t"], lines.data["y0"], dem["t"], dem["positions"][:, 0] / p.d)
