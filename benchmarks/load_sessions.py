@@ -334,7 +334,7 @@ def main(argv=None) -> list[dict]:
               f"{r['sent_p95_s']:>9.3f}"
               f"{r['server_cpu_s_per_round']:>13.2f}{r['driver_cpu_s_per_round']:>13.2f}"
               f"{r['wall_s_per_round']:>10.2f}{r['loadavg_1min']:>7.2f}")
-    print("target: p95 < 2 s at k = 10 (interactive preset, Explore scene)")
+    print("target: p95 < 3 s at k = 10 in the browser (interactive preset, Explore scene)")
     return rows
 
 

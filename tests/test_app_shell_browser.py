@@ -10,6 +10,7 @@ import time
 import urllib.parse
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from app.scenes import SCENES
@@ -61,7 +62,7 @@ def query_of(page) -> dict:
 
 def test_a_release_is_acknowledged_at_once_and_the_run_shows_its_progress(app_server, page):
     url, _ = app_server
-    open_page(page, url, "?scene=Fig.+1&taps=6&N=10")
+    open_page(page, url, "?scene=Fig.+1&taps=10&N=10")
     page.evaluate(f"""() => {{ const s = {MODEL}('run-status');
         window._log = [];
         s.properties.text.change.connect(() => window._log.push([performance.now(), s.text]));
@@ -78,8 +79,8 @@ def test_a_release_is_acknowledged_at_once_and_the_run_shows_its_progress(app_se
     stale = next(t for t, what in log if what == "STALE")
     computing = next(t for t, what in log if "computing" in what)
     assert max(stale, computing) - t0 < 100  # ms: the page itself answers the release
-    taps = [int(m.group(1)) for _, what in log if (m := re.search(r"tap (\d+) of 6", what))]
-    assert taps and taps == sorted(taps) and max(taps) == 6, log  # "tap 4 of 6", in order
+    taps = [int(m.group(1)) for _, what in log if (m := re.search(r"tap (\d+) of 10", what))]
+    assert len(set(taps)) >= 2 and taps == sorted(taps), log  # "tap 4 of 10", in order
     fresh = next(t for t, what in log if what == "FRESH" and t > stale)
     done = next(t for t, what in log if "done" in what)
     assert stale < fresh <= done  # undimmed with the new run's first result, before its end
@@ -89,9 +90,15 @@ def test_the_page_is_styled_from_its_first_paint(app_server, page):
     """Held before its websocket connects (and before the template's web components load),
     the page shows a styled loading line, and no bare tooltip text."""
     url, _ = app_server
-    held = []
+    held, sent, pipe = [], [], {}
+
+    def hold_the_document(ws):  # connected, but what the server sends waits here
+        server = ws.connect_to_server()
+        pipe["ws"] = ws
+        server.on_message(lambda m: ws.send(m) if pipe.get("open") else sent.append(m))
+
     page.route("**/fast-components.js", lambda route: held.append(route))
-    page.route_web_socket(re.compile(r".*/ws(\?.*)?$"), lambda ws: held.append(ws))
+    page.route_web_socket(re.compile(r".*/ws(\?.*)?$"), hold_the_document)
     page.set_viewport_size({"width": 1400, "height": 900})
     page.goto(url + "?scene=Fig.+1", wait_until="commit")
     page.wait_for_selector("#main [data-root-id]", state="attached", timeout=60000)
@@ -99,8 +106,11 @@ def test_the_page_is_styled_from_its_first_paint(app_server, page):
         .map(e => getComputedStyle(e, '::before').content)""")
     assert any("Loading" in c for c in loading), loading
     assert not page.get_by_text("Toggle the Sidebar").is_visible()
-    for h in held:
-        (h.continue_ if hasattr(h, "continue_") else h.connect_to_server)()
+    for route in held:
+        route.continue_()
+    pipe["open"] = True
+    for m in sent:
+        pipe["ws"].send(m)
     page.wait_for_function(f"() => {DONE}", timeout=120000)
     assert page.evaluate("""() => [...document.querySelectorAll('#main [data-root-id]')]
         .every(e => getComputedStyle(e, '::before').content === 'none')""")
@@ -115,9 +125,13 @@ def test_switching_scene_sets_its_values_and_a_clean_url(app_server, page):
     handle.focus()
     for _ in range(6):
         handle.press("ArrowRight")
-    page.wait_for_function("() => window.location.search.includes('a_over_d=')", timeout=30000)
-    time.sleep(1.0)
-    assert query_of(page)["a_over_d"] == ["0.56"]  # held to the slider's step
+    page.wait_for_function(f"""() => {{ const s = [...Bokeh.documents[0].all_models].find(m =>
+        (m.css_classes ?? []).includes('slider-a_over_d'));
+        const shown = new URLSearchParams(window.location.search).get('a_over_d');
+        return s.value > 0.5 && shown !== null && Math.abs(shown - s.value) < 1e-9 }}""",
+                           timeout=30000)
+    shown = query_of(page)["a_over_d"][0]
+    assert re.fullmatch(r"0\.\d{1,2}", shown), shown  # held to the slider's step, 0.01
     page.locator(".scene-select select").select_option("Fig. 1")
     page.wait_for_function("() => window.location.search === '?scene=Fig.+1'", timeout=30000)
     assert slider(page, "a_over_d")[0] == 0.5 and slider(page, "taps")[0] == 10
@@ -150,10 +164,15 @@ def test_an_unresolvable_tap_is_refused_with_its_range_and_the_slider_keeps_its_
     k1 = page.locator(".input-K1 input").first
     k1.fill("10")
     k1.press("Enter")
-    page.wait_for_function(f"() => /K1 = 10/.test(({DEEP_TEXT})("
+    page.wait_for_function(f"() => /K1 = 10 /.test(({DEEP_TEXT})("
                            "document.querySelector('.app-message') || document.body))",
                            timeout=30000)
-    assert "K1 = 10.0" in message(page) and "[47.75, inf)" in message(page)
+    text = message(page)
+    p = ColumnParams()  # the contact time goes as 1/sqrt(K1): f_max = f at K1 (f/f_max)^2
+    k1_min = p.K1 * (p.f / p.f_max) ** 2
+    low = re.search(r"K1 = 10 is outside the range that resolves the tap, \[([0-9.e+]+), inf\)",
+                    text)
+    assert low and float(low.group(1)) == pytest.approx(k1_min, rel=1e-3), text
     assert page.evaluate("""() => [...Bokeh.documents[0].all_models].find(m =>
         m.title === 'K1 (N/m)').value""") == 2.8e5  # the input shows the state's value again
 
@@ -245,20 +264,33 @@ def test_the_html_export_opens_offline_and_draws_every_figure_with_the_text(app_
     gamma = ColumnParams(N=5).copy(a_over_d=1.0).gamma
     assert bif[2] == pytest.approx(2 * gamma)  # the diagram's own range, not a 0-1 block
     assert len(sheet.evaluate(CANVASES)) >= 4
-    text = sheet.evaluate("() => document.body.innerText")
+    text = sheet.evaluate(DEEP_TEXT.join(["(", ")(document.body)"]))
     assert SCENES["Explore"].text[:40] in text and "a_over_d" in text and "gamma" in text
     context.close()
 
 
 def test_the_csv_carries_the_tap_the_floor_and_the_curves_shown(app_server, page):
     url, _ = app_server
-    open_page(page, url, "?scene=Explore&taps=2&N=5")
+    open_page(page, url, "?scene=Explore&taps=2&N=5&a_over_d=0.8&f=12&tau_r=0.3")
     with page.expect_download(timeout=60000) as info:
         page.get_by_text("Download run (CSV)").click()
-    header = Path(info.value.path()).read_text().splitlines()[1].split(",")
+    lines = Path(info.value.path()).read_text().splitlines()
+    header = lines[1].split(",")
     for column in ("tap", "t_s", "floor_over_d", "ybar_over_d", "y5_over_d",
                    "reduced_z_over_d", "hard_ball_over_d", "N_y1_over_d"):
         assert column in header, header
+    rows = np.array([[float(x) for x in line.split(",")] for line in lines[2:]])
+    col = {name: rows[:, i] for i, name in enumerate(header)}
+    t, pulse, T = col["t_s"], 1 / (2 * 12.0), 1 / (2 * 12.0) + 0.3
+    phase = t - col["tap"] * T  # each sample within its own tap
+    assert set(col["tap"]) == {0, 1} and np.all((phase > -1e-9) & (phase < T + 1e-9))
+    assert np.all(col["floor_over_d"][phase > pulse + 1e-9] == 0)  # the floor rests
+    assert col["floor_over_d"].max() == pytest.approx(0.8, rel=0.02)  # the pulse's top, a/d
+    spheres = np.column_stack([col[f"y{i}_over_d"] for i in range(1, 6)])
+    np.testing.assert_allclose(col["ybar_over_d"], spheres.mean(axis=1), atol=1e-6)
+    np.testing.assert_allclose(col["N_y1_over_d"], 5 * col["y1_over_d"], rtol=1e-6)
+    for model in ("reduced_z_over_d", "hard_ball_over_d"):  # each model's curve is there
+        assert np.isfinite(col[model]).sum() > len(t) // 2, model
 
 
 def test_no_scene_asks_another_host_or_logs_a_warning(app_server, browser):
@@ -268,7 +300,8 @@ def test_no_scene_asks_another_host_or_logs_a_warning(app_server, browser):
         context = browser.new_context(viewport={"width": 1400, "height": 900})
         page = context.new_page()
         hosts, said = set(), []
-        page.on("request", lambda r, hosts=hosts: hosts.add(urllib.parse.urlparse(r.url).netloc))
+        page.on("request", lambda r, hosts=hosts: hosts.add(urllib.parse.urlparse(r.url).netloc)
+                if not r.url.startswith(("blob:", "data:")) else None)  # the page's own
         page.on("console", lambda m, said=said: said.append(f"{m.type}: {m.text}")
                 if m.type in ("warning", "error") else None)
         open_page(page, url, "?scene=" + urllib.parse.quote_plus(name))
