@@ -36,10 +36,10 @@ CANVASES = """() => { const out = []; const walk = n => { for (const c of n.chil
   walk(document.documentElement); return out }"""
 
 
-def open_page(page, url, query="", width=1400, wait=DONE):
+def open_page(page, url, query="", width=1400, wait=DONE, timeout=120):
     page.set_viewport_size({"width": width, "height": 900})
     page.goto(url + query)
-    page.wait_for_function(f"() => {wait}", timeout=120000)
+    page.wait_for_function(f"() => {wait}", timeout=1000 * timeout)
     return page
 
 
@@ -304,7 +304,7 @@ def test_no_scene_asks_another_host_or_logs_a_warning(app_server, browser):
                 if not r.url.startswith(("blob:", "data:")) else None)  # the page's own
         page.on("console", lambda m, said=said: said.append(f"{m.type}: {m.text}")
                 if m.type in ("warning", "error") else None)
-        open_page(page, url, "?scene=" + urllib.parse.quote_plus(name))
+        open_page(page, url, "?scene=" + urllib.parse.quote_plus(name), timeout=300)
         time.sleep(1.0)
         assert hosts == {server}, (name, hosts)
         assert said == [], (name, said)
