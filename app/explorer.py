@@ -48,8 +48,9 @@ VIEWS = {"column": ColumnView, "reference": partial(ColumnView, reference=True),
 #: no run events, reading the state's parameters and files when built).
 LAZY = ("claims", "accuracy", "atlas")
 #: The models whose failure each panel reports in its own message.
-FAILS_IN = {"column": ("dem",), "reference": ("dem",), "overlay": ("dem", "reduced", "hard_ball"),
-            "map": ("map",), "bifurcation": ("bifurcation",), "fig5": ("dem",)}
+FAILS_IN = {"column": ("dem",), "reference": ("dem",),
+            "overlay": ("dem", "reduced", "reduced_column", "hard_ball"), "map": ("map",),
+            "bifurcation": ("bifurcation",), "fig5": ("dem",)}
 
 pn.extension(raw_css=[(STATIC / "style.css").read_text()])
 

@@ -37,7 +37,8 @@ class Inline(Resources):
 
 
 #: The models' curves of the overlay, as CSV columns.
-CURVES = {"reduced": "reduced_z_over_d", "hard_ball": "hard_ball_over_d"}
+CURVES = {"reduced": "reduced_z_over_d", "reduced_column": "reduced_column_z_over_d",
+          "hard_ball": "hard_ball_over_d"}
 
 
 def run_csv(session) -> str:

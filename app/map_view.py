@@ -132,6 +132,7 @@ class MapView(pn.viewable.Viewer):
         self.sources["orbit"].data = {"theta": [0.0], "v": [0.0]}  # at rest at a tap start
         self.header = LiveText("", name="map-header", margin=(0, 10))
         self.data = None
+        self.dem_taps = 0  # the DEM taps whose impacts are drawn
         self.omega_T = 2 * math.pi
         self.pane = pn.pane.Bokeh(map_figure(self.sources, self.omega_T),
                                   sizing_mode="stretch_width")
@@ -144,11 +145,16 @@ class MapView(pn.viewable.Viewer):
                 self._show_impacts("dem")
                 self._show_impacts("reduced")
             case RunStarted():
+                self.dem_taps = 0
                 for k in ("dem", "reduced", "next"):
                     self.sources[k].data = {"theta": [], "v": []}
                 self.sources["run"].data = EMPTY_RUN
-            case DemTap():
-                self._show_impacts("dem")
+            case DemTap(chunk=chunk):  # its impacts join those drawn (not the whole run again)
+                self.dem_taps += 1
+                record = self.record()
+                theta, v = record.impacts_map_coords("dem", self.state.g_eff(record.params),
+                                                     [chunk])
+                self.sources["dem"].stream({"theta": theta, "v": v})
             case ModelRun(kind="reduced"):
                 self._show_impacts("reduced")
 
@@ -168,7 +174,9 @@ class MapView(pn.viewable.Viewer):
     def _show_impacts(self, kind):
         record = self.record()
         p = record.params
-        theta, v = record.impacts_map_coords(kind, 1.0 if p is None else self.state.g_eff(p))
+        theta, v = record.impacts_map_coords(  # the DEM's taps drawn so far (more may be due)
+            kind, 1.0 if p is None else self.state.g_eff(p),
+            record.dem[:self.dem_taps] if kind == "dem" else None)
         self.sources[kind].data = {"theta": theta, "v": v}
         if kind == "reduced" and self.data is not None:
             d = self.data

@@ -107,9 +107,10 @@ class OverlayView(pn.viewable.Viewer):
 
     def export_figure(self):
         from bokeh.layouts import column
-        return column(list(overlay_figures({k: clone_source(s)
-                                            for k, s in self.sources.items()})),
-                      sizing_mode="stretch_width")
+        figures = overlay_figures({k: clone_source(s) for k, s in self.sources.items()})
+        shown = self.pane.object.x_range  # the run's span (the new figure's is a placeholder)
+        figures[0].x_range.update(start=shown.start, end=shown.end)
+        return column(list(figures), sizing_mode="stretch_width")
 
     def __panel__(self):
         return pn.Column(self.numbers, *self.panes, sizing_mode="stretch_width")

@@ -36,7 +36,8 @@ LIGHT = ("reduced", "reduced_column", "hard_ball")
 RUN_INPUTS = ("a_over_d", "f", "e", "N", "tau_r", "e_f", "contact_law", "d", "K1", "taps",
               "preset", "scene", "gamma_mode", "bif_axis", "bif_model", "f2")
 #: The models' names in the page's words.
-NAMES = {"dem": "the DEM", "reduced": "the reduced model", "hard_ball": "the hard ball",
+NAMES = {"dem": "the DEM", "reduced": "the reduced model",
+         "reduced_column": "the reduced model (column closure)", "hard_ball": "the hard ball",
          "map": "the impact map", "bifurcation": "the orbit diagram"}
 
 
@@ -62,12 +63,13 @@ class RunRecord:
         """The DEM run so far, joined: ``t``, ``ybar`` and (if recorded) ``positions``, in SI."""
         return join_chunks(self.dem)
 
-    def impacts_map_coords(self, kind: str, g_eff: float):
-        """Floor impacts of ``kind`` ("dem": sphere 1; "reduced": its ball) as map coordinates
-        ``(theta mod omega T, v = 2 omega V / g_eff)``."""
+    def impacts_map_coords(self, kind: str, g_eff: float, chunks=None):
+        """Floor impacts of ``kind`` ("dem": sphere 1, in the run's taps or those ``chunks``;
+        "reduced": its ball) as map coordinates ``(theta mod omega T, v = 2 omega V / g_eff)``."""
         p = self.params
         if kind == "dem":
-            impacts = np.concatenate([c.floor_impacts for c in self.dem]) if self.dem else None
+            chunks = self.dem if chunks is None else chunks
+            impacts = np.concatenate([c.floor_impacts for c in chunks]) if chunks else None
         else:
             result = self.light.get(kind)
             impacts = None if result is None else result.floor_impacts
@@ -261,7 +263,7 @@ class Runs:
             if not alive():
                 return
             self.calls[kind] += 1
-            self.outbox.send(Progress(NAMES[kind]), gen, flush=False)
+            self.outbox.send(Progress(NAMES.get(kind, kind)), gen, flush=False)
             try:
                 result = self.runner.call(alive, self.state.models.simulate, kind, p,
                                           self.state.taps, record=("ybar",),

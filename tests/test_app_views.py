@@ -72,6 +72,15 @@ def test_overlay_draws_each_model_and_n_y1(explorer_page):
     assert "max |ybar − z (eq. 10)|" in numbers and "max |ybar − z (column closure)|" in numbers
 
 
+def test_the_map_shows_every_floor_impact_of_the_run_streamed_tap_by_tap(explorer_page):
+    s, ex = explorer_page
+    p, src = s.state.column_params(), ex.views["map"].sources["dem"].data
+    impacts = np.concatenate([c.floor_impacts for c in s.record.dem])
+    assert len(impacts) > len(s.record.dem[-1].floor_impacts) > 0  # more than the last tap's
+    np.testing.assert_allclose(src["theta"], impacts["phase"])
+    np.testing.assert_allclose(src["v"], 2 * p.omega * impacts["v"] / s.state.g_eff(p))
+
+
 def test_map_source_is_the_orbit_and_the_toggle_rescales_the_impacts(explorer_page):
     s, ex = explorer_page
     src = ex.views["map"].sources
