@@ -59,7 +59,9 @@ def bifurcation_figure(sources: dict, axis: str, marker: float, mode: str = "gam
     fig = new_figure("bifurcation-figure", "Impact-map orbit diagram (click to set, zoom to "
                      "refine)", axis_label(axis, mode), "v (last iterates)", height=360,
                      x_range=Range1d(0, 1), y_range=Range1d(0, 1))
-    mapper = LogColorMapper(palette="Viridis256", low=1, nan_color=(0, 0, 0, 0))
+    # An explicit top (set from each raster): computed from an empty image it is log(0).
+    mapper = LogColorMapper(palette="Viridis256", low=1, high=10, nan_color=(0, 0, 0, 0),
+                            name="bif-mapper")
     fig.image(image="image", x="x", y="y", dw="dw", dh="dh", source=sources["raster"],
               color_mapper=mapper, legend_label="from rest (the physical start): counts")
     fig.scatter("x", "v", source=sources["branch"], color=BRANCH_COLOR, size=3,
@@ -155,6 +157,9 @@ class BifurcationView(pn.viewable.Viewer):
             branch = branch_points(data)
             raster = rasterise(data, branch["v"])
             self.sources["raster"].data = raster
+            counts = [np.nanmax(im) for im in raster["image"] if np.size(im)]
+            self.pane.object.select_one({"name": "bif-mapper"}).high = \
+                max(2.0, float(max(counts, default=2.0)))
             self.sources["branch"].data = branch
             fig = self.pane.object
             self._shown_range = data.range

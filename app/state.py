@@ -29,8 +29,8 @@ INPUTS = ("contact_law", "preset", "d", "K1", "f2")
 #: Controls held to their slider's step (a keyboard step lands on 0.5599999999999999).
 STEPPED = ("a_over_d", "f", "e", "tau_r", "e_f")
 #: Digits finer than the step that a source sets (a click on the diagram places a/d finer
-#: than the slider's step; it is a widget of its own).
-FINER = {"click": 2}
+#: than the slider's step; it is a widget of its own; a link may hold a click's value).
+FINER = {"click": 2, "URL": 2}
 #: What a scene resets: every control and view setting (a scene is a preset, its link is clean).
 RESET = ("a_over_d", "f", "e", "N", "tau_r", "taps", "e_f", "contact_law", "preset", "d", "K1",
          "gamma_mode", "bif_axis", "bif_model", "f2")

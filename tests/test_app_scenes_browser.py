@@ -14,7 +14,6 @@ import time
 import numpy as np
 import pytest
 
-from app.runs import SAMPLES_PER_TAP
 from tapcore import ColumnParams
 from tapcore.sweep import open_atlas
 
@@ -22,6 +21,7 @@ pytestmark = pytest.mark.browser
 
 MODEL = "Bokeh.documents[0].get_model_by_name"
 READY = "window.Bokeh && Bokeh.documents.length > 0"
+RUN_DONE = f"/done/.test({MODEL}('run-status').text)"  # the run has drawn everything
 
 
 def open_page(page, url, query, wait, width=1400):
@@ -80,10 +80,8 @@ def test_the_map_panel_follows_the_period_1_branch_through_its_doubling(app_serv
 
 def test_the_dem_mass_centre_spans_its_plot_at_fig_1(app_server, page):
     url, _ = app_server
-    taps = 10
-    open_page(page, url, f"?scene=Explore&a_over_d=0.5&f=15&taps={taps}",
-              ("overlay-dem", f"{MODEL}('overlay-dem').data.y.length >= {taps * SAMPLES_PER_TAP}"
-                              f" && {MODEL}('overlay-reduced').data.y.length > 0"))
+    open_page(page, url, "?scene=Explore&a_over_d=0.5&f=15&taps=10",
+              ("overlay-dem", f"{RUN_DONE} && {MODEL}('overlay-reduced').data.y.length > 0"))
     page.locator(".panel-overlay").scroll_into_view_if_needed()
     time.sleep(2.0)  # the plot's data range follows its data on the next render
     y = np.asarray(source(page, "overlay-dem")["y"])
@@ -126,14 +124,14 @@ def test_toggles_legend_colour_bar_and_the_current_point_read_at_a_glance(app_se
 def test_fig_3_shows_fig_2_beside_it(app_server, page):
     url, _ = app_server
     open_page(page, url, "?scene=Fig.+3&taps=2",
-              ("reference-lines", f"{MODEL}('reference-lines').data.t.length >= "
-                                  f"{2 * SAMPLES_PER_TAP} && {MODEL}('column-lines').data.t"
-                                  f".length >= {2 * SAMPLES_PER_TAP}"))
+              ("reference-lines", f"{RUN_DONE} && {MODEL}('reference-lines').tags[0] >= 2"))
     assert page.locator(".panel-reference").is_visible()
+    starts = source(page, "column-taps"), source(page, "reference-taps")
+    np.testing.assert_allclose(*(s["t"] for s in starts))  # the same column, the same drive
     run, ref = source(page, "column-lines"), source(page, "reference-lines")
-    n = min(len(run["t"]), len(ref["t"]))
-    np.testing.assert_allclose(run["t"][:n], ref["t"][:n])  # the same column, the same drive
-    assert np.max(np.abs(np.subtract(run["y0"][:n], ref["y0"][:n]))) > 0.01  # but its floor
+    for name in ("column-lines", "reference-lines"):  # each run drew both taps
+        assert page.evaluate(f"() => {MODEL}('{name}').tags[0]") == 2
+    assert abs(max(run["y0"]) - max(ref["y0"])) > 0.01  # but its floor's restitution
 
 
 def test_the_accuracy_star_is_drawn_over_the_preset_rings(app_server, page):
@@ -201,11 +199,9 @@ def test_fig_5_switches_to_the_dems_period_2_window(app_server, page):
 
 def test_reduced_model_vs_dem_shows_the_column_closure_on_the_dem(app_server, page):
     url, _ = app_server
-    taps = 10
     open_page(page, url, "?scene=Reduced+model+vs+DEM",
-              ("overlay-dem", f"{MODEL}('overlay-dem').data.y.length >= {taps * SAMPLES_PER_TAP}"
-                              f" && {MODEL}('overlay-reduced_column').data.y.length > 0 && "
-                              f"{MODEL}('overlay-reduced').data.y.length > 0"))
+              ("overlay-dem", f"{RUN_DONE} && {MODEL}('overlay-reduced_column').data.y.length"
+                              f" > 0 && {MODEL}('overlay-reduced').data.y.length > 0"))
     dem = source(page, "overlay-dem")
 
     def gap(name):
@@ -234,4 +230,4 @@ def test_the_claims_scene_shows_the_reports_verdicts_and_opens_a_claim(app_serve
     page.wait_for_function("""() => { const s = Object.fromEntries([...Bokeh.documents[0]
         .all_models].filter(m => m.type === "Slider").map(m => [m.title, m.value]));
         return s["a/d"] === 0.5 && s["f (Hz)"] === 30 }""", timeout=60000)
-    assert page.locator(".panel-fig5").is_visible()
+    page.locator(".panel-fig5").wait_for(state="visible", timeout=30000)

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from app.scenes import SCENES
+from app.state import ExplorerState
 from app.testing import free_port, start_server, stop_server, wait_for_http
 from tapcore import ColumnParams
 
@@ -41,6 +42,11 @@ def open_page(page, url, query="", width=1400, wait=DONE, timeout=120):
     page.goto(url + query)
     page.wait_for_function(f"() => {wait}", timeout=1000 * timeout)
     return page
+
+
+#: A slider's value in the page, by its key.
+SLIDER_JS = """(key => [...Bokeh.documents[0].all_models].find(m =>
+    (m.css_classes ?? []).includes('slider-' + key)).value)"""
 
 
 def slider(page, key):
@@ -125,27 +131,31 @@ def test_switching_scene_sets_its_values_and_a_clean_url(app_server, page):
     handle.focus()
     for _ in range(6):
         handle.press("ArrowRight")
-    page.wait_for_function(f"""() => {{ const s = [...Bokeh.documents[0].all_models].find(m =>
+    page.wait_for_function("""() => { const s = [...Bokeh.documents[0].all_models].find(m =>
         (m.css_classes ?? []).includes('slider-a_over_d'));
         const shown = new URLSearchParams(window.location.search).get('a_over_d');
-        return s.value > 0.5 && shown !== null && Math.abs(shown - s.value) < 1e-9 }}""",
+        return s.value > 0.5 && shown !== null && Math.abs(shown - s.value) < 1e-9 }""",
                            timeout=30000)
     shown = query_of(page)["a_over_d"][0]
     assert re.fullmatch(r"0\.\d{1,2}", shown), shown  # held to the slider's step, 0.01
     page.locator(".scene-select select").select_option("Fig. 1")
     page.wait_for_function("() => window.location.search === '?scene=Fig.+1'", timeout=30000)
-    assert slider(page, "a_over_d")[0] == 0.5 and slider(page, "taps")[0] == 10
+    fig1 = SCENES["Fig. 1"].values  # the scene's own values, the others at their defaults
+    page.wait_for_function(f"""() => {SLIDER_JS}('a_over_d') === {fig1['a_over_d']} &&
+                                     {SLIDER_JS}('taps') === {ExplorerState.param.taps.default}""",
+                           timeout=30000)
     open_page(page, url, "?scene=Fig.+1")  # the link reopens Fig. 1 itself
     assert slider(page, "a_over_d")[0] == 0.5 and slider(page, "N")[0] == 20
 
 
 def test_the_url_holds_only_the_values_applied(app_server, page):
     url, _ = app_server
-    open_page(page, url, "?scene=Fig.+1&taps=2&N=-5&a_over_d=0.5123&tau_r=0.2")
+    open_page(page, url, "?scene=Fig.+1&taps=2&N=-5&a_over_d=0.512345678&tau_r=0.2")
     assert "N = -5" in message(page)
     page.wait_for_function("() => !window.location.search.includes('N=')", timeout=30000)
     q = query_of(page)
-    assert q == {"scene": ["Fig. 1"], "taps": ["2"], "a_over_d": ["0.51"], "tau_r": ["0.2"]}
+    # a/d held to two digits finer than its slider's step of 0.01 (a diagram click's)
+    assert q == {"scene": ["Fig. 1"], "taps": ["2"], "a_over_d": ["0.5123"], "tau_r": ["0.2"]}
 
 
 # -- 5. bad input -------------------------------------------------------------------------------
