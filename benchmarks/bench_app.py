@@ -270,11 +270,11 @@ def main(argv=None) -> dict:
                                          / statistics.median(results["bare_first_figure_s"])]
     targets = {"first_canvas_s": 3.0, "slider_to_first_tap_s": 0.5, "map_update_s": 0.2,
                "explorer_over_bare": 1.5}
-    print(f"{'measure':<24}{'n':>3}{'median':>9}{'min':>9}{'max':>9}{'target':>9}")
+    print(f"{'measure':<24}{'n':>3}{'median':>11}{'min':>11}{'max':>11}{'target':>9}")
     for name, xs in results.items():
         target = f"{targets[name]:.2f}" if name in targets else "-"
-        print(f"{name:<24}{len(xs):>3}{statistics.median(xs):>9.3f}{min(xs):>9.3f}"
-              f"{max(xs):>9.3f}{target:>9}")
+        print(f"{name:<24}{len(xs):>3}{statistics.median(xs):>11.3f}{min(xs):>11.3f}"
+              f"{max(xs):>11.3f}{target:>9}")
     print(f"load average {os.getloadavg()}")
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
