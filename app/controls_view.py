@@ -25,6 +25,7 @@ class ControlsView(pn.viewable.Viewer):
     def __init__(self, state, **params):
         super().__init__(**params)
         self.state = state
+        self._own = None  # the control whose own value the state is taking
         # The scene selector is a command: choosing a scene sets its values too.
         self.scene = pn.widgets.Select(label="Scene", options=list(state.param.scene.objects),
                                        value=state.scene, css_classes=["scene-select"])
@@ -57,7 +58,7 @@ class ControlsView(pn.viewable.Viewer):
                 css_classes=[f"slider-{key}"], **kw)
         w.param.watch(lambda ev: self._show_derived(**{key: ev.new}), "value")
         w.param.watch(lambda ev: self._set(key, ev.new, w), "value_throttled")
-        self.state.param.watch(lambda ev: self._show(w, ev.new), key)
+        self.state.param.watch(lambda ev: self._own != key and self._show(w, ev.new), key)
         return w
 
     def _input(self, key):
@@ -68,7 +69,7 @@ class ControlsView(pn.viewable.Viewer):
         w = cls(label=p.label, value=getattr(self.state, key), css_classes=[f"input-{key}"],
                 **kw, **TOGGLES.get(key, {}))
         w.param.watch(lambda ev: self._set(key, ev.new, w), "value")
-        self.state.param.watch(lambda ev: self._show(w, ev.new), key)
+        self.state.param.watch(lambda ev: self._own != key and self._show(w, ev.new), key)
         return w
 
     def released(self):
@@ -78,8 +79,13 @@ class ControlsView(pn.viewable.Viewer):
         yield from (self.scene, self.separate_e_f, self.e_f)
 
     def _set(self, key, value, widget) -> None:
-        """A widget's value, through the state's checks; a refused one is named and undone."""
-        errors = self.state.set_values({key: value}, "control")
+        """A widget's value, through the state's checks; a refused one is named and undone.
+        The accepted value is not sent back to the widget: the page may have moved it on."""
+        self._own = key
+        try:
+            errors = self.state.set_values({key: value}, "control")
+        finally:
+            self._own = None
         if errors:
             self.state.fail(" · ".join(errors))
             self._show(widget, getattr(self.state, key))
