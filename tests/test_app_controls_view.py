@@ -64,7 +64,8 @@ def test_widget_values_at_their_bounds_run_or_say_why(key, value):
     assert s.wait_idle(120)
     if s.state.message:  # refused (budget, unresolvable tap) or failed (unstable): in words
         assert "Traceback" not in s.state.message and len(s.state.message) < 400
-        assert re.search(r"budget|SimulationError|resolves the tap", s.state.message), s.state.message
+        assert re.search(r"budget|SimulationError|resolves the tap", s.state.message), \
+            s.state.message
     else:
         assert len(s.record.dem) == s.state.taps
         for series in (s.record.dem_series()["ybar"], s.record.light["reduced"].ybar,
