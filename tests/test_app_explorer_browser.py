@@ -145,8 +145,8 @@ def test_the_downloads_hold_the_run_and_the_shown_figures(app_server, page):
     assert info.value.suggested_filename == "tapcolumn_run.csv"
     lines = Path(info.value.path()).read_text().splitlines()
     assert lines[0].startswith("# tapcolumn Fig. 1:") and f"N={n}" in lines[0]
-    assert lines[1].split(",") == ["t_s", "ybar_over_d"] + [f"y{i}_over_d" for i in
-                                                            range(1, n + 1)]
+    assert lines[1].split(",") == ["tap", "t_s", "floor_over_d", "ybar_over_d"] + [
+        f"y{i}_over_d" for i in range(1, n + 1)]
     assert len(lines) - 2 >= taps * SAMPLES_PER_TAP > drawn  # the record, not what was drawn
     assert float(lines[-1].split(",")[-1]) == pytest.approx(y_last, rel=1e-8)
     with page.expect_download(timeout=60000) as info:
