@@ -33,8 +33,8 @@ def fig5_figure(sources: dict, labels: dict):
 
 def describe(event: Fig5Classes, labels: dict, samples: dict) -> str:
     """Each run's class after its transient: to within ``atol`` and strictly."""
-    lines = [f"Tap samples after the first {event.transient} taps, classified strictly and to "
-             f"within {event.atol:g} d:"]
+    lines = [(f"Tap samples after the first {event.transient} taps, classified strictly and to "
+             f"within {event.atol:g} d:")]
     for key in KEYS:
         strict, loose = event.classes[key]
         y = samples[key]

@@ -57,8 +57,8 @@ def test_the_map_panel_follows_the_period_1_branch_through_its_doubling(app_serv
     p = ColumnParams(e_p=0.95, e_f=0.95, f=10.0, tau_r=0.4, a_over_d=1.0)
     a = round(factor * gamma_pd(p) / p.gamma, 4)
     open_page(page, url, f"?scene=Period-doubling+route&e=0.95&f=10&tau_r=0.4&a_over_d={a}",
-              ("map-branch", f"{MODEL}('map-branch').data.v.length > 0 && "
-                             f"{MODEL}('bif-branch').data.v.length > 0"))
+              ("map-branch", (f"{MODEL}('map-branch').data.v.length > 0 && "
+                             f"{MODEL}('bif-branch').data.v.length > 0")))
     time.sleep(1.0)  # a run started before the URL's values were applied may still be drawn
     gamma = page.evaluate(f"() => {MODEL}('bif-marker').location")
     assert gamma / gamma_pd(p) == pytest.approx(factor, abs=0.01)
@@ -85,9 +85,9 @@ def test_the_dem_mass_centre_spans_its_plot_at_fig_1(app_server, page):
     page.locator(".panel-overlay").scroll_into_view_if_needed()
     time.sleep(2.0)  # the plot's data range follows its data on the next render
     y = np.asarray(source(page, "overlay-dem")["y"])
-    fig = page.evaluate(f"""() => {{ const f = [...Bokeh.documents[0].all_models].find(
+    fig = page.evaluate("""() => { const f = [...Bokeh.documents[0].all_models].find(
         m => m.type === "Figure" && m.renderers.some(r => r.data_source &&
-             r.data_source.name === "overlay-dem")); return [f.y_range.start, f.y_range.end] }}""")
+             r.data_source.name === "overlay-dem")); return [f.y_range.start, f.y_range.end] }""")
     assert np.ptp(y) > 1.0  # the column flies (Fig. 1: ~4 d)
     assert np.ptp(y) >= 0.3 * abs(fig[1] - fig[0]), (np.ptp(y), fig)
 
@@ -193,15 +193,16 @@ def test_fig_5_switches_to_the_dems_period_2_window(app_server, page):
         .filter(m => m.type === "Slider").map(m => [m.title, m.value]))""")
     assert (sliders["a/d"], sliders["f (Hz)"], sliders["N"]) == (0.5, 30, 20)
     y30, y15 = source(page, "fig5-taps-f")["y"], source(page, "fig5-taps-f2")["y"]
-    assert tap_gap(y30, 2) < 0.1 < 1.0 < tap_gap(y30, 1)  # a flight every other tap
+    assert tap_gap(y30, 2) < 0.1, y30  # a flight every other tap
+    assert tap_gap(y30, 1) > 1.0, y30
     assert tap_gap(y15, 1) < 0.1
 
 
 def test_reduced_model_vs_dem_shows_the_column_closure_on_the_dem(app_server, page):
     url, _ = app_server
     open_page(page, url, "?scene=Reduced+model+vs+DEM",
-              ("overlay-dem", f"{RUN_DONE} && {MODEL}('overlay-reduced_column').data.y.length"
-                              f" > 0 && {MODEL}('overlay-reduced').data.y.length > 0"))
+              ("overlay-dem", (f"{RUN_DONE} && {MODEL}('overlay-reduced_column').data.y.length"
+                              f" > 0 && {MODEL}('overlay-reduced').data.y.length > 0")))
     dem = source(page, "overlay-dem")
 
     def gap(name):

@@ -4,10 +4,10 @@ bad input and the event bound."""
 
 import math
 
+import naive
 import numpy as np
 import pytest
 
-import naive
 from tapcore import ColumnParams
 from tapcore import dem_exact as D
 from tapcore.dem import dem_state, equilibrium, simulate_dem
@@ -160,7 +160,7 @@ def test_a_resting_column_costs_a_handful_of_events():
     res = simulate_dem_exact(p, 3, record=(), state=dem_state(p, y, v))
     per_tap = res.stats["events_per_tap"]
     assert max(per_tap[1:]) <= 10, per_tap
-    assert set(k for k, n in res.stats["event_kinds"].items() if n) == {"reload", "turn"}
+    assert {k for k, n in res.stats["event_kinds"].items() if n} == {"reload", "turn"}
     assert res.stats["energy_residual"] < 1e-12
     # unstirred, the rest state's round-off may reload a contact once (a reload and its turn)
     unforced = simulate_dem_exact(p, 2, record=())
