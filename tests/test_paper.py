@@ -44,7 +44,7 @@ def test_unknown_claim_is_refused(capsys):
 
 def test_a_failed_run_makes_its_claim_not_computed_with_the_reason(monkeypatch):
     # A tap that drives a sphere through the floor (penalty off): the DEM refuses it.
-    bad = {"N": 20, "a_over_d": 5.0, "f": 200.0, "K1": 1e3, "penalty": False, "tau_r": 0.01}
+    bad = {"N": 20, "a_over_d": 5.0, "f": 200.0, "K1": 1e5, "penalty": False, "tau_r": 0.01}
     stub = claims_mod.Claim(
         "C8", "a claim whose run fails", lambda p, s: p.want(bad, 1),
         lambda p, s: p.run(bad).ybar)
