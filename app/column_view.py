@@ -33,11 +33,10 @@ FRAME_HEIGHT_PX = 300
 
 def title(p) -> str:
     """The run's parameters, restitutions included (Fig. 3 differs from Fig. 2 by e_f only), on
-    two lines: a narrow plot cuts a title off (Bokeh does not wrap it)."""
+    one short line: Bokeh neither wraps a title nor lays out a multi-line one without clipping."""
     if p is None:
         return "Column trajectories (DEM)"
-    return (f"DEM: a/d = {p.a_over_d:g}, f = {p.f:g} Hz, N = {p.N},\n"
-            f"e_p = {p.e_p:g}, e_f = {p.e_f:g}")
+    return f"DEM: a/d {p.a_over_d:g}, f {p.f:g} Hz, N {p.N}, e_p {p.e_p:g}, e_f {p.e_f:g}"
 
 
 def explicit_ranges(x_end=1.0, y=(-1.0, 1.0)):
