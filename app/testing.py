@@ -104,6 +104,18 @@ def stop_server(proc) -> str:
     return "".join(proc.log_lines)
 
 
+def screenshot(page, tmp_path_factory, name: str) -> Path:
+    """A full-page screenshot of ``page`` (into ``TAPCOLUMN_SCREENSHOTS`` if set, to be looked at),
+    checked to hold more than a blank page."""
+    out = Path(os.environ.get("TAPCOLUMN_SCREENSHOTS") or tmp_path_factory.mktemp("scenes"))
+    out.mkdir(parents=True, exist_ok=True)
+    time.sleep(1.0)  # let the canvas paint
+    path = out / f"{name}.png"
+    page.screenshot(path=str(path), full_page=True)
+    assert path.stat().st_size > 20_000
+    return path
+
+
 def cpu_seconds(pid: int) -> float:
     """User plus system CPU seconds of process ``pid`` so far."""
     times = psutil.Process(pid).cpu_times()

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import time
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +15,7 @@ from app.accuracy_view import AccuracyView
 from app.explorer import Explorer
 from app.models import Models
 from app.session import Session
+from app.testing import screenshot
 
 ROOT = Path(__file__).resolve().parents[1]
 REPORT = json.loads((ROOT / "assets/accuracy/accuracy.json").read_text())
@@ -142,16 +141,6 @@ def test_the_scene_runs_no_model():
 
 
 # -- in the browser ----------------------------------------------------------------------------
-def screenshot(page, tmp_path_factory, name: str) -> Path:
-    out = Path(os.environ.get("TAPCOLUMN_SCREENSHOTS") or tmp_path_factory.mktemp("scenes"))
-    out.mkdir(parents=True, exist_ok=True)
-    time.sleep(1.0)  # let the canvas paint
-    path = out / f"{name}.png"
-    page.screenshot(path=str(path), full_page=True)
-    assert path.stat().st_size > 20_000
-    return path
-
-
 @pytest.mark.browser
 def test_the_accuracy_scene_renders_and_follows_the_preset(app_server, page,
                                                              tmp_path_factory):

@@ -4,10 +4,7 @@ go to a temporary folder or to $TAPCOLUMN_SCREENSHOTS)."""
 
 from __future__ import annotations
 
-import os
-import time
 import urllib.parse
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +16,7 @@ from app.explorer import Explorer
 from app.limits import Limits
 from app.models import Models
 from app.session import Session
+from app.testing import screenshot
 
 DEM_STORE, REDUCED_STORE = list(ATLAS_STORES)
 MODEL = "Bokeh.documents[0].get_model_by_name"
@@ -168,16 +166,6 @@ def test_the_scene_runs_no_model():
 
 
 # -- in the browser ----------------------------------------------------------------------------
-def screenshot(page, tmp_path_factory, name: str) -> Path:
-    out = Path(os.environ.get("TAPCOLUMN_SCREENSHOTS") or tmp_path_factory.mktemp("scenes"))
-    out.mkdir(parents=True, exist_ok=True)
-    time.sleep(1.0)  # let the canvas paint
-    path = out / f"{name}.png"
-    page.screenshot(path=str(path), full_page=True)
-    assert path.stat().st_size > 20_000
-    return path
-
-
 @pytest.mark.browser
 def test_the_atlas_scene_renders_and_a_click_loads_the_cell(app_server, page,
                                                               tmp_path_factory):
