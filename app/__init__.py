@@ -21,7 +21,9 @@ Its modules are rooms, each importing only rooms below it (``tests/test_app_room
 
 from pathlib import Path
 
+from tapcore import assets
+
 #: The page's own files (style, icon), installed with the package.
 STATIC = Path(__file__).resolve().parent / "assets"
-#: The project's data beside the package in a checkout (the atlas stores).
-ASSETS = Path(__file__).resolve().parents[1] / "assets"
+#: The project's shipped data (the atlas stores, the reports): ``tapcore.assets``.
+ASSETS = assets.ROOT

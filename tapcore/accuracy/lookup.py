@@ -9,11 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import assets
 from ..params import ColumnParams
 from ..presets import dt_stable
 
 #: The report shipped with the project (``tapcore accuracy`` writes it).
-REPORT_DIR = Path(__file__).resolve().parents[2] / "assets" / "accuracy"
+REPORT_DIR = assets.ROOT / "accuracy"
 REPORT_JSON = "accuracy.json"
 #: The error the interactive preset keeps below (d).
 INTERACTIVE_TOL = 1e-3

@@ -11,16 +11,15 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 import numpy as np
 
+from .. import assets
 from ..params import ColumnParams
 from .runs import Job, run_all
 
-ROOT = Path(__file__).resolve().parent.parent.parent
 #: The shipped DEM atlas of the paper's two studies (``tapcore sweep``).
-ATLAS_STORE = ROOT / "assets" / "atlas_paper_dem.zarr"
+ATLAS_STORE = assets.ROOT / "atlas_paper_dem.zarr"
 
 FIGS = {"fig1": {"a_over_d": 0.5, "f": 15.0}, "fig2": {"a_over_d": 1.5, "f": 15.0},
         "fig3": {"a_over_d": 1.5, "f": 15.0, "e_f": 1.0}, "fig4": {"a_over_d": 1.0, "f": 30.0}}

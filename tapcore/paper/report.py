@@ -21,13 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
+from .. import __version__, assets
 from . import plan as pl
 from .claims import CLAIMS
-from .plan import ROOT
 from .verdicts import NOT_COMPUTED, VERDICTS, judge
 
-REPORT_DIR = ROOT / "assets" / "paper"
+REPORT_DIR = assets.ROOT / "paper"
 REPORT_JSON = "paper.json"
 KIND = "tapcore paper"
 
@@ -181,7 +180,7 @@ def load_report(path) -> dict:
     """A report written by ``tapcore paper``; ``ValueError`` saying what was expected."""
     path = Path(path)
     want = (f"expected a `tapcore paper` report: a JSON file with \"report\": \"{KIND}\" and "
-            f"\"claims\" C1-C8 (e.g. {REPORT_DIR.relative_to(ROOT) / REPORT_JSON})")
+            f"\"claims\" C1-C8 (e.g. assets/paper/{REPORT_JSON})")
     if not path.is_file():
         raise ValueError(f"{path}: no such file; {want}")
     try:
