@@ -120,7 +120,7 @@ class Explorer:
     def downloads(self):
         return pn.Column(
             pn.widgets.FileDownload(callback=self.csv, filename="tapcolumn_run.csv",
-                                    label="Download run (CSV)", button_type="primary"),
+                                    label="Download run (CSV)", color="primary"),
             pn.widgets.FileDownload(callback=self.html, filename="tapcolumn_figures.html",
                                     label="Download figures (HTML)"),
             sizing_mode="stretch_width")
@@ -134,11 +134,16 @@ class Explorer:
                           sizing_mode="stretch_width", gap="10px")
         for key in ("column", "reference"):
             self.cards[key].styles = {"flex": "1 1 440px", "min-width": "0"}
-        rest = [card for key, card in self.cards.items() if key not in ("column", "reference")]
+        self.plots = pn.Column(self.scene_text, self.alert, pair, css_classes=["tc-plots"],
+                               sizing_mode="stretch_width")
         return [pn.Column(self.status, css_classes=["tc-status-bar"],
-                          sizing_mode="stretch_width"),
-                pn.Column(self.scene_text, self.alert, pair, *rest, css_classes=["tc-plots"],
-                          sizing_mode="stretch_width")]
+                          sizing_mode="stretch_width"), self.plots]
+
+    def complete(self) -> None:
+        """The panels below the column's, added once the page has drawn its first (a document
+        is laid out whole before its first canvas: the first figure would wait for them all)."""
+        self.plots.extend(card for key, card in self.cards.items()
+                          if key not in ("column", "reference"))
 
 
 def _held(doc, fn, sent) -> None:
@@ -194,6 +199,7 @@ def serve_session(models=None):
     template.config.raw_css.append((STATIC / "page.css").read_text())  # in <head>: first paint
 
     def start():
+        explorer.complete()
         session.start()
         bind_url(session.state)
 

@@ -10,7 +10,7 @@ SPHERE_COLORS = Category20_20
 
 #: Toggle buttons (``RadioButtonGroup``): the chosen one filled, the others outlined, so the
 #: choice reads at a glance (the default style differs by a few grey levels).
-TOGGLE = {"button_type": "primary", "variant": "outline"}
+TOGGLE = {"color": "primary", "variant": "outline"}
 
 MODEL_COLORS = {"dem": "#222222", "reduced": "#e6550d", "reduced_column": "#d6308e",
                 "hard_ball": "#3182bd",
