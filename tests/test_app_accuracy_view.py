@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from counted import CountedModels
 
 from app.accuracy_view import AccuracyView
 from app.explorer import Explorer
-from app.models import Models
 from app.session import Session
 from app.testing import screenshot
 
@@ -109,20 +109,6 @@ def test_a_missing_report_is_a_message_not_a_traceback():
 
 
 # -- no model run --------------------------------------------------------------------------------------
-class CountedModels(Models):
-    """Every tapcore model the app calls, counted (besides the session's own counter); the
-    accuracy preset's step rule is not a model."""
-
-    def __init__(self):
-        self.called = []
-
-    def __getattribute__(self, name):
-        if name in ("dem_taps", "simulate", "map_orbit", "map_lyapunov", "map_diagram", "classify",
-                    "diagram_columns"):
-            object.__getattribute__(self, "called").append(name)
-        return object.__getattribute__(self, name)
-
-
 def test_the_scene_runs_no_model():
     models = CountedModels()
     session = Session(scene="Accuracy", models=models)

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 import xarray as xr
 from bokeh.events import Tap
+from counted import CountedModels
 
 from app.atlas_view import ATLAS_STORES, REGIME_COLORS, AtlasView
 from app.explorer import Explorer
 from app.limits import Limits
-from app.models import Models
 from app.session import Session
 from app.testing import screenshot
 
@@ -133,20 +133,6 @@ def test_the_atlas_is_not_read_until_its_scene_is_shown():
 
 
 # -- no model run ---------------------------------------------------------------------------
-class CountedModels(Models):
-    """Every tapcore model the app calls, counted (besides the session's own counter); the
-    accuracy preset's step rule is not a model."""
-
-    def __init__(self):
-        self.called = []
-
-    def __getattribute__(self, name):
-        if name in ("dem_taps", "simulate", "map_orbit", "map_lyapunov", "map_diagram", "classify",
-                    "diagram_columns"):
-            object.__getattribute__(self, "called").append(name)
-        return object.__getattribute__(self, name)
-
-
 def test_the_scene_runs_no_model():
     models = CountedModels()
     session = Session(scene="Atlas", models=models)

@@ -53,11 +53,15 @@ def test_in_a_checkout_the_shipped_data_is_the_assets_folder():
     assert (assets.ROOT / "paper" / "paper.json").is_file()
 
 
+def run(cmd, cwd, env=None) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=600,
+                          check=False)
+
+
 @pytest.mark.slow
 def test_an_installed_wheel_carries_the_shipped_data_and_the_scenes_read_it(tmp_path):
-    run = dict(capture_output=True, text=True, timeout=600)
-    built = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(ROOT),
-                            "-w", str(tmp_path / "wheel")], cwd=tmp_path, **run)
+    built = run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(ROOT),
+                 "-w", str(tmp_path / "wheel")], tmp_path)
     assert built.returncode == 0, built.stderr[-2000:]
     wheel = next((tmp_path / "wheel").glob("tapcolumn-*.whl"))
     names = set(zipfile.ZipFile(wheel).namelist())
@@ -66,11 +70,10 @@ def test_an_installed_wheel_carries_the_shipped_data_and_the_scenes_read_it(tmp_
     assert shipped and shipped <= names, sorted(shipped - names)[:10]
 
     site = tmp_path / "site"
-    installed = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps",
-                                "--target", str(site), str(wheel)], cwd=tmp_path, **run)
+    installed = run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target",
+                     str(site), str(wheel)], tmp_path)
     assert installed.returncode == 0, installed.stderr[-2000:]
-    env = {**os.environ, "PYTHONPATH": str(site)}
-    read = subprocess.run([sys.executable, "-c", READ_EVERYTHING, str(site)], cwd=tmp_path,
-                          env=env, **run)
+    read = run([sys.executable, "-c", READ_EVERYTHING, str(site)], tmp_path,
+               env={**os.environ, "PYTHONPATH": str(site)})
     assert read.returncode == 0, read.stderr[-3000:]
     assert "read 2 atlases" in read.stdout
