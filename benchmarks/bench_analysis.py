@@ -17,25 +17,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import time
 
 import numpy as np
+from timing import best_time
 
 from tapcore import ColumnParams
 from tapcore.analysis import iter_orbit_diagram, orbit_diagram
-
-
-def best_of(fn, repeat):
-    """Best wall time of ``repeat`` runs after a warm-up, and that run's CPU time (all threads)."""
-    fn()  # compile / warm the cache
-    best = (math.inf, math.inf)
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
-    return best
 
 
 def bench_map(repeat):
@@ -43,7 +32,7 @@ def bench_map(repeat):
     gammas = np.linspace(1.0, 10.0, 2000)
     rows = []
     for cont in (False, True):
-        t, cpu = best_of(lambda cont=cont: orbit_diagram("map", "gamma", gammas, base=base,
+        t, cpu = best_time(lambda cont=cont: orbit_diagram("map", "gamma", gammas, base=base,
                                                          transient=1000, keep=1000,
                                                          continuation=cont),
                          repeat)
@@ -51,7 +40,7 @@ def bench_map(repeat):
         rows.append({"case": f"map 2000 values x 2000 iterations{label}",
                      "seconds": t, "cpu_s": cpu, "target_s": 0.3 if not cont else None,
                      "iterations_per_s": 2000 * 2000 / t})
-    t, cpu = best_of(lambda: orbit_diagram("map", "gamma", gammas, base=base, transient=1000,
+    t, cpu = best_time(lambda: orbit_diagram("map", "gamma", gammas, base=base, transient=1000,
                                            keep=1000, seeds="period-1"), repeat)
     rows.append({"case": "map 2000 values x 2000 iterations x 4 seeds", "seconds": t,
                  "cpu_s": cpu, "target_s": None, "iterations_per_s": 4 * 2000 * 2000 / t})
@@ -61,7 +50,7 @@ def bench_map(repeat):
 def bench_reduced(repeat):
     base = ColumnParams()
     values = np.linspace(0.1, 1.5, 200)
-    t, cpu = best_of(lambda: orbit_diagram("reduced", "a_over_d", values, base=base,
+    t, cpu = best_time(lambda: orbit_diagram("reduced", "a_over_d", values, base=base,
                                            transient=100, keep=100), repeat)
     return [{"case": "reduced N=20, 200 values x 200 taps", "seconds": t, "cpu_s": cpu,
              "target_s": 5.0, "taps_per_s": 200 * 200 / t}]

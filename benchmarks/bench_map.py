@@ -12,30 +12,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
-import time
 
 import numba
 import numpy as np
+from timing import best_time
 
 from tapcore import ColumnParams
 from tapcore.hard_ball import simulate_hard_ball
 from tapcore.impact_map import impact_map_lyapunov, impact_map_orbit
 
 N_VALUES, N_ITER = 2000, 2000
-
-
-def best_time(fn, repeat):
-    """Best wall time of ``repeat`` runs after a warm-up, with that run's CPU time (all threads):
-    on a shared machine ``cpu_s`` shows the work itself, ``seconds`` includes waiting."""
-    fn()  # compile / load the cache
-    best = (math.inf, math.inf)
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        best = min(best, (time.perf_counter() - t0, time.process_time() - c0))
-    return best
 
 
 def bench_map(repeat):
