@@ -136,7 +136,8 @@ def interactive(pw, repeats: int) -> dict:
         page.wait_for_function(FIRST_TAP, polling="raf", timeout=30000)
         tap = slider_to_tap(page, repeats)
         page.goto(base + "?scene=Period-doubling+route")
-        page.wait_for_function(f"() => {READY} && {MODEL}('map-orbit').data.v.length > 0",
+        page.wait_for_function(f"() => {READY} && {MODEL}('map-orbit') && "
+                               f"{MODEL}('map-orbit').data.v.length > 0",
                                timeout=30000)
         maps = map_update(page, repeats)
         browser.close()

@@ -135,6 +135,7 @@ def test_the_accuracy_scene_renders_and_follows_the_preset(app_server, page,
     page.goto(url + "?scene=Accuracy")
     line = f"{MODEL}('accuracy-step-line')"
     page.wait_for_function(f"() => window.Bokeh && Bokeh.documents.length > 0 && "
+                           f"{MODEL}('accuracy-fig1-first_tap') && "
                            f"{MODEL}('accuracy-fig1-first_tap').data.x.length > 0", timeout=60000)
     assert page.evaluate(f"() => {line}.location") == pytest.approx(0.02)
     assert page.locator(".panel-accuracy").is_visible()

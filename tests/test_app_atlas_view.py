@@ -159,7 +159,8 @@ def test_the_atlas_scene_renders_and_a_click_loads_the_cell(app_server, page,
     page.set_viewport_size({"width": 1400, "height": 1000})
     page.goto(url + "?scene=Atlas")
     page.wait_for_function(f"() => window.Bokeh && Bokeh.documents.length > 0 && "
-                           f"{MODEL}('atlas-cells').data.i.length == 36", timeout=60000)
+                           f"{MODEL}('atlas-cells') && {MODEL}('atlas-cells').data.i.length == 36",
+                           timeout=60000)
     assert not page.locator(".panel-column").is_visible()
     screenshot(page, tmp_path_factory, "Atlas")
     page.locator(".panel-atlas select").first.select_option(label=REDUCED_STORE)

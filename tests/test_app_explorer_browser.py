@@ -188,7 +188,8 @@ def test_screenshots_of_every_scene(app_server, page, tmp_path_factory):
         first = scene.panels[0]
         wait = {"column": f"{TAPS_DRAWN} >= 10",
                 "fig5": f"{MODEL}('run-status').text.includes('done')",
-                "map": f"{MODEL}('map-orbit').data.v.length > 0"}.get(first, "true")
+                "map": f"{MODEL}('map-orbit') && {MODEL}('map-orbit').data.v.length > 0"}.get(
+                    first, "true")
         open_page(page, url, "?scene=" + urllib.parse.quote_plus(name), wait=wait)
         page.locator(f".panel-{first}").wait_for(state="visible", timeout=30000)
         time.sleep(1.0)  # let the canvas paint
