@@ -199,10 +199,11 @@ class Outbox:
         """Queue ``event`` (of run ``gen``, or of none); with ``flush`` see that a drain comes.
 
         ``flush=False`` only queues: the next flushed event takes it along, and both reach the
-        page in one message.
+        page in one message (a drain already on its way leaves it for the next: a run's start,
+        which clears the plots, is drawn with its first result, not with the "computing" line).
         """
         with self._lock:
-            self._queue.append((event, gen))
+            self._queue.append((event, gen, flush))
             on_its_way = self._scheduled_at is not None and \
                 time.monotonic() - self._scheduled_at < DRAIN_LOST_S
             if on_its_way or not flush:
@@ -222,11 +223,12 @@ class Outbox:
         self._delivered.wait(BACKPRESSURE_S)
 
     def drain(self) -> None:
-        """Deliver every queued event of a current run to every listener, in order."""
+        """Deliver the queued events of a current run to every listener, in order, up to the
+        last flushed one (those after it wait for the next)."""
         with self._lock:
             self._scheduled_at = None  # an event queued from now on dispatches a drain
-            events = list(self._queue)
-            self._queue.clear()
+            upto = max((i + 1 for i, entry in enumerate(self._queue) if entry[2]), default=0)
+            events = [self._queue.popleft()[:2] for _ in range(upto)]
         self._delivered.set()  # the run may compute its next chunk while these are delivered
         for event, gen in events:
             if gen is not None and gen != self.generation():

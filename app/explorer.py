@@ -102,6 +102,7 @@ class Explorer:
             if card.visible and key not in self.views:  # first shown: built now
                 self.views[key] = VIEWS[key](self.session)
                 card.append(self.views[key])
+        self._show_slots()
 
     def _show_message(self, *_):
         self.alert.object = self.state.message
@@ -126,24 +127,37 @@ class Explorer:
             sizing_mode="stretch_width")
 
     def main(self):
+        """The page's main items, each its own Bokeh root: the status line (it stays in view),
+        the scene's text with the run and its reference (side by side where the page is wide
+        enough), and one slot per panel below.  BokehJS lays out a root whole whenever a plot in
+        it changes size (an axis's labels, a legend), so a panel that redraws lays out only
+        itself, not the page's seven figures."""
         self.cards["map"].insert(0, self.gamma_toggle)
-        # The status line on its own (it stays in view); the panels in one column: hidden
-        # panels then take no room (the template frames each main item).  A run and its
-        # reference sit side by side where the page is wide enough.
         pair = pn.FlexBox(self.cards["column"], self.cards["reference"], flex_wrap="wrap",
                           sizing_mode="stretch_width", gap="10px")
         for key in ("column", "reference"):
             self.cards[key].styles = {"flex": "1 1 440px", "min-width": "0"}
         self.plots = pn.Column(self.scene_text, self.alert, pair, css_classes=["tc-plots"],
                                sizing_mode="stretch_width")
+        self.slots = {key: pn.Column(sizing_mode="stretch_width") for key in self.cards
+                      if key not in ("column", "reference")}
+        self._show_slots()
         return [pn.Column(self.status, css_classes=["tc-status-bar"],
-                          sizing_mode="stretch_width"), self.plots]
+                          sizing_mode="stretch_width"), self.plots, *self.slots.values()]
+
+    def _show_slots(self) -> None:
+        """A slot shows its card's visibility, and says it in a class the page's CSS reads: the
+        template frames each main item, and a hidden panel's frame takes no room."""
+        for key, slot in getattr(self, "slots", {}).items():
+            shown = self.cards[key].visible
+            slot.visible = shown
+            slot.css_classes = ["tc-plots"] if shown else ["tc-plots", "tc-off"]
 
     def complete(self) -> None:
         """The panels below the column's, added once the page has drawn its first (a document
         is laid out whole before its first canvas: the first figure would wait for them all)."""
-        self.plots.extend(card for key, card in self.cards.items()
-                          if key not in ("column", "reference"))
+        for key, slot in self.slots.items():
+            slot.append(self.cards[key])
 
 
 def _held(doc, fn, sent) -> None:

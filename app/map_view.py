@@ -14,7 +14,7 @@ import panel as pn
 from bokeh.models import BoxAnnotation, ColumnDataSource, Range1d
 
 from .branches import one_step
-from .events import DemTap, MapOrbit, ModelRun, RunStarted
+from .events import DemTap, MapOrbit, ModelRun, RunDone, RunStarted
 from .plotting import (
     MODEL_COLORS,
     LiveText,
@@ -157,6 +157,8 @@ class MapView(pn.viewable.Viewer):
                 self.sources["dem"].stream({"theta": theta, "v": v})
             case ModelRun(kind="reduced"):
                 self._show_impacts("reduced")
+            case RunDone():  # the legend changes once a run, not with each of its results: a
+                show_filled_items(self.pane.object)  # new legend lays its panel out again
 
     def _show_orbit(self, data: MapOrbit):
         self.data = data
@@ -188,7 +190,6 @@ class MapView(pn.viewable.Viewer):
             self._show_header()
 
     def _show_header(self):
-        show_filled_items(self.pane.object)
         reduced, nxt = self.sources["reduced"].data, self.sources["next"].data
         agreement = None if self.data is None or len(reduced["v"]) != len(nxt["v"]) else \
             one_step_agreement(reduced, nxt, self.data.omega_T)

@@ -15,7 +15,7 @@ import panel as pn
 from bokeh.models import ColumnDataSource, DataRange1d, Range1d
 
 from .decimate import decimated_line
-from .events import DemTap, ModelRun, RunStarted
+from .events import DemTap, ModelFailed, ModelRun, RunDone, RunStarted
 from .plotting import MODEL_COLORS, LiveText, clone_source, legend_outside, new_figure
 
 LABELS = {"dem": "DEM ybar/d", "reduced_column": "reduced z/d (column closure)",
@@ -27,6 +27,10 @@ GAP_LABELS = {"reduced_column": "z (column closure)", "reduced": "z (eq. 10)",
 #: The curves of each plot (the DEM's ybar also in the far plot, for reference): near, the
 #: closure that tracks the column; far, those that fly off it.
 NEAR, FAR = ("dem", "reduced_column"), ("N y_1", "reduced", "hard_ball")
+#: The models computed after the DEM's first tap: a new run mutes their curves until it
+#: replaces them (clearing them would rescale both plots twice per run, and each new axis lays
+#: the panel out again).
+LATER = ("reduced_column", "reduced", "hard_ball")
 
 
 def _line(fig, source, kind, **kw):
@@ -66,6 +70,9 @@ class OverlayView(pn.viewable.Viewer):
         self._at_rest(session.state.models.rest_height(p) / p.d)
         self.numbers = LiveText("", name="overlay-numbers", margin=(0, 10))
         near, far = overlay_figures(self.sources)
+        self.renderers = {k: [r for f in (near, far) for r in f.renderers
+                              if r.data_source is self.sources[k]] for k in LATER}
+        self.stale: set[str] = set()
         self.panes = [pn.pane.Bokeh(f, sizing_mode="stretch_width") for f in (near, far)]
         session.outbox.listeners.append(self.on_event)
 
@@ -79,8 +86,10 @@ class OverlayView(pn.viewable.Viewer):
                 self.params, self.x_range = p, (0.0, taps * p.T)  # the run fills it in
                 x = self.pane.object.x_range
                 x.update(start=0.0, end=taps * p.T, reset_start=0.0, reset_end=taps * p.T)
-                for s in self.sources.values():
-                    s.data = {"t": [], "y": []}
+                for k, s in self.sources.items():
+                    if k not in LATER:
+                        s.data = {"t": [], "y": []}
+                self._mute(k for k in LATER if len(self.sources[k].data["t"]))
                 self._at_rest(event.ybar0 / p.d)
             case DemTap(chunk=c):
                 p = self.params
@@ -91,9 +100,32 @@ class OverlayView(pn.viewable.Viewer):
             case ModelRun(kind=kind, result=r) if r.t is not None:
                 self.sources[kind].data = decimated_line(r.t, r.ybar / self.params.d,
                                                          self.x_range)
+                self._unmute([kind])
+            case ModelFailed(kind=kind) if kind in LATER:
+                self._clear([kind])
+            case RunDone():  # what this run did not replace is not this run's
+                self._clear(list(self.stale))
             case _:
                 return
         self._show_numbers()
+
+    def _mute(self, kinds) -> None:
+        for k in kinds:
+            self.stale.add(k)
+            for r in self.renderers[k]:
+                r.muted = True
+
+    def _unmute(self, kinds) -> None:
+        for k in kinds:
+            if k in self.stale:
+                self.stale.discard(k)
+                for r in self.renderers[k]:
+                    r.muted = False
+
+    def _clear(self, kinds) -> None:
+        for k in kinds:
+            self.sources[k].data = {"t": [], "y": []}
+        self._unmute(kinds)
 
     def _at_rest(self, ybar0) -> None:
         """The DEM's curve starts at rest: a plot never drawn without data (nor ranges)."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import html
+
 from bokeh.palettes import Category20_20
 from bokeh.plotting import figure
 
@@ -60,12 +62,17 @@ def clone_source(source):
 
 
 class LiveText:
-    """Markdown that changes while a run streams (numbers, headers), drawn as a Bokeh ``Div``.
+    """Markdown that changes while a run streams (numbers, headers), drawn as Panel's ``HTML``
+    model.
 
     A Panel ``Markdown`` pane resends its stylesheets with every new text, and Bokeh then walks
     every model of the page (~750 in the explorer) to find new references: 4 ms headless, tens
-    of ms in a served page with many sessions. A ``Div``'s new text is one small event. Only the
-    sidebar's table needs styles, given once.
+    of ms in a served page with many sessions.  A Bokeh ``Div`` sends one small event, but the
+    page then lays out its whole root again (BokehJS re-renders a changed ``Div`` and invalidates
+    the layout up to the root: every figure beside it is measured and repainted, 40-120 ms per
+    text in the explorer).  Panel's ``HTML`` model is both: one small event, and the page sets
+    the element's content, with no layout pass.  Only the sidebar's table needs styles, given
+    once.
     """
 
     CSS = ("table { border-collapse: collapse; width: 100%; font-size: 0.9em; }"
@@ -75,11 +82,12 @@ class LiveText:
 
     def __init__(self, text: str = "", name: str | None = None, css_classes=(),
                  margin=(0, 10)):
-        from bokeh.models import Div, InlineStyleSheet
+        from bokeh.models import InlineStyleSheet
+        from panel.models.markup import HTML
 
         self._text = None
-        self.div = Div(name=name, css_classes=list(css_classes), margin=margin,
-                       sizing_mode="stretch_width", stylesheets=[InlineStyleSheet(css=self.CSS)])
+        self.div = HTML(name=name, css_classes=list(css_classes), margin=margin,
+                        sizing_mode="stretch_width", stylesheets=[InlineStyleSheet(css=self.CSS)])
         self.object = text
 
     @property
@@ -91,7 +99,7 @@ class LiveText:
     def object(self, text: str) -> None:
         if text != self._text:
             self._text = text
-            self.div.text = _markdown().render(text)
+            self.div.text = html.escape(_markdown().render(text))  # the model decodes it
 
     def __panel__(self):
         import panel as pn

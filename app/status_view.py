@@ -8,10 +8,12 @@ control), the server clears the flag through the status line's ``tags``.
 
 from __future__ import annotations
 
+import html
 import time
 
 import panel as pn
-from bokeh.models import CustomJS, Div
+from bokeh.models import CustomJS
+from panel.models.markup import HTML
 
 from .events import (
     Asked,
@@ -36,7 +38,7 @@ ACK = "tc-ack"
 ACK_JS = f"""
 const stale = () => {{
   document.body.classList.add('tc-stale');
-  status.text = '<span class="tc-status">computing …</span>';
+  status.text = '&lt;span class="tc-status"&gt;computing …&lt;/span&gt;';
 }};
 for (const m of status.document.all_models) {{
   if (!(m.css_classes ?? []).includes('{ACK}')) continue;
@@ -52,8 +54,10 @@ RESULTS = (DemTap, Fig5Taps, ModelRun, MapOrbit, Diagram, ModelFailed, Problem, 
 class StatusView(pn.viewable.Viewer):
     def __init__(self, session, **params):
         super().__init__(**params)
-        self.div = Div(name="run-status", css_classes=["run-status"], text="",
-                       sizing_mode="stretch_width", tags=["fresh", 0], margin=(0, 10))
+        # Panel's HTML model, not a Bokeh Div: the page sets a new text in place, where a Div
+        # is rendered again and its root laid out (see ``plotting.LiveText``)
+        self.div = HTML(name="run-status", css_classes=["run-status"], text="",
+                        sizing_mode="stretch_width", tags=["fresh", 0], margin=(0, 10))
         self.div.js_on_change("tags", CustomJS(code=FLAG_JS))
         self.taps, self.done, self.started = 0, 0, None
         self.failed: list[str] = []
@@ -106,11 +110,12 @@ class StatusView(pn.viewable.Viewer):
             self.div.tags = [value, self.div.tags[1] + 1]
 
     def _say(self, text: str) -> None:
-        self.div.text = f'<span class="tc-status">{text}</span>'  # the page may have changed it
+        # escaped: the model decodes it (the page may have changed it meanwhile)
+        self.div.text = html.escape(f'<span class="tc-status">{text}</span>', quote=False)
 
     @property
     def text(self) -> str:
-        return self.div.text
+        return html.unescape(self.div.text)
 
     def __panel__(self):
         return pn.pane.Bokeh(self.div, sizing_mode="stretch_width")

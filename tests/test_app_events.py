@@ -39,6 +39,21 @@ def test_held_events_go_with_the_next_flushed_one():
     assert len(handed) == 1
 
 
+def test_a_held_event_queued_before_a_drain_runs_waits_for_the_next_flushed_one():
+    """A run's start (held) queued while the drain of the "computing" line is on its way goes
+    with the run's first result, not with that line."""
+    box, handed, got = Outbox(), [], []
+    box.dispatch = handed.append
+    box.listeners.append(got.append)
+    box.send(Problem("asked"))
+    box.send(Problem("run started"), flush=False)
+    handed.pop()()
+    assert [e.text for e in got] == ["asked"]
+    box.send(Problem("first tap"))
+    handed.pop()()
+    assert [e.text for e in got] == ["asked", "run started", "first tap"]
+
+
 def test_chunks_stay_in_time_order_and_share_event_loop_callbacks():
     """A served page's drains run later, on the event loop (here: a slow loop thread that runs
     what is queued newest first). The plotted run stays in time order, and the run's events

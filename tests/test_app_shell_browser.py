@@ -92,6 +92,35 @@ def test_a_release_is_acknowledged_at_once_and_the_run_shows_its_progress(app_se
     assert stale < fresh <= done  # undimmed with the new run's first result, before its end
 
 
+#: Counts, per root of the page (named by the figures in it), how often BokehJS lays it out.
+COUNT_LAYOUTS = """() => { window._layouts = {}; for (const root of Bokeh.index.roots) {
+    const figures = [], walk = v => { if (v.model.type === 'Figure') figures.push(v.model.name);
+                                      for (const c of v.child_views ?? []) walk(c) };
+    walk(root);
+    const key = figures.join(',') || root.model.id, layout = root.compute_layout;
+    window._layouts[key] = 0;
+    root.compute_layout = function (...a) { window._layouts[key]++; return layout.apply(this, a) } } }"""
+
+
+def test_a_run_lays_out_only_the_panels_whose_plots_change_size(app_server, page):
+    """BokehJS lays out a changed plot's whole root: a run's texts and legends must not lay out
+    the page (each layout measures and repaints every figure in the root)."""
+    url, _ = app_server
+    open_page(page, url, "?scene=Explore&taps=5")
+    page.wait_for_function(f"() => {MODEL}('bifurcation-figure')", timeout=60000)
+    page.evaluate(COUNT_LAYOUTS)
+    handle = page.locator(".slider-a_over_d .noUi-handle").first
+    for _ in range(2):
+        handle.focus()
+        handle.press("ArrowRight")
+        time.sleep(0.5)
+        page.wait_for_function(f"() => {DONE}", timeout=60000)
+    layouts = page.evaluate("() => window._layouts")
+    bif = next(k for k in layouts if "bifurcation-figure" in k)
+    assert layouts[bif] == 0, layouts  # its marker moves: a repaint, not a layout
+    assert sum(layouts.values()) <= 2 * 6, layouts
+
+
 def test_the_page_is_styled_from_its_first_paint(app_server, page):
     """Held before its websocket connects (and before the template's web components load),
     the page shows a styled loading line, and no bare tooltip text."""

@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from app.events import ModelRun, RunDone, RunStarted
 from app.explorer import Explorer
+from app.overlay_view import LATER
 from app.session import Session
 
 
@@ -70,6 +72,32 @@ def test_overlay_draws_each_model_and_n_y1(explorer_page):
         assert_drawn_from(src[kind].data["t"], src[kind].data["y"], r.t, r.ybar / p.d)
     numbers = ex.views["overlay"].numbers.object
     assert "max |ybar − z (eq. 10)|" in numbers and "max |ybar − z (column closure)|" in numbers
+
+
+def test_a_new_run_mutes_the_later_models_curves_until_it_replaces_them(explorer_page):
+    """The curves computed after the DEM's first tap stay, muted, until the new run's arrive
+    (clearing them rescales the plots twice per run); what the run does not replace goes at its
+    end.  The map's legend changes only then."""
+    s, ex = explorer_page
+    view, mp = ex.views["overlay"], ex.views["map"]
+    p = s.state.column_params()
+    old = {k: list(view.sources[k].data["y"]) for k in LATER}
+    legend = [item.visible for item in mp.pane.object.legend[0].items]
+    view.on_event(RunStarted(p, 3, True, float("nan")))
+    mp.on_event(RunStarted(p, 3, True, float("nan")))
+    for k in LATER:
+        assert list(view.sources[k].data["y"]) == old[k] and view.stale == set(LATER)
+        assert all(r.muted for r in view.renderers[k])
+    assert [item.visible for item in mp.pane.object.legend[0].items] == legend
+    view.on_event(ModelRun("reduced", s.record.light["reduced"]))
+    assert not any(r.muted for r in view.renderers["reduced"])
+    assert all(r.muted for r in view.renderers["hard_ball"])
+    for v in (view, mp):
+        v.on_event(RunDone({}))
+    assert len(view.sources["reduced"].data["y"]) and not len(view.sources["hard_ball"].data["y"])
+    assert not any(r.muted for k in LATER for r in view.renderers[k]) and not view.stale
+    for item in mp.pane.object.legend[0].items:  # now: the curves the cleared run left
+        assert item.visible == any(len(r.data_source.data["v"]) for r in item.renderers)
 
 
 def test_the_map_shows_every_floor_impact_of_the_run_streamed_tap_by_tap(explorer_page):
