@@ -31,7 +31,7 @@ from app.overlay_view import OverlayView
 from app.plotting import TOGGLE, markdown_html
 from app.scenes import SCENES
 from app.session import Session
-from app.status_view import PanelMessage, StatusView
+from app.status_view import RESULTS, PanelMessage, StatusView
 
 TITLES = {"column": "Column trajectories", "reference": "Reference run",
           "overlay": "Mass-centre overlay",
@@ -47,6 +47,8 @@ VIEWS = {"column": ColumnView, "reference": partial(ColumnView, reference=True),
 #: Views built only when a scene first shows them (most sessions never open them; they need
 #: no run events, reading the state's parameters and files when built).
 LAZY = ("claims", "accuracy", "atlas")
+#: The panels below the column's join the page with its first result, or after this long (ms).
+COMPLETE_MS = 3000
 #: The models whose failure each panel reports in its own message.
 FAILS_IN = {"column": ("dem",), "reference": ("dem",),
             "overlay": ("dem", "reduced", "reduced_column", "hard_ball"), "map": ("map",),
@@ -72,6 +74,7 @@ class Explorer:
         self.views = {k: cls(session) for k, cls in VIEWS.items() if k not in LAZY}
         self.views["reference"].share_ranges(self.views["column"])
         self.status = StatusView(session)
+        self._completed = False
         self.cards = {k: pn.Card(*([PanelMessage(session, FAILS_IN[k])] if k in FAILS_IN
                                    else []),
                                  *([self.views[k]] if k in self.views else []),
@@ -133,8 +136,10 @@ class Explorer:
         it changes size (an axis's labels, a legend), so a panel that redraws lays out only
         itself, not the page's seven figures."""
         self.cards["map"].insert(0, self.gamma_toggle)
-        pair = pn.FlexBox(self.cards["column"], self.cards["reference"], flex_wrap="wrap",
-                          sizing_mode="stretch_width", gap="10px")
+        self.pair = pair = pn.FlexBox(self.cards["column"], flex_wrap="wrap",
+                                      sizing_mode="stretch_width", gap="10px")
+        if self.cards["reference"].visible:  # else it joins with the panels below
+            pair.append(self.cards["reference"])
         for key in ("column", "reference"):
             self.cards[key].styles = {"flex": "1 1 440px", "min-width": "0"}
         self.plots = pn.Column(self.scene_text, self.alert, pair, css_classes=["tc-plots"],
@@ -154,10 +159,25 @@ class Explorer:
             slot.css_classes = ["tc-plots"] if shown else ["tc-plots", "tc-off"]
 
     def complete(self) -> None:
-        """The panels below the column's, added once the page has drawn its first (a document
-        is laid out whole before its first canvas: the first figure would wait for them all)."""
+        """The panels below the column's, added once the page has drawn its first result (a
+        document is laid out whole before its first canvas, and the page builds panels added
+        later before it draws the next message: the first figure, then the first tap, would
+        wait for them all)."""
+        if self._completed:
+            return
+        self._completed = True
+        if len(self.pair) < 2:
+            self.pair.append(self.cards["reference"])
         for key, slot in self.slots.items():
             slot.append(self.cards[key])
+
+    def complete_after_first_result(self, later) -> None:
+        """``later(self.complete)`` once the first result has been handed to the page."""
+        def on_event(event):
+            if isinstance(event, RESULTS) and on_event in self.session.outbox.listeners:
+                self.session.outbox.listeners.remove(on_event)
+                later(self.complete)
+        self.session.outbox.listeners.append(on_event)
 
 
 def _held(doc, fn, sent) -> None:
@@ -168,6 +188,14 @@ def _held(doc, fn, sent) -> None:
     with set_curdoc(doc), pn.io.hold(doc):  # on this thread Panel's current document may be
         fn()  # another session's: its changes would go to that page
     sent()
+
+
+def _later(doc, fn) -> None:
+    doc.add_next_tick_callback(partial(_held, doc, fn, _nothing))
+
+
+def _nothing() -> None:
+    pass
 
 
 def bind_url(state) -> None:
@@ -213,7 +241,13 @@ def serve_session(models=None):
     template.config.raw_css.append((STATIC / "page.css").read_text())  # in <head>: first paint
 
     def start():
-        explorer.complete()
+        if doc is None:
+            explorer.complete()
+        else:  # after the first result, or after COMPLETE_MS if none comes (a refused link)
+            later = partial(_later, doc)
+            explorer.complete_after_first_result(later)
+            doc.add_timeout_callback(partial(_held, doc, explorer.complete, _nothing),
+                                     COMPLETE_MS)
         session.start()
         bind_url(session.state)
 

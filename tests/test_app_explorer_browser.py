@@ -52,8 +52,8 @@ def test_page_loads_with_controls_plots_and_no_traceback(app_server, page):
     assert "tapcolumn" in page.title()
     for key in ("a_over_d", "f", "e", "N", "tau_r", "taps"):
         assert page.locator(f".slider-{key} .noUi-handle").count() == 1
-    for panel in ("column", "overlay", "map", "bifurcation"):
-        assert page.locator(f".panel-{panel}").is_visible()
+    for panel in ("column", "overlay", "map", "bifurcation"):  # those below join after a tap
+        page.locator(f".panel-{panel}").wait_for(state="visible", timeout=30000)
     assert "Traceback" not in page.content()
 
 
@@ -77,8 +77,8 @@ def test_scene_switch_changes_the_panels_shown(app_server, page):
     page.locator(".scene-select select").select_option("Period-doubling route")
     page.wait_for_function("() => true")
     page.locator(".panel-column").wait_for(state="hidden", timeout=30000)
-    assert page.locator(".panel-bifurcation").is_visible()
-    assert page.locator(".panel-map").is_visible()
+    for panel in ("bifurcation", "map"):
+        page.locator(f".panel-{panel}").wait_for(state="visible", timeout=30000)
     assert not page.locator(".panel-overlay").is_visible()
     assert "scene=Period-doubling" in page.url
     page.locator(".scene-select select").select_option("Fig. 2")
