@@ -74,6 +74,7 @@ class Explorer:
         self.views = {k: cls(session) for k, cls in VIEWS.items() if k not in LAZY}
         self.views["reference"].share_ranges(self.views["column"])
         self.status = StatusView(session)
+        self.slots: dict = {}  # one per panel below the column's (``main``)
         self._completed = False
         self.cards = {k: pn.Card(*([PanelMessage(session, FAILS_IN[k])] if k in FAILS_IN
                                    else []),
@@ -153,7 +154,7 @@ class Explorer:
     def _show_slots(self) -> None:
         """A slot shows its card's visibility, and says it in a class the page's CSS reads: the
         template frames each main item, and a hidden panel's frame takes no room."""
-        for key, slot in getattr(self, "slots", {}).items():
+        for key, slot in self.slots.items():
             shown = self.cards[key].visible
             slot.visible = shown
             slot.css_classes = ["tc-plots"] if shown else ["tc-plots", "tc-off"]
@@ -184,18 +185,16 @@ def _held(doc, fn, sent) -> None:
     """Run a drain of the session's events on the document's loop (``add_next_tick_callback``
     is thread-safe and runs it under the document lock) with the document's events held: the
     drain's changes reach the page in one message, drawn once, not one message per change.
-    ``sent()`` follows, once the message is written to the socket."""
+    ``sent()``, if given, follows once the message is written to the socket."""
     with set_curdoc(doc), pn.io.hold(doc):  # on this thread Panel's current document may be
         fn()  # another session's: its changes would go to that page
-    sent()
+    if sent is not None:
+        sent()
 
 
-def _later(doc, fn) -> None:
-    doc.add_next_tick_callback(partial(_held, doc, fn, _nothing))
-
-
-def _nothing() -> None:
-    pass
+def _on_loop(doc, fn, sent=None) -> None:
+    """``fn`` on the document's loop, its changes held (``_held``)."""
+    doc.add_next_tick_callback(partial(_held, doc, fn, sent))
 
 
 def bind_url(state) -> None:
@@ -220,8 +219,7 @@ def serve_session(models=None):
     doc = pn.state.curdoc
     if doc is not None and doc.session_context is not None:
         outbox = session.outbox
-        outbox.dispatch = lambda fn: doc.add_next_tick_callback(
-            partial(_held, doc, fn, outbox.clock.written))
+        outbox.dispatch = partial(_on_loop, doc, sent=outbox.clock.written)
         pn.state.on_session_destroyed(lambda _ctx: session.close())
     location = pn.state.location
     urlstate.apply_query(session.state, location.query_params if location else {})
@@ -244,10 +242,8 @@ def serve_session(models=None):
         if doc is None:
             explorer.complete()
         else:  # after the first result, or after COMPLETE_MS if none comes (a refused link)
-            later = partial(_later, doc)
-            explorer.complete_after_first_result(later)
-            doc.add_timeout_callback(partial(_held, doc, explorer.complete, _nothing),
-                                     COMPLETE_MS)
+            explorer.complete_after_first_result(partial(_on_loop, doc))
+            doc.add_timeout_callback(partial(_held, doc, explorer.complete, None), COMPLETE_MS)
         session.start()
         bind_url(session.state)
 
