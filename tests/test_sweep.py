@@ -12,6 +12,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -222,20 +223,26 @@ def test_killed_worker_loses_only_its_batch(tmp_path):
     batch is stored exactly once, and the store equals the points run directly."""
     spec = GridSpec("map", {"gamma": np.linspace(0.5, 6, 8).tolist()}, taps=16,
                     transient=1_000_000, lyapunov=False, batch_size=1)
-    killed = []
+    killed, stop = [], threading.Event()
 
-    def kill_a_busy_worker(b, report):
-        busy = [w for w, keys in cl.processing().items() if keys]
-        if not killed and busy:  # else try again after the next batch
-            killed.append(busy[0])
-            os.kill(pids[busy[0]], signal.SIGKILL)
+    def kill_the_first_busy_worker():  # polls from the start: a worker's first batch takes
+        while not (killed or stop.wait(0.005)):  # seconds (imports, numba's cache)
+            busy = [w for w, keys in cl.processing().items() if keys]
+            if busy:
+                killed.append(busy[0])
+                os.kill(pids[busy[0]], signal.SIGKILL)
 
     with (distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                    dashboard_address=None) as cluster,
           distributed.Client(cluster) as cl):
         pids = cl.run(os.getpid)
-        report = run_sweep(spec, tmp_path / "w.zarr", client=cl, progress=False,
-                           on_batch=kill_a_busy_worker)
+        killer = threading.Thread(target=kill_the_first_busy_worker)
+        killer.start()
+        try:
+            report = run_sweep(spec, tmp_path / "w.zarr", client=cl, progress=False)
+        finally:
+            stop.set()
+            killer.join()
         assert killed and killed[0] not in cl.scheduler_info()["workers"]  # it died
     assert sorted(report.computed) == list(range(8))  # each batch once: none lost, none twice
     ds = xr.open_zarr(tmp_path / "w.zarr", chunks=None).load()
