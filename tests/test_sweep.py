@@ -191,7 +191,7 @@ def test_killed_sweep_process_resumes(client, tmp_path):
     """SIGKILL `tapcore sweep` mid-sweep (no cleanup at all), resume: nothing lost or redone."""
     store = tmp_path / "k.zarr"
     args = [sys.executable, "-m", "tapcore.cli", "sweep", str(store), "--model", "map",
-            "--axis", "gamma=0.5:6:12", "--taps", "32", "--transient", "500000",
+            "--axis", "gamma=0.5:6:12", "--taps", "32", "--transient", "5000000",
             "--batch-size", "1", "--workers", "1", "--no-progress"]
     env = {**os.environ, "PYTHONPATH": ROOT}
     proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -214,7 +214,7 @@ def test_killed_sweep_process_resumes(client, tmp_path):
     for i, g in enumerate(np.linspace(0.5, 6, 12)):
         assert ds.gamma.values[i] == g
         np.testing.assert_array_equal(ds.v.values[i],
-                                      impact_map_orbit(g, 0.95, omega_T, 500032)[1][-32:])
+                                      impact_map_orbit(g, 0.95, omega_T, 5_000_032)[1][-32:])
 
 
 @pytest.mark.slow
