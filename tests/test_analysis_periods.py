@@ -58,8 +58,10 @@ def test_rest_flag_makes_a_periodic_orbit_rest():
 def test_bad_samples_raise():
     with pytest.raises(ValueError, match="NaN"):
         classify([1.0, np.nan, 1.0])
-    with pytest.raises(ValueError, match="at least 2"):
-        classify([1.0])
+    with pytest.raises(ValueError, match="at least 3"):
+        classify([1.0, 2.0])  # too short for the 0-1 test's lags
+    with pytest.raises(ValueError, match="at least 3"):
+        zero_one_test(np.array([0.1, 0.7]))
 
 
 def _naive_K(x, c):

@@ -290,6 +290,18 @@ def test_tangent_exponents_need_the_exact_dem_and_a_verlet_grid_says_so(tmp_path
     assert "Benettin" in provenance(spec)["lyapunov_method"]
 
 
+def test_an_auto_dem_sweep_stores_which_integrator_ran_each_point(client, tmp_path):
+    """``auto`` picks per point: the store says which ran, as a direct run's stats do."""
+    from tapcore.dem import simulate_dem
+    spec = GridSpec("dem", {"N": [3, 12]}, taps=3, transient=0, lyapunov=False)
+    run_sweep(spec, tmp_path / "i.zarr", client=client, progress=False)
+    ds = open_atlas(tmp_path / "i.zarr")
+    ran = {N: simulate_dem(ColumnParams(N=N), 3, record=()).stats["integrator"] for N in (3, 12)}
+    assert ran == {3: "exact", 12: "verlet"}  # the cost table's choice on each side
+    assert {N: ds.integrator.sel(N=N).item() for N in (3, 12)} == ran
+    assert open_atlas(tmp_path / "i.zarr").integrator.dtype.kind == "U"
+
+
 # -- bad grids are refused before any work -------------------------------------------------
 BAD_GRIDS = [
     (["--model", "dem", "--axis", "alpha=1,2"], "axis 'alpha' is not a parameter"),
@@ -304,6 +316,7 @@ BAD_GRIDS = [
     (["--model", "dem", "--axis", "f=5", "--set", "K1=-1"], "K1 = -1"),
     (["--model", "dem", "--axis", "f=5", "--preset", "fast"], "preset = 'fast'"),
     (["--model", "dem", "--axis", "f=5", "--taps", "0"], "taps = 0"),
+    (["--model", "map", "--axis", "f=5", "--taps", "2"], "taps = 2 is outside the allowed range [3"),
     (["--model", "hard_ball", "--axis", "f=5", "--option", "gravity=2g"], "gravity = '2g'"),
     (["--model", "dem", "--axis", "f=5", "--option", "dt=1e-7"], "its step is the preset's"),
     (["--model", "reduced", "--axis", "f=5", "--preset", "interactive", "--option",

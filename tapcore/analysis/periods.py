@@ -29,6 +29,10 @@ KINDS = ("rest", "periodic", "quasi-periodic", "chaotic")
 #: Relative tolerance of ``classify`` (fraction of the sample scale).
 RTOL = 1e-4
 
+#: Fewest samples ``classify`` takes: the 0-1 test correlates ``D_c(n)`` over ``n <= max(n/10,
+#: 2)`` lags and needs a displacement beyond the last lag; a period 1 is then seen twice.
+MIN_SAMPLES = 3
+
 
 @dataclass(frozen=True)
 class Classification:
@@ -58,8 +62,8 @@ def classify(samples, *, rtol=RTOL, atol=0.0, scale=None, max_period=32, rest=No
     """
     x = _as_2d(samples)
     n = x.shape[0]
-    if n < 2:
-        raise ValueError(f"samples has {n} points; classify needs at least 2")
+    if n < MIN_SAMPLES:
+        raise ValueError(f"samples has {n} points; classify needs at least {MIN_SAMPLES}")
     if not np.all(np.isfinite(x)):
         raise ValueError("samples contain NaN or inf; classify needs finite samples")
     if not (rtol >= 0 and atol >= 0):
@@ -116,6 +120,9 @@ def zero_one_test(x, *, n_c=64, seed=0) -> float:
     ``n`` for ``n <= len(x)/10``.  ``K ~ 0``: regular motion, ``K ~ 1``: chaos.
     """
     x = np.asarray(x, dtype=float)
+    if x.ndim != 1 or x.size < MIN_SAMPLES:
+        raise ValueError(f"the 0-1 test needs a 1-D sequence of at least {MIN_SAMPLES} "
+                         f"samples; got shape {x.shape}")
     return float(np.median(_zero_one_K(x, _frequencies(n_c, seed), max(x.size // 10, 2))))
 
 

@@ -26,7 +26,7 @@ from ..errors import SimulationError
 from ..models import as_model
 from . import common
 from .orbits import KEEP, TRANSIENT, orbit_diagram
-from .periods import classify_taps
+from .periods import MIN_SAMPLES, classify_taps
 
 #: ``RegimeMap.kinds`` code of a grid point whose run failed.
 FAILED = -1
@@ -114,7 +114,7 @@ class _Grid:
         kind = "sim" if self.model.simulated else "map"
         self.transient = checks.integer("transient",
                                         TRANSIENT[kind] if transient is None else transient, 0)
-        self.keep = checks.integer("keep", KEEP[kind] if keep is None else keep, 1)
+        self.keep = checks.integer("keep", KEEP[kind] if keep is None else keep, MIN_SAMPLES)
 
     def model_at(self, ix, iy):
         row = common.params_for(self.base, self.py, self.ys[iy])

@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import checks, models, presets
 from ..analysis.lyapunov import METHODS
+from ..analysis.periods import MIN_SAMPLES
 from ..params import ALIASES, ColumnParams, expand_aliases
 
 MODELS = tuple(models.MODELS)
@@ -219,7 +220,7 @@ def _validate(spec: GridSpec) -> None:
         raise ValueError(f"model = {spec.model!r} is not one of {MODELS}")
     if spec.preset not in PRESETS:
         raise ValueError(f"preset = {spec.preset!r} is not one of {PRESETS}")
-    for name, lo in (("taps", 1), ("transient", 0), ("batch_size", 1)):
+    for name, lo in (("taps", MIN_SAMPLES), ("transient", 0), ("batch_size", 1)):
         object.__setattr__(spec, name, checks.integer(name, getattr(spec, name), lo))
     if not isinstance(spec.lyapunov, bool):
         raise ValueError(f"lyapunov = {spec.lyapunov!r} must be true or false")

@@ -8,6 +8,7 @@ workers, so it only needs ``tapcore`` there.  What it records per point:
 * the period class of ``tapcore.analysis.classify`` and the largest Lyapunov exponent per tap
   (Benettin's, or the exact DEM's tangent dynamics: the grid's ``lyapunov_method``);
 * the model's stats and the point's wall and CPU time;
+* which integrator ran it (``stats["integrator"]``: the DEM's ``auto`` choice is per point);
 * a ``SimulationError``'s message: a point whose run failed is stored as failed, with NaN
   samples, never as a result; if only the exponent's runs failed, the samples and class stay,
   the exponent is NaN and the message starts with ``lyapunov:``.
@@ -47,6 +48,7 @@ SAMPLE_VARS = {
 }
 
 ERROR_LEN = 300
+INTEGRATOR_LEN = 8
 
 
 def sample_vars(model: str):
@@ -64,7 +66,7 @@ def run_point(spec: GridSpec, i: int) -> dict:
     (s1, _), (s2, _) = sample_vars(spec.model)
     out = {s1: np.full(spec.taps, np.nan), s2: np.full(spec.taps, np.nan),
            "regime": np.int8(NOT_COMPUTED), "period": np.int16(0), "K01": np.nan,
-           "lyapunov": np.nan, "error": np.str_("")}
+           "lyapunov": np.nan, "error": np.str_(""), "integrator": np.str_("")}
     out.update({f"stat_{k}": np.nan for k in STAT_KEYS[spec.model]})
     try:
         if not MODELS[spec.model].simulated:
@@ -75,6 +77,7 @@ def run_point(spec: GridSpec, i: int) -> dict:
         out["regime"] = np.int8(FAILED)
         out["error"] = np.str_(f"SimulationError: {err}"[:ERROR_LEN])
     out["error"] = np.asarray(out["error"], dtype=f"<U{ERROR_LEN}")
+    out["integrator"] = np.asarray(out["integrator"], dtype=f"<U{INTEGRATOR_LEN}")
     out["wall_s"] = time.perf_counter() - t0
     out["cpu_s"] = time.thread_time() - c0  # below wall_s when the machine is oversubscribed
     return out
@@ -112,6 +115,7 @@ def _simulated_point(spec, i, out):
         raise RuntimeError(f"{spec.model} returned tap samples k = {samples['k']} for {n} taps; "
                            f"expected the last {spec.taps}")
     out["ybar"], out["w"] = samples["ybar"] / p.d, samples["w"].copy()
+    out["integrator"] = np.str_(result.stats.get("integrator") or "")
     for k in STAT_KEYS[spec.model]:
         value = result.stats.get(k)
         out[f"stat_{k}"] = np.nan if value is None else float(value)  # None: not applicable

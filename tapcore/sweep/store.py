@@ -4,7 +4,8 @@ Layout (``zarr_format=2``, consolidated metadata)::
 
     coords   <axis>(point) for each parameter axis, with units;  tap(tap): tap numbers k
     data     two sample variables (point, tap): ybar [d], w [m/s]  (theta [rad], v for the map)
-             regime, period, K01, lyapunov, wall_s, cpu_s, stat_<key> (point);  error (point, text)
+             regime, period, K01, lyapunov, wall_s, cpu_s, stat_<key> (point);  error, integrator
+             (point, text)
              completed (point): the batch's data is stored
     attrs    tapcore_version, model, preset, grid (the GridSpec as JSON), params (the base
              ColumnParams values), axes (their order), created, regime flag meanings
@@ -27,7 +28,7 @@ import xarray as xr
 from .. import __version__
 from ..models import MODELS
 from .grid import UNITS, GridSpec, column_params
-from .points import ERROR_LEN, REGIME_CODES, STAT_KEYS, sample_vars
+from .points import ERROR_LEN, INTEGRATOR_LEN, REGIME_CODES, STAT_KEYS, sample_vars
 
 ZARR_FORMAT = 2
 
@@ -40,6 +41,8 @@ _POINT_VARS = {  # name: (dtype, fill, units, description)
     "wall_s": (np.float64, np.nan, "s", "wall time of the point"),
     "cpu_s": (np.float64, np.nan, "s", "CPU time of the point's thread"),
     "error": (f"<U{ERROR_LEN}", "", "", "SimulationError message of a failed point"),
+    "integrator": (f"<U{INTEGRATOR_LEN}", "", "",
+                   "integrator that ran the point (empty for the map and the hard ball)"),
     "completed": (bool, False, "", "the point's results are stored"),
 }
 
@@ -95,7 +98,7 @@ def _integrator(spec: GridSpec) -> str:
     if spec.model == "dem":
         if name in (None, "auto"):
             return (f"auto (tapcore.dem_choice: the faster of Verlet at preset {spec.preset!r} "
-                    "and the exact integrator, per point)")
+                    "and the exact integrator, per point: the variable `integrator`)")
         return name if name == "exact" else f"verlet at preset {spec.preset!r}"
     if spec.model == "reduced":
         return name or "the reduced model's default"
