@@ -37,6 +37,7 @@ class RunStarted:
     taps: int
     positions: bool  # whether the DEM records every sphere (the column plot)
     ybar0: float = float("nan")  # the mass centre at rest, where every run starts (m)
+    fig5: bool = False  # the scene's Fig. 5 pair of runs (no other panel's)
 
 
 @dataclass(frozen=True)

@@ -84,7 +84,7 @@ class Fig5View(pn.viewable.Viewer):
         self.state.apply_scene(SCENES[event.new])
 
     def on_event(self, event):
-        if isinstance(event, RunStarted):
+        if isinstance(event, RunStarted) and event.fig5:  # other runs leave the hidden plot be
             self.d, self.taps = event.params.d, event.taps
             for s in self.sources.values():
                 s.data = {"t": [], "y": []}

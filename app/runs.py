@@ -182,10 +182,10 @@ class Runs:
         s = self.state
         record_dt = p.T / SAMPLES_PER_TAP
         self.record = RunRecord(params=p)
-        positions = "dem_positions" in wanted
-        self.outbox.send(RunStarted(p, s.taps, positions, s.models.rest_height(p)), gen,
+        positions, fig5 = "dem_positions" in wanted, "fig5" in s.scene_obj.panels
+        self.outbox.send(RunStarted(p, s.taps, positions, s.models.rest_height(p), fig5), gen,
                          flush=False)
-        if "fig5" in s.scene_obj.panels:
+        if fig5:
             self._run_fig5(alive, gen, p)
             return
 

@@ -100,6 +100,20 @@ def test_a_new_run_mutes_the_later_models_curves_until_it_replaces_them(explorer
         assert item.visible == any(len(r.data_source.data["v"]) for r in item.renderers)
 
 
+def test_only_a_fig5_run_resets_the_fig5_plot(explorer_page):
+    """Another scene's run leaves the (then hidden) Fig. 5 plot as it is: a cleared plot is
+    laid out again in the page; a Fig. 5 run starts it over from rest."""
+    from app.fig5_view import Fig5View
+    s, _ = explorer_page
+    view, p = Fig5View(s), s.state.column_params()
+    view.sources["f2"].data = {"t": [0.0, 1.0], "y": [10.0, 11.0]}
+    view.on_event(RunStarted(p, 3, True, 0.1))
+    assert view.sources["f2"].data["y"] == [10.0, 11.0]
+    view.on_event(RunStarted(p, 3, True, 0.1, fig5=True))
+    assert not len(view.sources["f2"].data["y"])
+    assert list(view.sources["f"].data["y"]) == [0.1 / p.d]
+
+
 def test_the_map_shows_every_floor_impact_of_the_run_streamed_tap_by_tap(explorer_page):
     s, ex = explorer_page
     p, src = s.state.column_params(), ex.views["map"].sources["dem"].data
