@@ -107,6 +107,28 @@ def test_c4_names_the_grouping_that_orders_better():
     assert verdicts.c4(ev)[0] == verdicts.HOLDS
 
 
+def test_the_dems_atlas_classes_do_not_depend_on_verlets_step():
+    """The atlas run again by the exact integrator (no step) has the Verlet atlas's class in all
+    but the borderline cells of the 0-1 test; C7 reports that agreement and each closure's
+    against both runs."""
+    exact = claims_mod.shipped_exact_atlas()
+    dem = [c["kind"] for c in claims_mod.shipped_atlas()["cells"]]
+    assert len(exact["kinds"]) == len(dem) == 36 and "'exact'" in exact["source"]
+    differ = [i for i, (a, b) in enumerate(zip(exact["kinds"], dem)) if a != b]
+    assert len(differ) <= 3, differ
+    for i in differ:  # a class that changes with the integrator is a borderline one
+        K = claims_mod.shipped_atlas()["cells"][i]["K"]
+        assert K is not None and 0.2 < K < 0.8, (i, K)
+    closures = {"column": {"kinds": exact["kinds"]}, "paper": {"kinds": ["chaotic"] * 36}}
+    ev = claims_mod._dem_against_itself(exact["transient"], exact["keep"], dem, closures)
+    assert ev["agreement_with_dem"] == 1 - len(differ) / 36
+    assert ev["closures"]["column"] == 1.0
+    assert ev["closures"]["paper"] == exact["kinds"].count("chaotic") / 36
+    assert "without a step (exact integrator) has its own class in" in verdicts._itself(ev)
+    other = claims_mod._dem_against_itself(exact["transient"] + 1, exact["keep"], dem, closures)
+    assert "not compared" in verdicts._itself(other) and "kinds" not in other
+
+
 @pytest.mark.slow
 def test_quick_report_judges_every_claim_and_replots(tmp_path):
     out = tmp_path / "quick"

@@ -433,7 +433,27 @@ def test_shipped_reduced_atlas_over_N_and_tau_r():
     assert np.isnan(ds.lyapunov.values[exponent_failed]).all()
 
 
-@pytest.mark.parametrize("name", ["atlas_paper_dem", "atlas_reduced_N_tau"])
+@pytest.mark.slow
+def test_shipped_exact_atlas_is_the_exact_dem_on_the_atlas_grid():
+    """assets/atlas_paper_dem_exact.zarr: complete, from its grid file, which is the DEM atlas's
+    grid run by the exact integrator; its cheapest cell is a direct exact run's samples."""
+    ds = open_atlas(os.path.join(ROOT, "assets", "atlas_paper_dem_exact.zarr"))
+    spec = GridSpec.from_json(ds.attrs["grid"])
+    assert ds.completed.all() and (ds.error == "").all() and (ds.integrator == "exact").all()
+    assert spec == GridSpec.from_toml(os.path.join(ROOT, "assets", "atlas_paper_dem_exact.toml"))
+    verlet = GridSpec.from_toml(os.path.join(ROOT, "assets", "atlas_paper_dem.toml"))
+    assert spec.to_dict() == {**verlet.to_dict(), "options": {"integrator": "exact"},
+                              "lyapunov": False}
+    cells = [ds.sel(**spec.point_coords(i)) for i in range(spec.n_points)]
+    i = int(np.argmin([c.wall_s.item() for c in cells]))
+    cell, p = cells[i], spec.point_model(i).params
+    from tapcore.dem import simulate_dem
+    r = simulate_dem(p, spec.transient + spec.taps, record=(), integrator="exact")
+    np.testing.assert_array_equal(cell.ybar.values, r.tap_samples["ybar"][-spec.taps:] / p.d)
+
+
+@pytest.mark.parametrize("name", ["atlas_paper_dem", "atlas_paper_dem_exact",
+                                  "atlas_reduced_N_tau"])
 def test_shipped_atlas_classes_are_the_analysis_verbs_classes(name):
     """Every stored class is ``classify_taps`` of the stored tap samples: an atlas cell and
     ``tapcore.analysis`` never disagree on the same run."""

@@ -156,7 +156,7 @@ def shipped_atlas() -> dict:
     """The shipped DEM atlas' cells: ``kind`` classified here from its stored tap samples as
     every run of this report is (``classify_taps``: 0-1 test on ``w``), ``stored_kind`` the label
     the store holds (its sweep ran the 0-1 test on ``ybar``), its Lyapunov exponent."""
-    from ..result import TAP_DTYPE
+    from ..models import model
     from ..sweep import GridSpec, open_atlas
     from ..sweep.points import REGIME_CODES
     from .plan import ATLAS_STORE
@@ -164,13 +164,10 @@ def shipped_atlas() -> dict:
     spec = GridSpec.from_json(ds.attrs["grid"])
     cells = []
     for pt in ATLAS:
-        sel = ds.sel(a_over_d=pt["a_over_d"], f=pt["f"])
-        p = params(pt)
-        taps = np.zeros(sel.ybar.size, dtype=TAP_DTYPE)
-        taps["k"], taps["ybar"], taps["w"] = sel.tap.values, sel.ybar.values * p.d, sel.w.values
+        sel, p = ds.sel(a_over_d=pt["a_over_d"], f=pt["f"]), params(pt)
+        taps = _stored_taps(sel, p)
         c = classify_taps("dem", p, taps)
         loose = classify_taps("dem", p, taps, atol=ms.PERCEPTIBLE)
-        from ..models import model
         cells.append({**_class_row(pt, c), "stored_kind": REGIME_CODES[int(sel.regime)],
                       "height": _height(taps, p, model("dem", p).rest_height()),
                       "samples": int(taps.size),
@@ -179,6 +176,31 @@ def shipped_atlas() -> dict:
                       "lyapunov": float(sel.lyapunov)})
     return {"source": "shipped atlas (assets/atlas_paper_dem.zarr), its samples classified here",
             "transient": spec.transient, "keep": spec.taps, "cells": cells}
+
+
+@lru_cache(maxsize=1)
+def shipped_exact_atlas() -> dict:
+    """The atlas's grid run by the exact integrator (``assets/atlas_paper_dem_exact.zarr``), its
+    samples classified here: whether the DEM's classes depend on Verlet's step."""
+    from ..sweep import GridSpec, open_atlas
+    from .plan import EXACT_ATLAS_STORE
+    ds = open_atlas(EXACT_ATLAS_STORE)
+    spec = GridSpec.from_json(ds.attrs["grid"])
+    kinds = []
+    for pt in ATLAS:
+        p = params(pt)
+        kinds.append(classify_taps("dem", p, _stored_taps(ds.sel(**pt), p)).kind)
+    return {"source": "assets/atlas_paper_dem_exact.zarr (integrator "
+                      f"{ds.attrs['integrator']!r}), its samples classified here",
+            "transient": spec.transient, "keep": spec.taps, "kinds": kinds}
+
+
+def _stored_taps(sel, p):
+    """A store cell's tap samples as a run's ``tap_samples``."""
+    from ..result import TAP_DTYPE
+    taps = np.zeros(sel.ybar.size, dtype=TAP_DTYPE)
+    taps["k"], taps["ybar"], taps["w"] = sel.tap.values, sel.ybar.values * p.d, sel.w.values
+    return taps
 
 
 # ----------------------------------------------------------------------------- C4
@@ -331,7 +353,20 @@ def evidence_c7(plan, s):
             "agreement_stored_labels": _agree(kinds, stored), "studies": studies}
     out["dem"] = dem
     out["stored_labels"] = stored
+    out["dem_exact"] = _dem_against_itself(t, k, dem, out["closures"])
     return out
+
+
+def _dem_against_itself(t, k, dem, closures):
+    """The DEM's classes run again without a step (the shipped exact atlas, same protocol):
+    how often the DEM agrees with itself, and each closure with that run."""
+    exact = shipped_exact_atlas()
+    if (exact["transient"], exact["keep"]) != (t, k):
+        return {"source": exact["source"], "skipped": f"its protocol ({exact['transient']} + "
+                f"{exact['keep']} taps) is not this report's ({t} + {k})"}
+    return {"source": exact["source"], "kinds": exact["kinds"],
+            "agreement_with_dem": _agree(exact["kinds"], dem),
+            "closures": {c: _agree(v["kinds"], exact["kinds"]) for c, v in closures.items()}}
 
 
 def _agree(a, b):

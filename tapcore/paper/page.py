@@ -140,11 +140,12 @@ def _c6(ev):
 
 
 def _c7(ev):
-    rows = [(k, f"{v['agreement']:.0%}",
+    exact = ev.get("dem_exact", {}).get("closures", {})
+    rows = [(k, f"{v['agreement']:.0%}", f"{exact[k]:.0%}" if k in exact else "-",
              "; ".join(f"{n}: DEM {s['dem']}, reduced {s['reduced']}"
                        for n, s in v["studies"].items())) for k, v in ev["closures"].items()]
-    return _rows(["closure", "same class as the DEM", "class changes (index along gamma)"],
-                 rows)
+    return _rows(["closure", "same class as the DEM", "as the DEM without a step",
+                  "class changes (index along gamma)"], rows)
 
 
 def _c8(ev):

@@ -20,6 +20,8 @@ from .runs import Job, run_all
 
 #: The shipped DEM atlas of the paper's two studies (``tapcore sweep``).
 ATLAS_STORE = assets.ROOT / "atlas_paper_dem.zarr"
+#: The same grid run by the exact integrator (classes only): the DEM against itself in C7.
+EXACT_ATLAS_STORE = assets.ROOT / "atlas_paper_dem_exact.zarr"
 
 FIGS = {"fig1": {"a_over_d": 0.5, "f": 15.0}, "fig2": {"a_over_d": 1.5, "f": 15.0},
         "fig3": {"a_over_d": 1.5, "f": 15.0, "e_f": 1.0}, "fig4": {"a_over_d": 1.0, "f": 30.0}}

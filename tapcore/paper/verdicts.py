@@ -181,12 +181,21 @@ def c7(ev):
             + "; against the labels the shipped atlas stores: "
             + ", ".join(f"{v['agreement_stored_labels']:.0%}" for v in cl.values())
             + f"); eq. 10 turns irregular where the DEM does in {sum(match)} of {len(match)} "
-            "studies")
+            "studies" + _itself(ev.get("dem_exact")))
     if paper["agreement"] >= 0.8 and all(match):
         return HOLDS, text
     if paper["agreement"] >= 0.5 or any(match):
         return PART, text
     return NOT, text
+
+
+def _itself(exact):
+    """The DEM against itself: the same cells run without a step."""
+    if not exact or "skipped" in exact:
+        return "" if not exact else f"; the DEM without a step: not compared ({exact['skipped']})"
+    return (f"; the DEM run again without a step (exact integrator) has its own class in "
+            f"{exact['agreement_with_dem']:.0%} of cells, and the closures agree with that run "
+            "in " + ", ".join(f"{v:.0%}" for v in exact["closures"].values()))
 
 
 def c8(ev):
