@@ -43,7 +43,7 @@ def atlas_agreement(kick=0.0, land=0.0):
     from tapcore.sweep import GridSpec, open_atlas
     ds = open_atlas(ROOT / "assets" / "atlas_paper_dem.zarr")
     spec = GridSpec.from_json(ds.attrs["grid"])
-    agree = {}
+    agree, misses = {}, []
     names = ["column"] if (kick or land) else list(CLOSURES)
     for name in names:
         hits = []
@@ -56,8 +56,21 @@ def atlas_agreement(kick=0.0, land=0.0):
                 r = simulate_reduced_exact(p, spec.transient + spec.taps, record=(), closure=b)
                 c = classify_taps("reduced", p, r.tap_samples[-spec.taps:])
                 hits.append(c.code + 1 == int(ds.regime.sel(a_over_d=a, f=f)))
+                if name == "column" and not hits[-1]:
+                    misses.append(_miss(ds.sel(a_over_d=a, f=f), p, c.kind))
         agree[name] = float(np.mean(hits))
-    return agree
+    return agree, misses
+
+
+def _miss(cell, p, kind):
+    """A cell where the column ball's class is not the DEM's: the DEM's mass centre at the tap
+    starts, above its rest height (is the column still up when the next tap comes?)."""
+    from tapcore.models import model
+    from tapcore.sweep import REGIME_CODES
+    up = cell.ybar.values - model("dem", p).rest_height() / p.d
+    return {"a_over_d": p.a_over_d, "f": p.f, "dem": REGIME_CODES[int(cell.regime)],
+            "column": kind, "median_up": float(np.median(up)), "max_up": float(up.max()),
+            "up_fraction": float(np.mean(up > 0.1))}
 
 
 def main(argv=None):
@@ -91,13 +104,18 @@ def main(argv=None):
                   f"{p.N * (1 - p.e_p):7.2f} {b.e_kick:7.4f} {b.e_land:7.4f} "
                   f"{tr['dem_rise']:8.2f}d " + " ".join(f"{tr[c]:9.3g}" for c in CLOSURES))
     print("\nsame class as the shipped DEM atlas (6 x 6):")
-    base = atlas_agreement()
-    out["atlas"] = base
+    base, misses = atlas_agreement()
+    out["atlas"], out["misses"] = base, misses
     print("  " + ", ".join(f"{k}: {v:.1%}" for k, v in base.items()))
+    print("  the column closure's misses: the DEM's ybar/d at the tap starts, above rest")
+    print(f"  {'a/d':>5} {'f':>5} {'DEM':>15} {'column':>15} {'median':>7} {'max':>6} {'> 0.1 d':>8}")
+    for m in misses:
+        print(f"  {m['a_over_d']:5.2f} {m['f']:5.1f} {m['dem']:>15} {m['column']:>15} "
+              f"{m['median_up']:7.3f} {m['max_up']:6.2f} {m['up_fraction']:8.0%}")
     if not args.quick:
         print("column closure with shifted restitutions:")
         for dk, dl in ((0, -0.1), (0, -0.05), (0, 0.05), (0, 0.1), (-0.02, 0), (0.02, 0)):
-            a = atlas_agreement(dk, dl)["column"]
+            a = atlas_agreement(dk, dl)[0]["column"]
             out["sensitivity"].append({"d_kick": dk, "d_land": dl, "agreement": a})
             print(f"  e_kick {dk:+.2f}, e_land {dl:+.2f}: {a:.1%}")
     print(f"\n({time.perf_counter() - t0:.0f} s)")

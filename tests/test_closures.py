@@ -211,8 +211,8 @@ def test_column_closure_has_the_dems_period_class_at_figs_1_2_4(fig):
 def test_column_closure_has_the_dems_class_in_most_atlas_cells():
     """Against the shipped 6 x 6 DEM atlas, its samples classified as every model is: the column
     ball is regular (rest, periodic) or not as the DEM is in nearly every cell, and has its class
-    in most; the report gives the measured fractions (72% here, 75% in the report's runs, which
-    differ at one borderline cell; 92% regularity: short of the 80% asked)."""
+    in most; the report gives the measured fractions (72%, as here; 92% regularity: short of the
+    80% asked)."""
     from tapcore.paper.claims import shipped_atlas
     from tapcore.paper.measures import regularity
     from tapcore.sweep import GridSpec, open_atlas
