@@ -75,6 +75,7 @@ class Explorer:
         self.views["reference"].share_ranges(self.views["column"])
         self.status = StatusView(session)
         self.slots: dict = {}  # one per panel below the column's (``main``)
+        self.pair = None  # the column and, where the scene shows it, its reference (``main``)
         self._completed = False
         self.cards = {k: pn.Card(*([PanelMessage(session, FAILS_IN[k])] if k in FAILS_IN
                                    else []),
@@ -107,6 +108,7 @@ class Explorer:
                 self.views[key] = VIEWS[key](self.session)
                 card.append(self.views[key])
         self._show_slots()
+        self._place_reference()
 
     def _show_message(self, *_):
         self.alert.object = self.state.message
@@ -139,8 +141,7 @@ class Explorer:
         self.cards["map"].insert(0, self.gamma_toggle)
         self.pair = pair = pn.FlexBox(self.cards["column"], flex_wrap="wrap",
                                       sizing_mode="stretch_width", gap="10px")
-        if self.cards["reference"].visible:  # else it joins with the panels below
-            pair.append(self.cards["reference"])
+        self._place_reference()
         for key in ("column", "reference"):
             self.cards[key].styles = {"flex": "1 1 440px", "min-width": "0"}
         self.plots = pn.Column(self.scene_text, self.alert, pair, css_classes=["tc-plots"],
@@ -159,6 +160,18 @@ class Explorer:
             slot.visible = shown
             slot.css_classes = ["tc-plots"] if shown else ["tc-plots", "tc-off"]
 
+    def _place_reference(self) -> None:
+        """The reference run is in the column's root only while the scene shows it: hidden
+        there, its plot, which shares the column's ranges, would be laid out again with the
+        whole root whenever those ranges move (2-3 times a release)."""
+        card = self.cards["reference"]
+        if self.pair is None or card.visible == (card in self.pair.objects):
+            return
+        if card.visible:
+            self.pair.append(card)
+        else:
+            self.pair.remove(card)
+
     def complete(self) -> None:
         """The panels below the column's, added once the page has drawn its first result (a
         document is laid out whole before its first canvas, and the page builds panels added
@@ -167,8 +180,6 @@ class Explorer:
         if self._completed:
             return
         self._completed = True
-        if len(self.pair) < 2:
-            self.pair.append(self.cards["reference"])
         for key, slot in self.slots.items():
             slot.append(self.cards[key])
 

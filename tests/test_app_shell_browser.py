@@ -118,6 +118,9 @@ def test_a_run_lays_out_only_the_panels_whose_plots_change_size(app_server, page
     layouts = page.evaluate("() => window._layouts")
     bif = next(k for k in layouts if "bifurcation-figure" in k)
     assert layouts[bif] == 0, layouts  # its marker moves: a repaint, not a layout
+    column = next(k for k in layouts if "column-figure" in k)
+    assert "reference-figure" not in column, layouts  # Explore has no reference run
+    assert layouts[column] <= 2, layouts  # its ranges move: two releases, a layout each at most
     assert sum(layouts.values()) <= 2 * 6, layouts
 
 

@@ -114,6 +114,22 @@ def test_only_a_fig5_run_resets_the_fig5_plot(explorer_page):
     assert list(view.sources["f"].data["y"]) == [0.1 / p.d]
 
 
+def test_the_reference_run_is_in_the_columns_root_only_where_the_scene_shows_it():
+    """Hidden in the column's root, the reference plot (it shares the column's ranges) is laid
+    out again, with the root, whenever the column's ranges move."""
+    session = Session(taps=3, scene="Explore")
+    ex = Explorer(session)
+    ex.main()
+    ref = ex.cards["reference"]
+    ex.complete()
+    assert ex.pair.objects == [ex.cards["column"]]
+    session.state.apply_scene("Fig. 3")
+    assert ex.pair.objects == [ex.cards["column"], ref] and ref.visible
+    session.state.apply_scene("Explore")
+    assert ex.pair.objects == [ex.cards["column"]]
+    session.close()
+
+
 def test_the_map_shows_every_floor_impact_of_the_run_streamed_tap_by_tap(explorer_page):
     s, ex = explorer_page
     p, src = s.state.column_params(), ex.views["map"].sources["dem"].data
