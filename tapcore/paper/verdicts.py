@@ -191,8 +191,10 @@ def c7(ev):
 
 def _itself(exact):
     """The DEM against itself: the same cells run without a step."""
-    if not exact or "skipped" in exact:
-        return "" if not exact else f"; the DEM without a step: not compared ({exact['skipped']})"
+    if not exact:
+        return ""
+    if "skipped" in exact:
+        return f"; the DEM without a step: not compared ({exact['skipped']})"
     return (f"; the DEM run again without a step (exact integrator) has its own class in "
             f"{exact['agreement_with_dem']:.0%} of cells, and the closures agree with that run "
             "in " + ", ".join(f"{v:.0%}" for v in exact["closures"].values()))
