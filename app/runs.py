@@ -3,6 +3,7 @@ changes, streamed to the views tap by tap, and superseded by the next change."""
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from collections import Counter
@@ -25,6 +26,8 @@ from .events import (
     RunDone,
     RunStarted,
 )
+
+log = logging.getLogger(__name__)
 
 #: Samples recorded per tap for the plots (the kernel's own step is much finer).
 SAMPLES_PER_TAP = 400
@@ -160,6 +163,7 @@ class Runs:
         self.outbox.clock.asked(gen, asked)
 
     def _on_error(self, exc) -> None:
+        log.error("a run failed", exc_info=exc)
         self.outbox.send(Problem(f"{type(exc).__name__}: {exc}"))
 
     def wait_idle(self, timeout=60.0) -> bool:
@@ -214,7 +218,8 @@ class Runs:
         and the run goes on with the others.  ``False`` if it failed."""
         try:
             fn(*args)
-        except Exception as exc:  # noqa: BLE001 -- shown in the model's panels
+        except Exception as exc:  # logged, and shown in the model's panels
+            log.warning("%s failed", kind, exc_info=exc)
             self.outbox.send(ModelFailed(kind, failure_text(kind, exc)), gen)
             return False
         return True
@@ -268,7 +273,8 @@ class Runs:
                 result = self.runner.call(alive, self.state.models.simulate, kind, p,
                                           self.state.taps, record=("ybar",),
                                           record_dt=record_dt)
-            except Exception as exc:  # noqa: BLE001 -- shown in its panels; the others go on
+            except Exception as exc:  # logged, and shown in its panels; the others go on
+                log.warning("%s failed", kind, exc_info=exc)
                 self.outbox.send(ModelFailed(kind, failure_text(kind, exc)), gen)
                 continue
             if alive():
