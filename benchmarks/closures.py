@@ -1,12 +1,13 @@
 """The reduced model's closures against the DEM: the numbers behind docs/closures.md.
 
-    python benchmarks/closures.py           # about 10 minutes on 2 cores
+    python benchmarks/closures.py           # about 3 minutes on 2 cores
     python benchmarks/closures.py --quick   # the default column only
 
 Prints: the compact column's restitution against N and e; the column closure's calibrated
 landing restitution; how closely each closure's z follows the DEM's ybar over 10 taps at Fig. 1
 and at other columns (the calibration tap is at a/d = 0.6, f = 12 Hz, none of them); the
-period class agreement over the shipped 6 x 6 atlas; its sensitivity to the restitutions.
+period class agreement over the shipped 6 x 6 atlas; its sensitivity to the restitutions; and
+a model with one internal degree of freedom, the column as two blocks, against the same atlas.
 """
 
 from __future__ import annotations
@@ -20,7 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from tapcore import ColumnParams, closures, simulate_dem
-from tapcore.analysis import classify_taps
+from tapcore.analysis import classify, classify_taps
+from tapcore.analysis.common import REST_TOL_W, REST_TOL_Y
+from tapcore.models import model
 from tapcore.reduced import CLOSURES, simulate_reduced
 from tapcore.reduced_exact import simulate_reduced_exact
 
@@ -37,35 +40,95 @@ def tracking(p, taps=10):
     return out
 
 
-def atlas_agreement(kick=0.0, land=0.0):
-    """Fraction of the shipped atlas' cells where the column ball (restitutions shifted by
-    ``kick``, ``land``) has the DEM's class; and the other closures' (unshifted)."""
+def _atlas_cells():
+    """The shipped DEM atlas' cells: ``(params, cell, spec)`` each."""
     from tapcore.sweep import GridSpec, open_atlas
     ds = open_atlas(ROOT / "assets" / "atlas_paper_dem.zarr")
     spec = GridSpec.from_json(ds.attrs["grid"])
+    for a in ds.a_over_d.values:
+        for f in ds.f.values:
+            yield ColumnParams(**spec.base, a_over_d=float(a), f=float(f)), \
+                ds.sel(a_over_d=a, f=f), spec
+
+
+def atlas_agreement(kick=0.0, land=0.0):
+    """Fraction of the shipped atlas' cells where the column ball (restitutions shifted by
+    ``kick``, ``land``) has the DEM's class; and the other closures' (unshifted)."""
     agree, misses = {}, []
     names = ["column"] if (kick or land) else list(CLOSURES)
     for name in names:
         hits = []
-        for a in ds.a_over_d.values:
-            for f in ds.f.values:
-                p = ColumnParams(**spec.base, a_over_d=float(a), f=float(f))
-                b = closures.ball(p, name)
-                if kick or land:
-                    b = replace(b, e_kick=b.e_kick + kick, e_land=b.e_land + land)
-                r = simulate_reduced_exact(p, spec.transient + spec.taps, record=(), closure=b)
-                c = classify_taps("reduced", p, r.tap_samples[-spec.taps:])
-                hits.append(c.code + 1 == int(ds.regime.sel(a_over_d=a, f=f)))
-                if name == "column" and not hits[-1]:
-                    misses.append(_miss(ds.sel(a_over_d=a, f=f), p, c.kind))
+        for p, cell, spec in _atlas_cells():
+            b = closures.ball(p, name)
+            if kick or land:
+                b = replace(b, e_kick=b.e_kick + kick, e_land=b.e_land + land)
+            r = simulate_reduced_exact(p, spec.transient + spec.taps, record=(), closure=b)
+            c = classify_taps("reduced", p, r.tap_samples[-spec.taps:])
+            hits.append(c.code + 1 == int(cell.regime))
+            if name == "column" and not hits[-1]:
+                misses.append(_miss(cell, p, c.kind))
         agree[name] = float(np.mean(hits))
     return agree, misses
+
+
+def two_blocks(p, e_between, e_floor):
+    """The column coarsened to two blocks of ``N/2`` spheres: the DEM at ``N = 2`` with each
+    block's mass ``N m/2`` and height ``N d/2``, its spring ``N/2`` springs ``K1`` in series,
+    and the restitutions ``e_between`` (block on block) and ``e_floor``; the same drive."""
+    k = p.N / 2
+    return p.copy(N=2, d=k * p.d, rho=p.rho / k ** 2, K1=p.K1 / k, e_p=e_between,
+                  e_f=e_floor, a_over_d=p.a_over_d / k)
+
+
+def two_block_class(p, e_between, e_floor, taps, transient):
+    """The two blocks' period class, read as the DEM's is: on ``ybar`` over the column's
+    ``d``, at rest within the same tolerances of the blocks' own rest height."""
+    q = two_blocks(p, e_between, e_floor)
+    run = simulate_dem(q, transient + taps, record=()).tap_samples[-taps:]
+    rest = (np.abs(run["ybar"] - model("dem", q).rest_height()) / p.d <= REST_TOL_Y) & \
+        (np.abs(run["w"]) / np.sqrt(p.g * p.d) <= REST_TOL_W)
+    return classify(run["ybar"] / p.d, rest=rest, chaos_samples=run["w"] / np.sqrt(p.g * p.d))
+
+
+#: The restitutions of the two blocks' one-tap misfit table.
+MISFIT_VALUES = np.linspace(0.2, 0.98, 9)
+
+
+def two_block_misfit(values=MISFIT_VALUES):
+    """rms ``|ybar_DEM - ybar_blocks|/d`` over one tap at ``CALIBRATION`` for each pair of
+    restitutions (block on block: rows, on the floor: columns), as ``e_land`` is calibrated."""
+    p = ColumnParams(**closures.CALIBRATION)
+    dem = simulate_dem(p, 1, record=("ybar",), record_dt=p.T / 2000)
+    out = np.empty((values.size, values.size))
+    for i, eb in enumerate(values):
+        for j, ef in enumerate(values):
+            run = simulate_dem(two_blocks(p, eb, ef), 1, record=("ybar",), record_dt=p.T / 8000)
+            z = np.interp(dem.t, run.t, run.ybar)
+            out[i, j] = np.sqrt(np.mean((z - dem.ybar) ** 2)) / p.d
+    return values, out
+
+
+def two_block_report(e_between, e_floor):
+    """The two blocks against the DEM: the atlas' class agreement, and at Fig. 1 the largest
+    ``|ybar_DEM - ybar_blocks|/d`` over 10 taps and the class over the atlas' protocol."""
+    hits = []
+    for p, cell, spec in _atlas_cells():
+        c = two_block_class(p, e_between, e_floor, spec.taps, spec.transient)
+        hits.append(c.code + 1 == int(cell.regime))
+    p = ColumnParams(a_over_d=0.5, f=15.0)
+    dem = simulate_dem(p, 10, record=("ybar",))
+    blocks = simulate_dem(two_blocks(p, e_between, e_floor), 10, record=("ybar",),
+                          record_dt=p.T / 2000)
+    return {"e_between": e_between, "e_floor": e_floor, "atlas": float(np.mean(hits)),
+            "fig1": float(np.max(np.abs(np.interp(dem.t, blocks.t, blocks.ybar) - dem.ybar))
+                          / p.d),
+            "fig1_class": two_block_class(p, e_between, e_floor, spec.taps,
+                                          spec.transient).kind}
 
 
 def _miss(cell, p, kind):
     """A cell where the column ball's class is not the DEM's: the DEM's mass centre at the tap
     starts, above its rest height (is the column still up when the next tap comes?)."""
-    from tapcore.models import model
     from tapcore.sweep import REGIME_CODES
     up = cell.ybar.values - model("dem", p).rest_height() / p.d
     return {"a_over_d": p.a_over_d, "f": p.f, "dem": REGIME_CODES[int(cell.regime)],
@@ -118,6 +181,29 @@ def main(argv=None):
             a = atlas_agreement(dk, dl)[0]["column"]
             out["sensitivity"].append({"d_kick": dk, "d_land": dl, "agreement": a})
             print(f"  e_kick {dk:+.2f}, e_land {dl:+.2f}: {a:.1%}")
+    print("\ntwo blocks of N/2 spheres (the DEM at N = 2), against the DEM:")
+    values, misfit = two_block_misfit()
+    out["two_block_misfit"] = {"values": values.tolist(), "misfit": misfit.tolist()}
+    print("  one-tap misfit at the calibration drive, rms |ybar_DEM - ybar|/d (rows: block on "
+          "block, columns: on the floor):")
+    print("        " + " ".join(f"{v:6.3f}" for v in values))
+    for v, row in zip(values, misfit):
+        print(f"  {v:6.3f}" + " ".join(f"{x:6.3f}" for x in row))
+    half = ColumnParams(N=ColumnParams().N // 2)
+    i, j = np.unravel_index(np.argmin(misfit), misfit.shape)
+    k = int(np.argmin(misfit[-1]))  # the misfit's valley at the largest block-on-block value
+    named = {(closures.landing_restitution(half), closures.column_restitution(half)):
+             "e_land, e_kick at N/2", (float(values[i]), float(values[j])): "one-tap fit",
+             (float(values[-1]), float(values[k])): "the valley's other end"}
+    grid = list(named) + ([] if args.quick else
+                          [(eb, ef) for eb in (0.4, 0.55, 0.7) for ef in (0.7, 0.85, 0.95)])
+    out["two_blocks"] = []
+    print(f"  {'e_between':>9} {'e_floor':>8} {'atlas':>6} {'Fig. 1 max':>10} {'Fig. 1 class':>15}")
+    for eb, ef in grid:
+        row = two_block_report(eb, ef)
+        out["two_blocks"].append(row)
+        print(f"  {eb:9.3f} {ef:8.3f} {row['atlas']:6.1%} {row['fig1']:9.2f}d "
+              f"{row['fig1_class']:>15}  {named.get((eb, ef), '')}")
     print(f"\n({time.perf_counter() - t0:.0f} s)")
     if args.json:
         args.json.write_text(json.dumps(out, indent=1, default=str))
