@@ -1,7 +1,7 @@
 """The tapcolumn explorer: ``panel serve app/explorer.py`` (or ``tapcolumn-explorer``).
 
 One page = one ``Session`` (logic, no Panel) shown by thin views.  Worker threads deliver their
-events through ``doc.add_next_tick_callback``, which runs them on the session's event loop
+events through the session's event loop (``_on_loop``), where a next-tick callback runs them
 holding the document lock: the Bokeh sources are only ever touched there.
 """
 
@@ -15,6 +15,7 @@ from typing import ClassVar
 import panel as pn
 from panel.io.state import set_curdoc
 from panel.theme import fast
+from tornado.ioloop import IOLoop
 
 from app import STATIC, stats, urlstate
 from app.accuracy_view import AccuracyView
@@ -193,9 +194,9 @@ class Explorer:
 
 
 def _held(doc, fn, sent) -> None:
-    """Run a drain of the session's events on the document's loop (``add_next_tick_callback``
-    is thread-safe and runs it under the document lock) with the document's events held: the
-    drain's changes reach the page in one message, drawn once, not one message per change.
+    """Run a drain of the session's events on the document's loop (a next-tick callback: it
+    runs under the document lock) with the document's events held: the drain's changes reach
+    the page in one message, drawn once, not one message per change.
     ``sent()``, if given, follows once the message is written to the socket."""
     with set_curdoc(doc), pn.io.hold(doc):  # on this thread Panel's current document may be
         fn()  # another session's: its changes would go to that page
@@ -203,9 +204,16 @@ def _held(doc, fn, sent) -> None:
         sent()
 
 
-def _on_loop(doc, fn, sent=None) -> None:
-    """``fn`` on the document's loop, its changes held (``_held``)."""
-    doc.add_next_tick_callback(partial(_held, doc, fn, sent))
+def _on_loop(loop, doc, fn, sent=None) -> None:
+    """``fn`` on the document's loop, its changes held (``_held``), from any thread.
+
+    Tornado's ``add_callback`` is the thread-safe step; Bokeh's ``add_next_tick_callback`` is then
+    called on the loop itself.  Called from a worker, Bokeh's notice of the new callback (a
+    document event) races with the loop releasing a document hold, and is lost a few times in a
+    thousand calls when the two interleave (``tests/test_app_events.py``): that drain never runs,
+    and its page waits for its data for ever.
+    """
+    loop.add_callback(doc.add_next_tick_callback, partial(_held, doc, fn, sent))
 
 
 def bind_url(state) -> None:
@@ -228,9 +236,11 @@ def serve_session(models=None):
     session = Session(limits=limits, models=models)
     stats.register(session)
     doc = pn.state.curdoc
-    if doc is not None and doc.session_context is not None:
+    served = doc is not None and doc.session_context is not None
+    loop = IOLoop.current() if served else None  # a session is built on its server's loop
+    if served:
         outbox = session.outbox
-        outbox.dispatch = partial(_on_loop, doc, sent=outbox.clock.written)
+        outbox.dispatch = partial(_on_loop, loop, doc, sent=outbox.clock.written)
         pn.state.on_session_destroyed(lambda _ctx: session.close())
     location = pn.state.location
     urlstate.apply_query(session.state, location.query_params if location else {})
@@ -250,10 +260,10 @@ def serve_session(models=None):
     template.config.raw_css.append((STATIC / "page.css").read_text())  # in <head>: first paint
 
     def start():
-        if doc is None:
+        if not served:
             explorer.complete()
         else:  # after the first result, or after COMPLETE_MS if none comes (a refused link)
-            explorer.complete_after_first_result(partial(_on_loop, doc))
+            explorer.complete_after_first_result(partial(_on_loop, loop, doc))
             doc.add_timeout_callback(partial(_held, doc, explorer.complete, None), COMPLETE_MS)
         session.start()
         bind_url(session.state)

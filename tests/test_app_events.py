@@ -3,14 +3,20 @@ superseded run's events are dropped, a dropped callback does not stall the page.
 
 from __future__ import annotations
 
+import asyncio
+import sys
 import threading
 import time
 
 import numpy as np
+import pytest
+from bokeh.document import Document
+from bokeh.server.session import ServerSession
+from tornado.ioloop import IOLoop
 
 from app import events
 from app.events import Outbox, Problem
-from app.explorer import Explorer
+from app.explorer import Explorer, _on_loop
 from app.runs import SAMPLES_PER_TAP
 from app.session import Session
 from app.testing import wait_for
@@ -109,3 +115,46 @@ def test_a_lost_event_loop_callback_does_not_stall_the_page(monkeypatch):
     assert wait_for(lambda: ex.views["column"].sources["lines"].tags[0] >= 3, 30)
     assert len(handed) >= 2
     s.close()
+
+
+@pytest.mark.slow
+def test_drains_handed_over_by_a_worker_all_run_while_the_loop_holds_the_document():
+    """``_on_loop`` called from a worker while the session's loop holds and releases the
+    document (as every drain does): every drain runs.  Bokeh's ``add_next_tick_callback``
+    called from the worker itself loses some: its notice to the session is a document event,
+    appended to the held events while the loop's release is taking them."""
+    box, ready, stop = {}, threading.Event(), threading.Event()
+
+    def serve():
+        asyncio.set_event_loop(asyncio.new_event_loop())
+        box["loop"] = IOLoop.current()
+        box["loop"].add_callback(ready.set)
+        box["loop"].start()
+
+    threading.Thread(target=serve, daemon=True).start()
+    assert ready.wait(10)
+    loop, doc = box["loop"], Document()
+    session = ServerSession("drains", doc, io_loop=loop)
+
+    def churn():  # the loop's own holds, released again and again
+        for _ in range(20):
+            doc.hold("combine")
+            doc.unhold()
+        if not stop.is_set():
+            loop.add_callback(churn)
+
+    ran, n = [], 20000
+    loop.add_callback(churn)
+    switch = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # the worker and the loop interleave within a few bytecodes
+    try:
+        for _ in range(n):
+            _on_loop(loop, doc, lambda: ran.append(1))
+    finally:
+        sys.setswitchinterval(switch)
+    try:
+        assert wait_for(lambda: len(ran) == n, 60), f"{n - len(ran)} of {n} drains never ran"
+    finally:
+        stop.set()
+        session.destroy()
+        loop.add_callback(loop.stop)
