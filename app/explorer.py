@@ -17,7 +17,7 @@ from panel.io.state import set_curdoc
 from panel.theme import fast
 from tornado.ioloop import IOLoop
 
-from app import STATIC, stats, urlstate
+from app import STATIC, stats, urlstate, writes
 from app.accuracy_view import AccuracyView
 from app.atlas_view import AtlasView
 from app.bifurcation_view import BifurcationView
@@ -232,6 +232,7 @@ def bind_url(state) -> None:
 
 def serve_session(models=None):
     """This session's page; ``models``: tapcore's (a test may serve a stand-in)."""
+    writes.repair()  # no message to the page left unsent (``app.writes``)
     limits = Limits.parse(sys.argv[1:])  # bokeh sets sys.argv to the --args while it runs
     session = Session(limits=limits, models=models)
     stats.register(session)

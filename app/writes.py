@@ -1,0 +1,34 @@
+"""Panel's queue of websocket writes, with one race closed: no page message is left unsent.
+
+A document change made while the page's socket is still writing the previous message is
+serialised at once and queued (``panel.io.document.schedule_write_events``: ``_WRITE_MSGS``,
+flagged by ``_WRITE_BLOCK``), and a task, ``_dispatch_msgs``, is scheduled to write it.  The
+task that is writing the previous message clears the flag when it has nothing left of its own.
+If it does so before the new task starts, Panel 1.9's ``_dispatch_msgs`` sees no flag and
+returns: the queued message waits for the page's next change, and when a run's last results
+were in it (the end of a run), for ever.  Measured in the served explorer on a loaded machine:
+one page in ten to thirty of the period-doubling scene kept its diagram and status line empty,
+with one message in ``_WRITE_MSGS`` and no flag (``tests/test_app_writes.py`` builds that order).
+
+``repair()`` wraps ``_dispatch_msgs`` so that messages still queued for a document are written
+(the flag is set again first), whichever task comes first.
+"""
+
+from __future__ import annotations
+
+from panel.io import document as _document
+
+
+def repair() -> None:
+    """Wrap Panel's ``_dispatch_msgs`` (once per process)."""
+    original = _document._dispatch_msgs
+    if getattr(original, "repaired", False):
+        return
+
+    async def dispatch_msgs(doc):
+        if _document._WRITE_MSGS.get(doc) and doc not in _document._WRITE_BLOCK:
+            _document._WRITE_BLOCK[doc] = True  # queued after the last writer cleared the flag
+        await original(doc)
+
+    dispatch_msgs.repaired = True
+    _document._dispatch_msgs = dispatch_msgs
