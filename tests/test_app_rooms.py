@@ -10,8 +10,8 @@ APP = Path(__file__).resolve().parents[1] / "app"
 VIEWS = ("plotting", "accuracy_view", "atlas_view", "bifurcation_view", "claims_view",
          "column_view", "controls_view", "fig5_view", "map_view", "overlay_view", "status_view")
 #: Bottom to top; modules in one tuple are one room (they do not import each other).
-ROOMS = [("__init__",), ("limits",), ("workers",), ("branches",), ("models",), ("events",), ("scenes",),
-         ("state",), ("urlstate",), ("diagrams",), ("runs",), ("session",), ("export",),
+ROOMS = [("__init__",), ("limits", "writes"), ("workers",), ("branches",), ("models",),
+         ("events",), ("scenes",), ("state",), ("urlstate",), ("diagrams",), ("runs",), ("session",), ("export",),
          ("stats",), ("testing",), ("decimate",), ("plotting",), VIEWS[1:], ("explorer",), ("launch",)]
 
 

@@ -5,6 +5,7 @@ starts (the order that left the period-doubling scene's diagram unsent in the se
 from __future__ import annotations
 
 import asyncio
+import threading
 
 import pytest
 from bokeh.document import Document
@@ -52,11 +53,30 @@ def _queued_while_writing(doc, conn, socket) -> list:
                     future.set_result(None)
         return [msg[1][0] for msg in socket.written]
 
-    return asyncio.run(scenario())
+    return _in_a_fresh_loop(scenario)
+
+
+def _in_a_fresh_loop(coroutine):
+    """``asyncio.run(coroutine())`` in a thread of its own: this thread may run a loop already
+    (Playwright's sync API keeps one here once a browser test has run)."""
+    out = {}
+
+    def run():
+        try:
+            out["value"] = asyncio.run(coroutine())
+        except BaseException as exc:  # noqa: BLE001 -- raised again in the test's thread
+            out["error"] = exc
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    thread.join(30)
+    if "error" in out:
+        raise out["error"]
+    return out["value"]
 
 
 @pytest.fixture
-def page():
+def queue():
     socket = Socket()
     pdoc.extra_socket_handlers[Socket] = socket.write
     doc = Document()
@@ -66,11 +86,11 @@ def page():
         queue.pop(doc, None)
 
 
-def test_a_message_queued_as_the_last_write_ends_is_written(page, monkeypatch):
+def test_a_message_queued_as_the_last_write_ends_is_written(queue, monkeypatch):
     monkeypatch.setattr(pdoc, "_dispatch_msgs", pdoc._dispatch_msgs)  # undone after the test
     writes.repair()
-    assert _queued_while_writing(*page) == ["first", "second"]
-    assert not pdoc._WRITE_MSGS.get(page[0])
+    assert _queued_while_writing(*queue) == ["first", "second"]
+    assert not pdoc._WRITE_MSGS.get(queue[0])
 
 
 def test_repair_wraps_once():
