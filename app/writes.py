@@ -11,12 +11,20 @@ one page in ten to thirty of the period-doubling scene kept its diagram and stat
 with one message in ``_WRITE_MSGS`` and no flag (``tests/test_app_writes.py`` builds that order).
 
 ``repair()`` wraps ``_dispatch_msgs`` so that messages still queued for a document are written
-(the flag is set again first), whichever task comes first.
+(the flag is set again first), whichever task comes first.  A page closed while its messages are
+written ends the task quietly (Panel's own task would die with ``WebSocketClosedError``, an
+exception nobody retrieves).
 """
 
 from __future__ import annotations
 
+import logging
+
 from panel.io import document as _document
+from tornado.iostream import StreamClosedError
+from tornado.websocket import WebSocketClosedError
+
+log = logging.getLogger(__name__)
 
 
 def repair() -> None:
@@ -28,7 +36,10 @@ def repair() -> None:
     async def dispatch_msgs(doc):
         if _document._WRITE_MSGS.get(doc) and doc not in _document._WRITE_BLOCK:
             _document._WRITE_BLOCK[doc] = True  # queued after the last writer cleared the flag
-        await original(doc)
+        try:
+            await original(doc)
+        except (WebSocketClosedError, StreamClosedError):
+            log.debug("a page closed while its messages were written")
 
     dispatch_msgs.repaired = True
     _document._dispatch_msgs = dispatch_msgs

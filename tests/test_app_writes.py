@@ -10,6 +10,7 @@ import threading
 import pytest
 from bokeh.document import Document
 from panel.io import document as pdoc
+from tornado.websocket import WebSocketClosedError
 
 from app import writes
 
@@ -91,6 +92,19 @@ def test_a_message_queued_as_the_last_write_ends_is_written(queue, monkeypatch):
     writes.repair()
     assert _queued_while_writing(*queue) == ["first", "second"]
     assert not pdoc._WRITE_MSGS.get(queue[0])
+
+
+def test_a_page_closed_while_written_ends_the_writing_task_quietly(queue):
+    writes.repair()
+    doc, conn, _ = queue
+
+    def closed(conn, events=None, msg=None):
+        raise WebSocketClosedError()
+
+    pdoc.extra_socket_handlers[Socket] = closed
+    pdoc._WRITE_BLOCK[doc] = True
+    pdoc._WRITE_MSGS[doc] = {conn: [("PATCH-DOC", ("lost",))]}
+    assert _in_a_fresh_loop(lambda: pdoc._dispatch_msgs(doc)) is None
 
 
 def test_repair_wraps_once():
