@@ -269,17 +269,14 @@ class Runs:
                 return
             self.calls[kind] += 1
             self.outbox.send(Progress(NAMES.get(kind, kind)), gen, flush=False)
-            try:
-                result = self.runner.call(alive, self.state.models.simulate, kind, p,
-                                          self.state.taps, record=("ybar",),
-                                          record_dt=record_dt)
-            except Exception as exc:  # logged, and shown in its panels; the others go on
-                log.warning("%s failed", kind, exc_info=exc)
-                self.outbox.send(ModelFailed(kind, failure_text(kind, exc)), gen)
-                continue
-            if alive():
-                self.record.light[kind] = result
-                self.outbox.send(ModelRun(kind, result), gen)
+            self._guarded(kind, gen, self._run_one, alive, gen, p, record_dt, kind)
+
+    def _run_one(self, alive, gen, p, record_dt, kind) -> None:
+        result = self.runner.call(alive, self.state.models.simulate, kind, p, self.state.taps,
+                                  record=("ybar",), record_dt=record_dt)
+        if alive():
+            self.record.light[kind] = result
+            self.outbox.send(ModelRun(kind, result), gen)
 
     def _run_fig5(self, alive, gen, p) -> None:
         self._guarded("dem", gen, self._stream_fig5, alive, gen, p)
