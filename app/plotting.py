@@ -99,11 +99,17 @@ class LiveText:
     def object(self, text: str) -> None:
         if text != self._text:
             self._text = text
-            self.div.text = html.escape(_markdown().render(text))  # the model decodes it
+            self.div.text = html_text(_markdown().render(text))
 
     def __panel__(self):
         import panel as pn
         return pn.pane.Bokeh(self.div, sizing_mode="stretch_width")
+
+
+def html_text(markup: str) -> str:
+    """``markup`` as the text of Panel's ``HTML`` model, which decodes what it shows (the page
+    may have changed the model meanwhile, so it is sent encoded)."""
+    return html.escape(markup, quote=False)
 
 
 def markdown_html(text: str) -> str:

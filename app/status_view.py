@@ -28,7 +28,7 @@ from .events import (
     RunDone,
     RunStarted,
 )
-from .plotting import LiveText
+from .plotting import LiveText, html_text
 
 #: The class that marks a control whose change starts a run.
 ACK = "tc-ack"
@@ -110,8 +110,7 @@ class StatusView(pn.viewable.Viewer):
             self.div.tags = [value, self.div.tags[1] + 1]
 
     def _say(self, text: str) -> None:
-        # escaped: the model decodes it (the page may have changed it meanwhile)
-        self.div.text = html.escape(f'<span class="tc-status">{text}</span>', quote=False)
+        self.div.text = html_text(f'<span class="tc-status">{text}</span>')
 
     @property
     def text(self) -> str:
