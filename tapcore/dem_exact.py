@@ -15,11 +15,14 @@ contact and the time:
 - a pulse resonant with a mode of a cluster on the floor (``|w^2 - omega^2| <= 1e-9 w^2``);
 - more than ``MAX_EVENTS_PER_SEGMENT`` events in a pulse or a rest window (an event storm).
 
-``tangent`` propagates perturbations along the run (see ``tapcore.dem_exact_kernel``).
+``tangent_taps`` propagates perturbations along the run (see ``tapcore.dem_exact_kernel``);
+``ExactTrajectory`` stops a run at any instant of a tap and lets its state be changed there
+(Benettin's renormalisation within a tap, ``tapcore.analysis.lyapunov``).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from functools import partial
@@ -42,7 +45,8 @@ IMPACT_BUFFER = 1024
 #: Memory for the decomposition cache (bytes): ~2000 patterns at N = 20, fewer for long columns.
 CACHE_BYTES = 64e6
 
-__all__ = ["ExactColumn", "check_exact", "iter_dem_exact", "simulate_dem_exact", "tangent_taps"]
+__all__ = ["ExactColumn", "ExactTrajectory", "check_exact", "iter_dem_exact", "simulate_dem_exact",
+           "tangent_taps"]
 
 
 def check_exact(params: ColumnParams, state=None) -> None:
@@ -351,3 +355,67 @@ def tangent_taps(params: ColumnParams, state: DEMState, vectors: np.ndarray, tap
     out = np.concatenate((xi[:, 1:], vel[:, 1:], col.ST[3][:, 1:]))
     _finish_state(col, state, xi[:, :1], vel[:, :1], taps)
     return state, out, events
+
+
+class ExactTrajectory:
+    """One exact run that stops at any instant of a tap: ``pieces`` splits each tap's pulse and
+    rest into pieces (about ``pieces`` per tap, in proportion to their lengths, at least one
+    each); ``advance(j)`` runs piece ``j``.
+
+    ``state`` is the column at that instant as one vector, scaled as the tangent's: the
+    displacements from the touching lattice over ``d``, the velocities over ``sqrt(g d)``, each
+    contact's ``a_max`` over ``d``.  Setting it leaves every contact's branch to be read again
+    from the state, as at a segment start.  ``vectors`` (``3 N x k``, in the same scaled
+    coordinates) ride along as ``tangent_taps``' do.  A piece's end is a segment end: the run is
+    the same as an unsplit one up to round-off.
+    """
+
+    def __init__(self, params: ColumnParams, state: DEMState, pieces: int = 1, vectors=None):
+        p, N = params, params.N
+        k = 0 if vectors is None else np.shape(vectors)[1]
+        self.params, self.col, self.k = p, ExactColumn(p, 1 + k), state.k
+        self.xi, self.vel = np.zeros((N, 1 + k)), np.zeros((N, 1 + k))
+        self.scale = self.scales(p)
+        self.state = np.concatenate((state.y - self.col.lattice, state.v, state.a_max)) \
+            / self.scale
+        if k:
+            self.vectors = vectors
+        self.pieces = []
+        for pulse, u0, u1 in self.col.segments():
+            m = max(1, round(pieces * (u1 - u0) / p.T))
+            edges = np.linspace(u0, u1, m + 1)
+            self.pieces += [(pulse, a, b) for a, b in itertools.pairwise(edges)]
+
+    @staticmethod
+    def scales(p: ColumnParams) -> np.ndarray:
+        """The scales of ``state``'s ``3 N`` coordinates: ``d``, ``sqrt(g d)``, ``d``."""
+        return np.concatenate((np.full(p.N, p.d), np.full(p.N, math.sqrt(p.g * p.d)),
+                               np.full(p.N, p.d)))
+
+    @property
+    def state(self) -> np.ndarray:
+        return np.concatenate((self.xi[:, 0], self.vel[:, 0], self.col.ST[1])) / self.scale
+
+    @state.setter
+    def state(self, x) -> None:
+        N, y = self.params.N, np.asarray(x, dtype=float) * self.scale
+        self.xi[:, 0], self.vel[:, 0] = y[:N], y[N:2 * N]
+        self.col.ST[1][:] = np.maximum(y[2 * N:], 0.0)
+
+    @property
+    def vectors(self) -> np.ndarray:
+        return np.concatenate((self.xi[:, 1:], self.vel[:, 1:], self.col.ST[3][:, 1:])) \
+            / self.scale[:, None]
+
+    @vectors.setter
+    def vectors(self, w) -> None:
+        N, w = self.params.N, np.asarray(w, dtype=float) * self.scale[:, None]
+        self.xi[:, 1:], self.vel[:, 1:], self.col.ST[3][:, 1:] = w[:N], w[N:2 * N], w[2 * N:]
+
+    def advance(self, j: int) -> None:
+        """Run piece ``j`` of the current tap (after its last piece the next tap begins)."""
+        pulse, u0, u1 = self.pieces[j]
+        self.col.run_segment(pulse, u0, u1, self.k * self.params.T, self.xi, self.vel,
+                             np.empty(0), np.empty(0), np.empty((0, self.params.N)), [])
+        if j == len(self.pieces) - 1:
+            self.k += 1

@@ -12,7 +12,7 @@ from tapcore import ColumnParams
 from tapcore.analysis import classify_taps
 from tapcore.analysis.lyapunov import benettin, tangent
 from tapcore.dem import dem_state, equilibrium, simulate_dem
-from tapcore.dem_exact import simulate_dem_exact, tangent_taps
+from tapcore.dem_exact import ExactTrajectory, simulate_dem_exact, tangent_taps
 
 
 def _flat(state):
@@ -103,6 +103,59 @@ def test_benettin_on_the_exact_flow_agrees_with_the_tangent_at_every_separation(
         assert b == pytest.approx(lam, rel=0.01), delta0
 
 
+def test_a_run_in_pieces_is_the_run_and_its_state_round_trips():
+    # Fig. 1 with three spheres (~90 events in this tap): pieces end at segment ends, so the
+    # tap in 40 pieces ends where the unsplit run does, to round-off; tangent vectors leave the
+    # orbit as it is.  (Where the column rattles, as at a/d = 0.1 with ~1800 events a tap, the
+    # micro-chaos amplifies the round-off of a split to the rattle's size within the tap.)
+    p = ColumnParams(N=3)
+    s = simulate_dem_exact(p, 3, record=()).final_state
+    whole = simulate_dem_exact(p, 1, record=(), state=copy.deepcopy(s)).final_state
+    split = ExactTrajectory(p, s, pieces=40)
+    carrying = ExactTrajectory(p, s, pieces=40, vectors=np.eye(9)[:, :2])
+    assert len(split.pieces) >= 40 and split.pieces[0][0] and not split.pieces[-1][0]
+    for j in range(len(split.pieces)):
+        split.advance(j)
+        carrying.advance(j)
+    assert split.k == s.k + 1
+    x = split.state * ExactTrajectory.scales(p)
+    np.testing.assert_allclose(x[:3] + p.r + p.d * np.arange(3), whole.y, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(x[3:6], whole.v, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(x[6:], whole.a_max, rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(carrying.state, split.state)
+    split.state = x / ExactTrajectory.scales(p)
+    np.testing.assert_array_equal(split.state * ExactTrajectory.scales(p), x)
+
+
+def test_benettin_in_pieces_agrees_with_the_tangent_at_every_small_separation():
+    # Fig. 1 with three spheres, 20 pull-backs a tap, along the same orbit as the tangent
+    # (pieces): within 1% from 1e-9 to 1e-5 d, below the floor contact's static overlap (1.3e-5
+    # d at N = 3); once a tap (the orbit of the other test) as well
+    p = ColumnParams(N=3)
+    lam = tangent("dem", p, n=40, transient=20, integrator="exact", pieces=20).largest
+    assert lam > 0.5
+    for delta0 in (1e-9, 1e-7, 1e-5):
+        b = benettin("dem", p, n=40, transient=20, delta0=delta0, integrator="exact",
+                     pieces=20).largest
+        assert b == pytest.approx(lam, rel=0.01), delta0
+
+
+def test_a_column_whose_exponent_exceeds_the_pull_back_range_needs_pieces():
+    # Fig. 2 at N = 20: the tangent exponent is ~40 per tap, more than a separation of 1e-9
+    # can grow in a tap before it saturates (ln(1/1e-9) ~ 21): pulled back once a tap,
+    # Benettin reads about half of it, and about ln(10) less for each decade of delta0; pulled
+    # back 100 times a tap, it reads the tangent's
+    p = ColumnParams(N=20, a_over_d=1.5, f=15.0)
+    lam = tangent("dem", p, n=10, transient=10, integrator="exact", pieces=100).largest
+    assert lam > 25
+    once = [benettin("dem", p, n=10, transient=10, delta0=d, integrator="exact").largest
+            for d in (1e-9, 1e-6)]
+    assert once[0] < 0.7 * lam and once[0] - once[1] > 0.6 * np.log(1e3), (lam, once)
+    many = benettin("dem", p, n=10, transient=10, delta0=1e-9, integrator="exact",
+                    pieces=100).largest
+    assert many == pytest.approx(lam, rel=0.05), (lam, many)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("fig", [{"a_over_d": 1.5, "f": 15.0}, {"a_over_d": 1.0, "f": 30.0}])
 def test_tangent_exponent_converges_and_is_positive_where_classify_says_chaotic(fig):
@@ -121,6 +174,12 @@ def test_tangent_exponent_converges_and_is_positive_where_classify_says_chaotic(
 def test_the_tangent_needs_the_exact_integrator():
     with pytest.raises(ValueError, match="exact integrator"):
         tangent("dem", ColumnParams(N=2), n=1, integrator="verlet")
+    with pytest.raises(ValueError, match="pieces > 1 needs the exact integrator"):
+        benettin("dem", ColumnParams(N=2), n=1, integrator="verlet", pieces=10)
+    with pytest.raises(ValueError, match="pieces > 1 is for model 'dem'"):
+        benettin("reduced", ColumnParams(N=2), n=1, pieces=10)
+    with pytest.raises(ValueError, match="pieces"):
+        benettin("dem", ColumnParams(N=2), n=1, pieces=0)
     with pytest.raises(ValueError, match="'dem'"):
         tangent("reduced", ColumnParams(N=2), n=1)
     with pytest.raises(ValueError, match="k = 7"):

@@ -7,7 +7,10 @@
   (per tap), by Benettin's method.  A reference and a perturbed trajectory are run one tap at a
   time through the models' ``state=`` continuation; their distance is measured in the scaled
   coordinates of ``Model.coords`` (positions over ``d``, velocities over ``sqrt(g d)``) and
-  the perturbed state is pulled back to distance ``delta0`` after every tap.
+  the perturbed state is pulled back to distance ``delta0`` after every tap.  The DEM on its
+  exact integrator can pull it back ``pieces`` times a tap instead (``benettin``): a pull-back
+  once a tap measures at most ``ln(size/delta0)`` per tap, below the column's infinitesimal
+  exponents at N = 20.
 
 - The DEM with ``method="tangent"``: the tap map's exponents from its tangent dynamics, which
   the exact integrator (``tapcore.dem_exact``) propagates with the closed forms between events
@@ -16,9 +19,11 @@
   ``a_max``, scaled as ``Model.coords`` (``a_max`` over ``d``); ``k`` vectors are propagated a
   tap at a time and re-orthonormalised by QR, the logs of ``R``'s diagonal giving the ``k``
   largest exponents (the spectrum, up to ``3 N``, for ``N <= MAX_SPECTRUM_N``).  No separation
-  and no step, so no ripple.  It is the infinitesimal exponent: where contacts graze (the
-  paper's column rattles through its rest windows) it is far above Benettin's finite-size one
-  and positive even where the tap samples rest (docs/physics.md, "The exact integrators").
+  and no step, so no ripple.  It is the infinitesimal exponent, which Benettin's with ~100
+  ``pieces`` a tap reproduces at every separation from 1e-9 to 1e-4: where contacts graze (the
+  paper's column rattles through its rest windows) it is far above the finite-size exponent at
+  ``DELTA0`` and positive even where the tap samples rest (docs/physics.md, "The exact
+  integrators").
 
 A locked orbit (relaunched from rest, so that every tap forgets the state) has exponent
 ``-inf``: for the map a relaunch (zero Jacobian), for the simulated models two trajectories that
@@ -90,7 +95,7 @@ class LyapunovResult:
 
 
 def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, theta0=0.0, v0=None,
-             state=None, delta0=None, seed=0, method="benettin", k=1,
+             state=None, delta0=None, seed=0, method="benettin", k=1, pieces=1,
              **options) -> LyapunovResult:
     """Lyapunov exponent(s) of ``model`` (a name with its ``options``, or a model value) at
     ``params`` (see the module docstring).
@@ -99,7 +104,7 @@ def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, theta0=0
     start ``(0, gamma)``); ``gamma`` overrides ``params.gamma``/``gamma_N`` (``gamma_kind``).
     Simulated models: ``n`` taps after ``transient`` taps from ``state`` (``None``: at rest);
     ``method="benettin"`` with separation ``delta0`` (default ``DELTA0[model]``) in a random
-    direction (``seed``), or for the DEM ``method="tangent"``, the ``k`` largest exponents
+    direction (``seed``), pulled back ``pieces`` times a tap (``benettin``), or for the DEM ``method="tangent"``, the ``k`` largest exponents
     (``tangent``).
     """
     m = as_model(model, params, **options)
@@ -110,8 +115,9 @@ def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, theta0=0
     n = N_SIM if n is None else n
     transient = TRANSIENT_SIM if transient is None else transient
     if method == "tangent":
-        return tangent(m, n=n, transient=transient, state=state, k=k, seed=seed)
-    return benettin(m, n=n, transient=transient, state=state, delta0=delta0, seed=seed)
+        return tangent(m, n=n, transient=transient, state=state, k=k, seed=seed, pieces=pieces)
+    return benettin(m, n=n, transient=transient, state=state, delta0=delta0, seed=seed,
+                    pieces=pieces)
 
 
 def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0, v0=None):
@@ -135,12 +141,19 @@ def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0
 
 
 def benettin(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, delta0=None,
-             seed=0, align=ALIGN, **options) -> LyapunovResult:
+             seed=0, align=ALIGN, pieces=1, **options) -> LyapunovResult:
     """Largest exponent of the tap-to-tap map of a simulated model, per tap (Benettin).
 
-    ``model`` is a name with its ``options`` or a model value.  The first ``align``
+    ``model`` is a name with its ``options`` or a model value.  The first ``align`` taps'
     renormalisations turn the random initial separation towards the most unstable direction
     and are not averaged; ``running`` covers the ``n`` taps after them.
+
+    ``pieces > 1`` (the DEM, exact integrator): the separation is pulled back ``pieces`` times a
+    tap (``ExactTrajectory``), in the tangent's ``3 N`` coordinates (with ``a_max``), and a tap's
+    log growth is the sum over its pieces.  Pulled back once a tap, a separation can grow by at
+    most its distance to the attractor's size, ``ln(size/delta0)`` (~20 at ``delta0 = 1e-9``),
+    which the column's exponents (30-140 per tap at N = 20) exceed; a piece grows by their
+    ``1/pieces``.
     """
     m = as_model(model, params, **options)
     if m.name not in DELTA0:
@@ -148,9 +161,14 @@ def benettin(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, d
     delta0 = DELTA0[m.name] if delta0 is None else delta0
     n, transient = checks.integer("n", n, 1), checks.integer("transient", transient, 0)
     align = checks.integer("align", align, 0)
+    pieces = checks.integer("pieces", pieces, 1)
     if not (0 < delta0 <= 1.0):
         raise ValueError(f"delta0 = {delta0!r} is outside the allowed range (0, 1]")
+    if pieces > 1:
+        m = _exact_dem(m, "pieces > 1")
     ref = m.simulate(max(transient, 1), state=state).final_state
+    if pieces > 1:
+        return _benettin_pieces(m, ref, n, align, delta0, seed, pieces)
     x_ref = m.coords(ref)
     u = np.random.default_rng(seed).standard_normal(x_ref.size)
     pert = m.with_coords(ref, x_ref + delta0 * u / np.linalg.norm(u))
@@ -162,6 +180,38 @@ def benettin(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, d
         logs[k] = math.log(dist / delta0)
     running = np.cumsum(logs[align:]) / np.arange(1, n + 1)
     return LyapunovResult(m.name, (float(running[-1]),), running, "tap", False, "")
+
+
+def _benettin_pieces(m, ref, n, align, delta0, seed, pieces):
+    from ..dem_exact import ExactTrajectory
+
+    a, b = ExactTrajectory(m.params, ref, pieces), ExactTrajectory(m.params, ref, pieces)
+    u = np.random.default_rng(seed).standard_normal(a.state.size)
+    b.state = a.state + delta0 * u / np.linalg.norm(u)
+    logs = np.zeros(align + n)
+    for k in range(align + n):
+        for j in range(len(a.pieces)):
+            a.advance(j)
+            b.advance(j)
+            x, dx = a.state, b.state - a.state
+            dist = float(np.linalg.norm(dx))
+            if dist == 0.0:
+                return _locked(m.name, logs[align:k], n, k)
+            logs[k] += math.log(dist / delta0)
+            b.state = x + dx * (delta0 / dist)
+    running = np.cumsum(logs[align:]) / np.arange(1, n + 1)
+    return LyapunovResult(m.name, (float(running[-1]),), running, "tap", False, "")
+
+
+def _exact_dem(m, what):
+    """``m``, a DEM model, on its exact integrator (``ValueError`` for another model or
+    Verlet)."""
+    if m.name != "dem":
+        raise ValueError(f"{what} is for model 'dem', not {m.name!r}")
+    if m.options["integrator"] == "verlet":
+        raise ValueError(f"{what} needs the exact integrator (integrator = 'exact' or "
+                         "'auto'), not Verlet's steps")
+    return m.with_options(integrator="exact")
 
 
 def _tap_pair(m, ref, pert, delta0):
@@ -186,21 +236,17 @@ def _locked(model, logs, n, k):
 
 
 def tangent(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, k=1, seed=0,
-            align=ALIGN, **options) -> LyapunovResult:
+            align=ALIGN, pieces=1, **options) -> LyapunovResult:
     """The ``k`` largest exponents per tap of the DEM's tap map from its tangent dynamics
     (module docstring), after ``transient`` taps from ``state``; ``running`` is ``(n, k)``
     (``(n,)`` for ``k = 1``).  The first ``align`` taps turn the random vectors (``seed``)
     towards the most unstable directions and are not averaged.  The DEM runs with its exact
-    integrator (``integrator`` ``"auto"`` or ``"exact"``; ``"verlet"`` has no tangent)."""
-    from ..dem_exact import tangent_taps
+    integrator (``integrator`` ``"auto"`` or ``"exact"``; ``"verlet"`` has no tangent).
 
-    m = as_model(model, params, **options)
-    if m.name != "dem":
-        raise ValueError(f"method = 'tangent' is for model 'dem', not {m.name!r}")
-    if m.options["integrator"] == "verlet":
-        raise ValueError("method = 'tangent' needs the exact integrator (integrator = 'exact' or "
-                         "'auto'): Verlet's steps have no tangent dynamics")
-    m = m.with_options(integrator="exact")
+    ``pieces > 1`` runs the taps in pieces as ``benettin(..., pieces=pieces)`` does: the same
+    orbit, to round-off, as Benettin's from the same state and ``seed`` (a chaotic orbit run
+    otherwise parts from it within taps, and short averages along two orbits differ)."""
+    m = _exact_dem(as_model(model, params, **options), "method = 'tangent'")
     p = m.params
     dim = 3 * p.N
     n, transient = checks.integer("n", n, 1), checks.integer("transient", transient, 0)
@@ -211,15 +257,14 @@ def tangent(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, k=
     if k > 1 and p.N > MAX_SPECTRUM_N:
         raise ValueError(f"k = {k}: the spectrum is computed for N <= {MAX_SPECTRUM_N} "
                          f"(N = {p.N}); use k = 1 for the largest exponent")
+    pieces = checks.integer("pieces", pieces, 1)
     ref = m.simulate(transient, state=state).final_state if transient or state is None \
         else state
-    scale = np.concatenate((np.full(p.N, p.d), np.full(p.N, math.sqrt(p.g * p.d)),
-                            np.full(p.N, p.d)))
     q, _ = np.linalg.qr(np.random.default_rng(seed).standard_normal((dim, k)))
+    step = _tangent_step(p, ref, pieces, q)
     logs = np.empty((align + n, k))
     for tap in range(align + n):
-        ref, w, _ = tangent_taps(p, ref, q * scale[:, None], 1)
-        q, r = np.linalg.qr(w / scale[:, None])
+        q, r = np.linalg.qr(step(q))
         diag = np.abs(np.diag(r))
         if not np.all(diag > 0.0):
             return _locked("dem", logs[align:tap, 0], n, tap)
@@ -230,3 +275,25 @@ def tangent(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, k=
     running = running[:, order]
     return LyapunovResult("dem", tuple(float(x) for x in running[-1]),
                           running[:, 0] if k == 1 else running, "tap", False, "")
+
+
+def _tangent_step(p, ref, pieces, q):
+    """``step(q)``: the tangent vectors ``q`` (scaled as ``ExactTrajectory.state``) a tap on."""
+    from ..dem_exact import ExactTrajectory, tangent_taps
+
+    if pieces > 1:
+        run = ExactTrajectory(p, ref, pieces, vectors=q)
+
+        def step(q):
+            run.vectors = q
+            for j in range(len(run.pieces)):
+                run.advance(j)
+            return run.vectors
+        return step
+    scale = ExactTrajectory.scales(p)[:, None]
+    state = [ref]
+
+    def step(q):
+        state[0], w, _ = tangent_taps(p, state[0], q * scale, 1)
+        return w / scale
+    return step
