@@ -2,7 +2,9 @@
 its tangent Lyapunov exponents beside Benettin's finite-size ones.
 
     python benchmarks/bench_dem_exact.py [--repeat 3] [--N 1,2,3,4,6,8,12,16,20]
-        [--lyapunov-taps 100,200] [--skip-lyapunov] [--json out.json]
+        [--lyapunov-taps 100,200] [--skip-cost] [--skip-lyapunov]
+        [--separations 1e-9,1e-7,1e-5,1e-4] [--pieces 100] [--separation-taps 20]
+        [--skip-separations] [--json out.json]
 
 Cost: CPU time per tap (best of ``--repeat`` rounds; this process's CPU time, the machine is
 shared) of two taps without recording, continuing each integrator's own state after one tap,
@@ -17,6 +19,11 @@ Lyapunov (``N = 20``): the largest exponent per tap from the tangent dynamics of
 integrator after 20 transient taps, the running average after each of ``--lyapunov-taps`` taps
 of one run (their relative difference is the convergence), beside Benettin's finite-size estimate (Verlet at the default
 step, ``delta0 = 0.03``, 100 taps after 20) and ``classify_taps``' class.
+
+Separations (``N = 20``): Benettin on the exact integrator at each of ``--separations``, over
+``--separation-taps`` taps after 20, pulled back once a tap and ``--pieces`` times a tap, beside
+the tangent exponent along the same orbit as the pieces' (``tangent(..., pieces=)``) and along
+the unsplit one (the two orbits part within taps, so their short averages differ).
 
 Prints tables, then the same numbers as JSON.
 """
@@ -71,6 +78,22 @@ def cost_rows(Ns, repeat):
     return rows
 
 
+def cost_section(Ns, repeat):
+    print("cost per tap (CPU s), tau_r = 0.4 s, law A; ratio = Verlet / exact")
+    print(f"{'fig':13s} {'N':>4s} {'verlet':>10s} {'exact':>10s} {'ratio':>8s} {'events':>10s} "
+          f"{'exact (s-s)':>12s} {'auto':>7s}")
+    rows = cost_rows(Ns, repeat)
+    for fig in FIGS:
+        paying = [r["N"] for r in rows if r["fig"] == fig and r["ratio"] > 1.0]
+        slower = [r["N"] for r in rows if r["fig"] == fig and r["ratio"] <= 1.0]
+        print(f"{fig}: exact faster at N = {paying}, slower at N = {slower}")
+    picked = [r for r in rows if r["auto"] == "exact"]
+    print(f"auto picks exact in {len(picked)} cases; exact slower in "
+          f"{sum(r['ratio'] <= 1.0 for r in picked)} of them, min ratio there "
+          f"{min((r['ratio'] for r in picked), default=float('nan')):.2f}")
+    return rows
+
+
 def lyapunov_rows(lengths):
     rows = []
     for fig, kw in FIGS.items():
@@ -95,35 +118,55 @@ def lyapunov_rows(lengths):
     return rows
 
 
+def separation_rows(separations, pieces, taps):
+    rows = []
+    for fig, kw in FIGS.items():
+        p = ColumnParams(N=20, **kw)
+        run = {"n": taps, "transient": 20, "integrator": "exact"}
+        row = {"fig": fig, "tangent": tangent("dem", p, **run).largest,
+               "tangent_pieces": tangent("dem", p, pieces=pieces, **run).largest}
+        print(f"{fig:5s} tangent {row['tangent']:8.3f}, along the pieces' orbit "
+              f"{row['tangent_pieces']:8.3f}", flush=True)
+        for d0 in separations:
+            once = benettin("dem", p, delta0=d0, **run).largest
+            split = benettin("dem", p, delta0=d0, pieces=pieces, **run).largest
+            row[f"once_{d0:g}"], row[f"pieces_{d0:g}"] = once, split
+            print(f"      delta0 {d0:8.0e}  once a tap {once:8.3f}  in {pieces} pieces "
+                  f"{split:8.3f}  ({split / row['tangent_pieces'] - 1:+.1%} of the tangent "
+                  "along it)", flush=True)
+        rows.append(row)
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--N", default="1,2,3,4,6,8,12,16,20")
     ap.add_argument("--lyapunov-taps", default="100,200")
+    ap.add_argument("--skip-cost", action="store_true")
     ap.add_argument("--skip-lyapunov", action="store_true")
+    ap.add_argument("--separations", default="1e-9,1e-7,1e-5,1e-4")
+    ap.add_argument("--pieces", type=int, default=100)
+    ap.add_argument("--separation-taps", type=int, default=20)
+    ap.add_argument("--skip-separations", action="store_true")
     ap.add_argument("--json", help="also write the JSON here")
     args = ap.parse_args()
     Ns = [int(x) for x in args.N.split(",")]
     for integ in ("verlet", "exact"):  # compile / load the kernels before any clock
         simulate_dem(ColumnParams(N=2), 1, record=(), integrator=integ)
-    print("cost per tap (CPU s), tau_r = 0.4 s, law A; ratio = Verlet / exact")
-    print(f"{'fig':13s} {'N':>4s} {'verlet':>10s} {'exact':>10s} {'ratio':>8s} {'events':>10s} "
-          f"{'exact (s-s)':>12s} {'auto':>7s}")
-    out = {"cost": cost_rows(Ns, args.repeat)}
-    for fig in FIGS:
-        paying = [r["N"] for r in out["cost"] if r["fig"] == fig and r["ratio"] > 1.0]
-        slower = [r["N"] for r in out["cost"] if r["fig"] == fig and r["ratio"] <= 1.0]
-        print(f"{fig}: exact faster at N = {paying}, slower at N = {slower}")
-    picked = [r for r in out["cost"] if r["auto"] == "exact"]
-    print(f"auto picks exact in {len(picked)} cases; exact slower in "
-          f"{sum(r['ratio'] <= 1.0 for r in picked)} of them, min ratio there "
-          f"{min((r['ratio'] for r in picked), default=float('nan')):.2f}")
+    out = {}
+    if not args.skip_cost:
+        out["cost"] = cost_section(Ns, args.repeat)
     if not args.skip_lyapunov:
         lengths = [int(x) for x in args.lyapunov_taps.split(",")]
         print("\nlargest Lyapunov exponent per tap, N = 20 (tangent: exact integrator)")
         print(f"{'fig':5s} {'class':>15s} {'benettin':>10s} "
               + " ".join(f"{'tangent ' + str(n):>10s}" for n in lengths) + f" {'rel.chg':>8s}")
         out["lyapunov"] = lyapunov_rows(lengths)
+    if not args.skip_separations:
+        print(f"\nBenettin on the exact integrator, N = 20, {args.separation_taps} taps after 20")
+        out["separations"] = separation_rows([float(x) for x in args.separations.split(",")],
+                                             args.pieces, args.separation_taps)
     print(json.dumps(out, indent=1))
     if args.json:
         with open(args.json, "w") as fh:

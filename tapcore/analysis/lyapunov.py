@@ -19,8 +19,9 @@
   ``a_max``, scaled as ``Model.coords`` (``a_max`` over ``d``); ``k`` vectors are propagated a
   tap at a time and re-orthonormalised by QR, the logs of ``R``'s diagonal giving the ``k``
   largest exponents (the spectrum, up to ``3 N``, for ``N <= MAX_SPECTRUM_N``).  No separation
-  and no step, so no ripple.  It is the infinitesimal exponent, which Benettin's with ~100
-  ``pieces`` a tap reproduces at every separation from 1e-9 to 1e-4: where contacts graze (the
+  and no step, so no ripple.  It is the infinitesimal exponent, which Benettin's with 100
+  ``pieces`` a tap reproduces at N = 20 (to 1.5% at separations 1e-9 and 1e-7, 7% at 1e-4, along
+  the same orbit): where contacts graze (the
   paper's column rattles through its rest windows) it is far above the finite-size exponent at
   ``DELTA0`` and positive even where the tap samples rest (docs/physics.md, "The exact
   integrators").
