@@ -362,7 +362,9 @@ class ExactTrajectory:
     rest into pieces (about ``pieces`` per tap, in proportion to their lengths, at least one
     each); ``advance(j)`` runs piece ``j``.
 
-    ``state`` is the column at that instant as one vector, scaled as the tangent's: the
+    It starts from ``state`` (a ``"dem"`` state of either integrator; ``None``: at rest), checked
+    as ``simulate_dem_exact`` checks it.  ``state`` is then the column at that instant as one
+    vector, scaled as the tangent's: the
     displacements from the touching lattice over ``d``, the velocities over ``sqrt(g d)``, each
     contact's ``a_max`` over ``d``.  Setting it leaves every contact's branch to be read again
     from the state, as at a segment start.  ``vectors`` (``3 N x k``, in the same scaled
@@ -370,8 +372,12 @@ class ExactTrajectory:
     the same as an unsplit one up to round-off.
     """
 
-    def __init__(self, params: ColumnParams, state: DEMState, pieces: int = 1, vectors=None):
+    def __init__(self, params: ColumnParams, state: DEMState | None = None, pieces: int = 1,
+                 vectors=None):
         p, N = params, params.N
+        state = _start(params, state)
+        if vectors is not None and (np.ndim(vectors) != 2 or np.shape(vectors)[0] != 3 * N):
+            raise ValueError(f"vectors must be 3N x k = {3 * N} x k, got {np.shape(vectors)}")
         k = 0 if vectors is None else np.shape(vectors)[1]
         self.params, self.col, self.k = p, ExactColumn(p, 1 + k), state.k
         self.xi, self.vel = np.zeros((N, 1 + k)), np.zeros((N, 1 + k))

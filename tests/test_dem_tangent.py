@@ -180,6 +180,10 @@ def test_the_tangent_needs_the_exact_integrator():
         benettin("reduced", ColumnParams(N=2), n=1, pieces=10)
     with pytest.raises(ValueError, match="pieces"):
         benettin("dem", ColumnParams(N=2), n=1, pieces=0)
+    with pytest.raises(ValueError, match="law A"):
+        ExactTrajectory(ColumnParams(N=2, contact_law="bilinear"), pieces=10)
+    with pytest.raises(ValueError, match="3N x k"):
+        ExactTrajectory(ColumnParams(N=2), pieces=10, vectors=np.eye(5))
     with pytest.raises(ValueError, match="'dem'"):
         tangent("reduced", ColumnParams(N=2), n=1)
     with pytest.raises(ValueError, match="k = 7"):
