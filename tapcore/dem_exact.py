@@ -425,3 +425,8 @@ class ExactTrajectory:
                              np.empty(0), np.empty(0), np.empty((0, self.params.N)), [])
         if j == len(self.pieces) - 1:
             self.k += 1
+
+    def advance_tap(self) -> None:
+        """Run one whole tap, piece by piece (from a tap start)."""
+        for j in range(len(self.pieces)):
+            self.advance(j)

@@ -21,10 +21,9 @@
   largest exponents (the spectrum, up to ``3 N``, for ``N <= MAX_SPECTRUM_N``).  No separation
   and no step, so no ripple.  It is the infinitesimal exponent, which Benettin's with 100
   ``pieces`` a tap reproduces at N = 20 (to 1.5% at separations 1e-9 and 1e-7, 7% at 1e-4, along
-  the same orbit): where contacts graze (the
-  paper's column rattles through its rest windows) it is far above the finite-size exponent at
-  ``DELTA0`` and positive even where the tap samples rest (docs/physics.md, "The exact
-  integrators").
+  the same orbit): where contacts graze (the paper's column rattles through its rest windows)
+  it is far above the finite-size exponent at ``DELTA0`` and positive even where the tap
+  samples rest (docs/physics.md, "The exact integrators").
 
 A locked orbit (relaunched from rest, so that every tap forgets the state) has exponent
 ``-inf``: for the map a relaunch (zero Jacobian), for the simulated models two trajectories that
@@ -105,8 +104,8 @@ def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, theta0=0
     start ``(0, gamma)``); ``gamma`` overrides ``params.gamma``/``gamma_N`` (``gamma_kind``).
     Simulated models: ``n`` taps after ``transient`` taps from ``state`` (``None``: at rest);
     ``method="benettin"`` with separation ``delta0`` (default ``DELTA0[model]``) in a random
-    direction (``seed``), pulled back ``pieces`` times a tap (``benettin``), or for the DEM ``method="tangent"``, the ``k`` largest exponents
-    (``tangent``).
+    direction (``seed``), pulled back ``pieces`` times a tap (``benettin``), or for the DEM
+    ``method="tangent"``, the ``k`` largest exponents (``tangent``).
     """
     m = as_model(model, params, **options)
     checks.choice("method", method, METHODS)
@@ -194,7 +193,8 @@ def _benettin_pieces(m, ref, n, align, delta0, seed, pieces):
         for j in range(len(a.pieces)):
             a.advance(j)
             b.advance(j)
-            x, dx = a.state, b.state - a.state
+            x = a.state
+            dx = b.state - x
             dist = float(np.linalg.norm(dx))
             if dist == 0.0:
                 return _locked(m.name, logs[align:k], n, k)
@@ -287,14 +287,13 @@ def _tangent_step(p, ref, pieces, q):
 
         def step(q):
             run.vectors = q
-            for j in range(len(run.pieces)):
-                run.advance(j)
+            run.advance_tap()
             return run.vectors
         return step
     scale = ExactTrajectory.scales(p)[:, None]
-    state = [ref]
 
     def step(q):
-        state[0], w, _ = tangent_taps(p, state[0], q * scale, 1)
+        nonlocal ref
+        ref, w, _ = tangent_taps(p, ref, q * scale, 1)
         return w / scale
     return step
