@@ -129,8 +129,9 @@ def test_a_run_in_pieces_is_the_run_and_its_state_round_trips():
 
 def test_benettin_in_pieces_agrees_with_the_tangent_at_every_small_separation():
     # Fig. 1 with three spheres, 20 pull-backs a tap, along the same orbit as the tangent
-    # (pieces): within 1% from 1e-9 to 1e-5 d, below the floor contact's static overlap (1.3e-5
-    # d at N = 3); once a tap (the orbit of the other test) as well
+    # (pieces): within 1% from 1e-9 to 1e-5 d, up to about the floor contact's static overlap
+    # (N m g/K1 = 6.6e-6 d at N = 3).  Pulled back once a tap, the previous test's Benettin
+    # agrees with its own orbit's tangent as well
     p = ColumnParams(N=3)
     lam = tangent("dem", p, n=40, transient=20, integrator="exact", pieces=20).largest
     assert lam > 0.5
