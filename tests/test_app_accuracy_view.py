@@ -13,7 +13,7 @@ import pytest
 from counted import CountedModels
 
 from app.accuracy_view import AccuracyView
-from app.explorer import Explorer
+from app.page import Explorer
 from app.session import Session
 from app.testing import screenshot
 

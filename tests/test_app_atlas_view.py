@@ -13,8 +13,8 @@ from bokeh.events import Tap
 from counted import CountedModels
 
 from app.atlas_view import ATLAS_STORES, REGIME_COLORS, AtlasView
-from app.explorer import Explorer
 from app.limits import Limits
+from app.page import Explorer
 from app.session import Session
 from app.testing import screenshot
 

@@ -16,7 +16,7 @@ from tornado.ioloop import IOLoop
 
 from app import events
 from app.events import Outbox, Problem
-from app.explorer import Explorer, _on_loop
+from app.page import Explorer, _on_loop
 from app.runs import SAMPLES_PER_TAP
 from app.session import Session
 from app.testing import wait_for

@@ -4,7 +4,10 @@ cycle), and no module of app/ is over ~400 lines."""
 from __future__ import annotations
 
 import ast
+import types
 from pathlib import Path
+
+from bokeh.document import Document
 
 APP = Path(__file__).resolve().parents[1] / "app"
 VIEWS = ("plotting", "accuracy_view", "atlas_view", "bifurcation_view", "claims_view",
@@ -12,7 +15,7 @@ VIEWS = ("plotting", "accuracy_view", "atlas_view", "bifurcation_view", "claims_
 #: Bottom to top; modules in one tuple are one room (they do not import each other).
 ROOMS = [("__init__",), ("limits", "writes"), ("workers",), ("branches",), ("models",),
          ("events",), ("scenes",), ("state",), ("urlstate",), ("diagrams",), ("runs",), ("session",), ("export",),
-         ("stats",), ("testing",), ("decimate",), ("plotting",), VIEWS[1:], ("explorer",), ("launch",)]
+         ("stats",), ("testing",), ("decimate",), ("plotting",), VIEWS[1:], ("page",), ("explorer",), ("launch",)]
 
 
 def app_imports(path: Path) -> set[str]:
@@ -49,3 +52,20 @@ def test_the_room_check_sees_an_import(tmp_path):
 def test_no_module_is_over_400_lines():
     long = {p.name: n for p in APP.glob("*.py") if (n := len(p.read_text().splitlines())) > 400}
     assert long == {}
+
+
+def test_the_served_script_holds_no_code_that_bokeh_would_clear():
+    """Bokeh runs app/explorer.py as a module of the session's document and clears that
+    module's globals when the session ends, while a worker may still be finishing a run: a
+    function or class defined in the script would then fail with NameError on its globals."""
+    doc = Document()
+    module = types.ModuleType("bokeh_app_probe")
+    module.x = 1
+    doc.modules.add(module)
+    doc.modules.destroy()
+    assert module.__dict__ == {}  # the premise: Bokeh does clear the served module
+
+    tree = ast.parse((APP / "explorer.py").read_text())
+    defined = [type(n).__name__ for n in ast.walk(tree)
+               if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Lambda))]
+    assert defined == []

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from app.claims_view import OPEN, REPORT, ClaimsView
-from app.explorer import Explorer
+from app.page import Explorer
 from app.scenes import FIG5_WINDOW, SCENES
 from app.session import Session
 from tapcore.paper import load_report

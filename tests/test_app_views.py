@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from app.events import ModelRun, RunDone, RunStarted
-from app.explorer import Explorer
 from app.overlay_view import LATER
+from app.page import Explorer
 from app.session import Session
 
 
