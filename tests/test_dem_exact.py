@@ -11,6 +11,7 @@ import pytest
 from tapcore import ColumnParams
 from tapcore import dem_exact as D
 from tapcore.dem import dem_state, equilibrium, simulate_dem
+from tapcore.dem_choice import choose
 from tapcore.dem_exact import iter_dem_exact, simulate_dem_exact
 from tapcore.errors import SimulationError
 from tapcore.reduced_exact import simulate_reduced_exact
@@ -179,6 +180,24 @@ def test_the_auto_choice_and_its_reason_are_in_the_stats():
                         record=()).stats["integrator"] == "verlet"
     stiff = simulate_dem(ColumnParams(N=8, K1=1e8), 1, record=())  # exact the cheaper (bench_dem_exact)
     assert stiff.stats["integrator"] == "exact" and stiff.stats["dt"] is None
+
+
+def test_auto_follows_the_restitution_where_it_changes_the_events():
+    # at e = 0.5 the upper contacts bounce on their K2 lines inside the residual overlap (force
+    # ends, force resumes, the contact never opening) through every rest window: many times the
+    # events of e = 0.95 at N = 4, so auto runs Verlet there; a nearly elastic column lands in a
+    # shorter cascade than e = 0.95's, and at N = 8 auto runs exact
+    runs = {(N, e): simulate_dem(ColumnParams(N=N, e=e), 6, record=(), integrator="exact")
+            for N, e in [(4, 0.5), (4, 0.95), (8, 0.95), (8, 1.0)]}
+    events = {k: np.mean(r.stats["events_per_tap"][1:]) for k, r in runs.items()}
+    kinds = runs[4, 0.5].stats["event_kinds"]
+    assert events[4, 0.5] > 10 * events[4, 0.95], events
+    assert kinds["force resumes"] > 10 * kinds["onset"], kinds
+    assert events[8, 1.0] < events[8, 0.95] / 2, events
+    assert choose(ColumnParams(N=4, e=0.5))[0] == "verlet"
+    assert choose(ColumnParams(N=4))[0] == "exact"
+    assert choose(ColumnParams(N=8))[0] == "verlet"
+    assert choose(ColumnParams(N=8, e=1.0))[0] == "exact"
 
 
 def test_the_default_at_the_papers_column_is_verlet_bit_for_bit():
