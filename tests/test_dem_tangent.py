@@ -106,8 +106,8 @@ def test_benettin_on_the_exact_flow_agrees_with_the_tangent_at_every_separation(
 def test_a_run_in_pieces_is_the_run_and_its_state_round_trips():
     # Fig. 1 with three spheres (~90 events in this tap): pieces end at segment ends, so the
     # tap in 40 pieces ends where the unsplit run does, to round-off; tangent vectors leave the
-    # orbit as it is.  (Where the column rattles, as at a/d = 0.1 with ~1800 events a tap, the
-    # micro-chaos amplifies the round-off of a split to the rattle's size within the tap.)
+    # orbit as it is.  (Where the contacts switch by the thousand, as at a/d = 0.1 with ~1800
+    # events a tap, the chaos amplifies the round-off of a split within the tap.)
     p = ColumnParams(N=3)
     s = simulate_dem_exact(p, 3, record=()).final_state
     whole = simulate_dem_exact(p, 1, record=(), state=copy.deepcopy(s)).final_state

@@ -21,9 +21,10 @@
   largest exponents (the spectrum, up to ``3 N``, for ``N <= MAX_SPECTRUM_N``).  No separation
   and no step, so no ripple.  It is the infinitesimal exponent, which Benettin's with 100
   ``pieces`` a tap reproduces at N = 20 (to 1.5% at separations 1e-9 and 1e-7, 7% at 1e-4, along
-  the same orbit): where contacts graze (the paper's column rattles through its rest windows)
-  it is far above the finite-size exponent at ``DELTA0`` and positive even where the tap
-  samples rest (docs/physics.md, "The exact integrators").
+  the same orbit): where the column lands in a cascade of collisions (thousands a tap at
+  N = 20) it is far above the finite-size exponent at ``DELTA0``, and positive even where the tap
+  samples rest, within a set of tap states smaller than ``DELTA0`` (docs/physics.md, "The exact
+  integrators").
 
 A locked orbit (relaunched from rest, so that every tap forgets the state) has exponent
 ``-inf``: for the map a relaunch (zero Jacobian), for the simulated models two trajectories that
