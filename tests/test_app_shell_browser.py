@@ -335,21 +335,23 @@ def test_the_csv_carries_the_tap_the_floor_and_the_curves_shown(app_server, page
         assert np.isfinite(col[model]).sum() > len(t) // 2, model
 
 
-@pytest.mark.parametrize("width", [800, 1400])
-def test_no_scene_asks_another_host_or_logs_a_warning(app_server, browser, width):
+def test_no_scene_asks_another_host_or_logs_a_warning(app_server, browser):
+    # each scene opened at 800 px, then widened to 1400 px (its runs computed once)
     url, _ = app_server
     server = urllib.parse.urlparse(url).netloc
     for name in SCENES:
-        context = browser.new_context(viewport={"width": width, "height": 900})
+        context = browser.new_context(viewport={"width": 800, "height": 900})
         page = context.new_page()
         hosts, said = set(), []
         page.on("request", lambda r, hosts=hosts: hosts.add(urllib.parse.urlparse(r.url).netloc)
                 if not r.url.startswith(("blob:", "data:")) else None)  # the page's own
         page.on("console", lambda m, said=said: said.append(f"{m.type}: {m.text}")
                 if m.type in ("warning", "error") else None)
-        open_page(page, url, "?scene=" + urllib.parse.quote_plus(name), width=width,
-                  timeout=300)
+        open_page(page, url, "?scene=" + urllib.parse.quote_plus(name), width=800, timeout=300)
+        time.sleep(1.0)
+        narrow = list(said)
+        page.set_viewport_size({"width": 1400, "height": 900})
         time.sleep(1.0)
         assert hosts == {server}, (name, hosts)
-        assert said == [], (name, said)
+        assert said == [], (name, "at 800 px" if narrow else "widened to 1400 px", said)
         context.close()
