@@ -213,36 +213,12 @@ TIMELINE_CASES = {"fig1": FIGS["fig1"], "fig1 e=0.5": {**FIGS["fig1"], "e": 0.5}
 
 
 def timeline_rows(taps, transient):
-    """Where in a tap the exact integrator's events fall and the tangent vector grows (N = 20).
-
-    From the exact run's state after ``transient`` taps, ``taps`` taps in pieces of ~17 ms, one
-    random tangent vector renormalised after every piece: per window, the events, how many of
-    them begin a collision (onsets: the contact closes) and how many resume a force inside law
-    A's residual overlap without the contact opening (a contact bouncing on its ``K2`` line),
-    the contacts that had any (0 = floor), and the vector's log growth, summed over the taps
-    and divided by them."""
-    onset, resume = (K.OPEN, 0), (K.FREE_H, 0)
+    """Where in a tap the exact integrator's events fall and the tangent vector grows (N = 20):
+    per window and case, ``timeline_case``'s sums divided by the taps."""
     rows = []
     for case, kw in TIMELINE_CASES.items():
         p = ColumnParams(N=20, **kw)
-        state = simulate_dem(p, transient, record=(), integrator="exact").final_state
-        w = np.random.default_rng(0).normal(size=(3 * p.N, 1))
-        run = ExactTrajectory(p, state, pieces=26, vectors=w / np.linalg.norm(w))
-        edges = [0.0, p.pulse_duration] + list(np.arange(p.pulse_duration + TIMELINE_WINDOW,
-                                                          p.T - 1e-9, TIMELINE_WINDOW)) + [p.T]
-        acc = np.zeros((len(edges) - 1, 4))
-        touched = np.zeros((len(edges) - 1, p.N), bool)
-        for _ in range(taps):
-            for j, (_pulse, u0, _u1) in enumerate(run.pieces):
-                before = run.col.EV[3].copy()
-                run.advance(j)
-                v = run.vectors
-                norm = np.linalg.norm(v)
-                run.vectors = v / norm
-                i = np.searchsorted(edges, u0, side="right") - 1
-                d = run.col.EV[3] - before
-                acc[i] += (run.col.EV[2].sum(), d[onset], d[resume], math.log(norm))
-                touched[i] |= run.col.EV[2] > 0
+        edges, acc, touched = timeline_case(p, taps, transient)
         for i, (a, b) in enumerate(itertools.pairwise(edges)):
             hit = np.flatnonzero(touched[i])
             ev, on, res, growth = acc[i] / taps
@@ -256,6 +232,34 @@ def timeline_rows(taps, transient):
               f"{total[2]:8.0f} {'':>9s} {total[3]:8.1f}", flush=True)
     return rows
 
+
+def timeline_case(p, taps, transient):
+    """``(edges, sums, touched)`` of ``taps`` taps from the exact run's state after
+    ``transient``, in pieces of ~17 ms, one random tangent vector renormalised after every
+    piece.  Per window (the pulse, then the rest in windows of ``TIMELINE_WINDOW``): the
+    events, how many of them begin a collision (onsets: the contact closes), how many resume a
+    force inside law A's residual overlap without the contact opening (a contact bouncing on
+    its ``K2`` line), the vector's log growth; and which contacts had events (0 = floor)."""
+    onset, resume = (K.OPEN, 0), (K.FREE_H, 0)
+    state = simulate_dem(p, transient, record=(), integrator="exact").final_state
+    w = np.random.default_rng(0).normal(size=(3 * p.N, 1))
+    run = ExactTrajectory(p, state, pieces=26, vectors=w / np.linalg.norm(w))
+    edges = [0.0, p.pulse_duration] + list(np.arange(p.pulse_duration + TIMELINE_WINDOW,
+                                                      p.T - 1e-9, TIMELINE_WINDOW)) + [p.T]
+    acc = np.zeros((len(edges) - 1, 4))
+    touched = np.zeros((len(edges) - 1, p.N), bool)
+    for _ in range(taps):
+        for j, (_pulse, u0, _u1) in enumerate(run.pieces):
+            before = run.col.EV[3].copy()
+            run.advance(j)
+            v = run.vectors
+            norm = np.linalg.norm(v)
+            run.vectors = v / norm
+            i = np.searchsorted(edges, u0, side="right") - 1
+            d = run.col.EV[3] - before
+            acc[i] += (run.col.EV[2].sum(), d[onset], d[resume], math.log(norm))
+            touched[i] |= run.col.EV[2] > 0
+    return edges, acc, touched
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
