@@ -65,7 +65,8 @@ def test_the_served_script_holds_no_code_that_bokeh_would_clear():
     doc.modules.destroy()
     assert module.__dict__ == {}  # the premise: Bokeh does clear the served module
 
-    tree = ast.parse((APP / "explorer.py").read_text())
-    defined = [type(n).__name__ for n in ast.walk(tree)
-               if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Lambda))]
-    assert defined == []
+    for script in (APP / "explorer.py", APP.parent / "tests" / "apps" / "failing_reduced.py"):
+        tree = ast.parse(script.read_text())
+        defined = [type(n).__name__ for n in ast.walk(tree) if isinstance(
+            n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Lambda))]
+        assert defined == [], script.name
