@@ -364,10 +364,9 @@ class ExactTrajectory:
 
     It starts from ``state`` (a ``"dem"`` state of either integrator; ``None``: at rest), checked
     as ``simulate_dem_exact`` checks it.  ``state`` is then the column at that instant as one
-    vector, scaled as the tangent's: the
-    displacements from the touching lattice over ``d``, the velocities over ``sqrt(g d)``, each
-    contact's ``a_max`` over ``d``.  Setting it leaves every contact's branch to be read again
-    from the state, as at a segment start.  ``vectors`` (``3 N x k``, in the same scaled
+    vector, scaled as the tangent's: the displacements from the touching lattice over ``d``, the
+    velocities over ``sqrt(g d)``, each contact's ``a_max`` over ``d``.  Setting it leaves every
+    contact's branch to be read again from the state, as at a segment start.  ``vectors`` (``3 N x k``, in the same scaled
     coordinates) ride along as ``tangent_taps``' do.  A piece's end is a segment end: the run is
     the same as an unsplit one up to round-off.
     """
