@@ -15,9 +15,9 @@ contact and the time:
 - a pulse resonant with a mode of a cluster on the floor (``|w^2 - omega^2| <= 1e-9 w^2``);
 - more than ``MAX_EVENTS_PER_SEGMENT`` events in a pulse or a rest window (an event storm).
 
-``tangent_taps`` propagates perturbations along the run (see ``tapcore.dem_exact_kernel``);
 ``ExactTrajectory`` stops a run at any instant of a tap and lets its state be changed there
-(Benettin's renormalisation within a tap, ``tapcore.analysis.lyapunov``).
+(Benettin's renormalisation within a tap, ``tapcore.analysis.lyapunov``), and propagates
+tangent vectors along it (see ``tapcore.dem_exact_kernel``).
 """
 
 from __future__ import annotations
@@ -45,8 +45,7 @@ IMPACT_BUFFER = 1024
 #: Memory for the decomposition cache (bytes): ~2000 patterns at N = 20, fewer for long columns.
 CACHE_BYTES = 64e6
 
-__all__ = ["ExactColumn", "ExactTrajectory", "check_exact", "iter_dem_exact", "simulate_dem_exact",
-           "tangent_taps"]
+__all__ = ["ExactColumn", "ExactTrajectory", "check_exact", "iter_dem_exact", "simulate_dem_exact"]
 
 
 def check_exact(params: ColumnParams, state=None) -> None:
@@ -323,40 +322,6 @@ def iter_dem_exact(params: ColumnParams, taps=None, *, record=("ybar",), record_
                    record_dt, state)
 
 
-def tangent_taps(params: ColumnParams, state: DEMState, vectors: np.ndarray, taps: int = 1):
-    """Advance ``state`` by ``taps`` taps with the tangent vectors ``vectors`` (``3N x k``:
-    ``dy`` (m), ``dv`` (m/s), ``da_max`` (m) per contact), one tap at a time.
-
-    Returns ``(state, vectors, events)``: the state after the taps (a ``DEMState``), the
-    vectors propagated by the tap map's derivative (the saltation of law A's events is the
-    identity; ``a_max`` set at a turn takes the overlap's perturbation there), and the events.
-    """
-    N = params.N
-    vectors = np.asarray(vectors, dtype=float)
-    if vectors.ndim != 2 or vectors.shape[0] != 3 * N:
-        raise ValueError(f"vectors must be 3N x k = {3 * N} x k, got {vectors.shape}")
-    state = _start(params, state)
-    k = vectors.shape[1]
-    col = ExactColumn(params, 1 + k)
-    xi = np.empty((N, 1 + k))
-    vel = np.empty((N, 1 + k))
-    xi[:, 0] = state.y - col.lattice
-    vel[:, 0] = state.v
-    xi[:, 1:], vel[:, 1:] = vectors[:N], vectors[N:2 * N]
-    col.ST[1][:] = state.a_max
-    col.ST[3][:, 1:] = vectors[2 * N:]
-    col.acc[K.A_DISS], col.acc[K.A_WORK] = state.dissipated, state.floor_work
-    empty, events = np.empty(0), 0
-    for n in range(taps):
-        t_base = (state.k + n) * params.T
-        for pulse, u0, u1 in col.segments():
-            events += col.run_segment(pulse, u0, u1, t_base, xi, vel, empty, empty,
-                                      np.empty((0, N)), [])
-    out = np.concatenate((xi[:, 1:], vel[:, 1:], col.ST[3][:, 1:]))
-    _finish_state(col, state, xi[:, :1], vel[:, :1], taps)
-    return state, out, events
-
-
 class ExactTrajectory:
     """One exact run that stops at any instant of a tap: ``pieces`` splits each tap's pulse and
     rest into pieces (about ``pieces`` per tap, in proportion to their lengths, at least one
@@ -366,9 +331,13 @@ class ExactTrajectory:
     as ``simulate_dem_exact`` checks it.  ``state`` is then the column at that instant as one
     vector, scaled as the tangent's: the displacements from the touching lattice over ``d``, the
     velocities over ``sqrt(g d)``, each contact's ``a_max`` over ``d``.  Setting it leaves every
-    contact's branch to be read again from the state, as at a segment start.  ``vectors`` (``3 N x k``, in the same scaled
-    coordinates) ride along as ``tangent_taps``' do.  A piece's end is a segment end: the run is
-    the same as an unsplit one up to round-off.
+    contact's branch to be read again from the state, as at a segment start.
+
+    ``vectors`` (``3 N x k``, in the same scaled coordinates) are tangent vectors carried along:
+    the flow's derivative between events, the identity as the saltation of law A's events, and
+    ``a_max`` set at a turn taking the overlap's perturbation there (``tapcore.dem_exact_kernel``).
+    A piece's end is a segment end: the run is the same as an unsplit one up to round-off, and
+    with ``pieces=1`` it is ``simulate_dem_exact``'s bit for bit.
     """
 
     def __init__(self, params: ColumnParams, state: DEMState | None = None, pieces: int = 1,
@@ -381,8 +350,8 @@ class ExactTrajectory:
         self.params, self.col, self.k = p, ExactColumn(p, 1 + k), state.k
         self.xi, self.vel = np.zeros((N, 1 + k)), np.zeros((N, 1 + k))
         self.scale = self.scales(p)
-        self.state = np.concatenate((state.y - self.col.lattice, state.v, state.a_max)) \
-            / self.scale
+        self.xi[:, 0], self.vel[:, 0] = state.y - self.col.lattice, state.v
+        self.col.ST[1][:] = state.a_max
         if k:
             self.vectors = vectors
         self.pieces = []
@@ -417,15 +386,19 @@ class ExactTrajectory:
         N, w = self.params.N, np.asarray(w, dtype=float) * self.scale[:, None]
         self.xi[:, 1:], self.vel[:, 1:], self.col.ST[3][:, 1:] = w[:N], w[N:2 * N], w[2 * N:]
 
-    def advance(self, j: int) -> None:
-        """Run piece ``j`` of the current tap (after its last piece the next tap begins)."""
+    def advance(self, j: int) -> int:
+        """Run piece ``j`` of the current tap (after its last piece the next tap begins);
+        returns its events."""
         pulse, u0, u1 = self.pieces[j]
-        self.col.run_segment(pulse, u0, u1, self.k * self.params.T, self.xi, self.vel,
-                             np.empty(0), np.empty(0), np.empty((0, self.params.N)), [])
+        col = self.col
+        events = col.run_segment(pulse, u0, u1, self.k * self.params.T, self.xi, self.vel,
+                                 np.empty(0), np.empty(0), np.empty((0, self.params.N)), [])
         if j == len(self.pieces) - 1:
             self.k += 1
+            # the tap start's state takes simulate_dem_exact's round trip through y
+            self.xi[:, 0] = (col.lattice + self.xi[:, 0]) - col.lattice
+        return events
 
-    def advance_tap(self) -> None:
-        """Run one whole tap, piece by piece (from a tap start)."""
-        for j in range(len(self.pieces)):
-            self.advance(j)
+    def advance_tap(self) -> int:
+        """Run one whole tap, piece by piece (from a tap start); returns its events."""
+        return sum(self.advance(j) for j in range(len(self.pieces)))

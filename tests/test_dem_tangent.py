@@ -1,4 +1,4 @@
-"""The exact DEM's tangent dynamics (tapcore.dem_exact.tangent_taps) and the Lyapunov exponents
+"""The exact DEM's tangent dynamics (tapcore.dem_exact.ExactTrajectory's vectors) and the Lyapunov exponents
 computed from them (lyapunov(..., method='tangent')): the derivative of the flow against finite
 differences, a contact's analytic phase-area contraction, Benettin's finite separations against
 the tangent, convergence and the exponent's sign at the paper's irregular figures."""
@@ -12,7 +12,7 @@ from tapcore import ColumnParams
 from tapcore.analysis import classify_taps
 from tapcore.analysis.lyapunov import benettin, tangent
 from tapcore.dem import dem_state, equilibrium, simulate_dem
-from tapcore.dem_exact import ExactTrajectory, simulate_dem_exact, tangent_taps
+from tapcore.dem_exact import ExactTrajectory, simulate_dem_exact
 
 
 def _flat(state):
@@ -29,13 +29,21 @@ def _scales(p):
     return np.concatenate((np.full(N, p.d), np.full(N, np.sqrt(p.g * p.d)), np.full(N, p.d)))
 
 
+def _tap_map(p, state, vectors):
+    """``(vectors a tap on, events)``: ``vectors`` (``3N x k`` in m, m/s, m) through one tap."""
+    sc = _scales(p)[:, None]
+    run = ExactTrajectory(p, state, vectors=vectors / sc)
+    events = run.advance_tap()
+    return run.vectors * sc, events
+
+
 def test_the_tangent_is_the_derivative_of_the_tap_map():
     # Fig. 1, three spheres, one tap (pulse and rest, ~90 events): central differences of the
     # exact flow (error ~h^2) against the propagated tangent, each column of the 3N x 3N map
     p = ColumnParams(N=3)
     s = simulate_dem_exact(p, 3, record=()).final_state
     x0, sc = _flat(s), _scales(p)
-    _, w, events = tangent_taps(p, copy.deepcopy(s), np.diag(sc), 1)
+    w, events = _tap_map(p, copy.deepcopy(s), np.diag(sc))
     assert events > 50
     h = 1e-5
     fd = np.empty_like(w)
@@ -56,7 +64,7 @@ def test_a_floor_bounce_contracts_phase_area_by_e_squared(e):
     # contact opens, so a_max's row is zero (it forgets).
     p = ColumnParams(N=1, e_f=e, g=1e-9, a_over_d=0.0, f=1000.0, tau_r=1e-3)
     s = dem_state(p, [p.r + 1e-5], [-0.1], 0, np.zeros(1))
-    _, w, events = tangent_taps(p, s, np.eye(3), 1)
+    w, events = _tap_map(p, s, np.eye(3))
     assert events >= 3  # onset, turn, (force ends,) opening
     assert np.linalg.det(w[:2, :2]) == pytest.approx(e * e, rel=1e-9)
     np.testing.assert_array_equal(w[2], 0.0)
@@ -70,7 +78,7 @@ def test_a_pair_collision_contracts_phase_volume_by_e_squared(e):
     p = ColumnParams(N=2, e_p=e, g=1e-9, a_over_d=0.0, f=1000.0, tau_r=1e-3)
     y = np.array([p.r + 0.1, p.r + 0.1 + p.d + 1e-5])
     s = dem_state(p, y, [0.1, -0.1], 0, np.zeros(2))
-    _, w, _ = tangent_taps(p, s, np.eye(6), 1)
+    w, _ = _tap_map(p, s, np.eye(6))
     J = w[:4, :4]
     assert abs(np.linalg.det(J)) == pytest.approx(e * e, rel=1e-9)
     assert abs(np.linalg.det(J)) < 1.0 or e == 1.0
@@ -127,18 +135,43 @@ def test_a_run_in_pieces_is_the_run_and_its_state_round_trips():
     np.testing.assert_array_equal(split.state * ExactTrajectory.scales(p), x)
 
 
+def test_a_run_in_one_piece_a_segment_is_the_simulation_bit_for_bit():
+    # Fig. 1 with three spheres, chaotic (~1.5 per tap): an ulp's difference would part the
+    # orbits within taps, so the tangent once a tap follows the orbit that Benettin's
+    # simulations do only if the two runs are one; vectors carried along leave it as it is
+    p = ColumnParams(N=3)
+    s = simulate_dem_exact(p, 3, record=()).final_state
+    whole = simulate_dem_exact(p, 5, record=(), state=copy.deepcopy(s))
+    run = ExactTrajectory(p, copy.deepcopy(s), vectors=np.eye(9)[:, :3])
+    events = [run.advance_tap() for _ in range(5)]
+    assert events == whole.stats["events_per_tap"] and run.k == s.k + 5
+    end = whole.final_state
+    np.testing.assert_array_equal(run.col.lattice + run.xi[:, 0], end.y)
+    np.testing.assert_array_equal(run.vel[:, 0], end.v)
+    np.testing.assert_array_equal(run.col.ST[1], end.a_max)
+
+
+def _per_tap(running):
+    n = np.arange(1, running.size + 1)
+    return np.diff(np.concatenate(([0.0], running * n)))
+
+
 def test_benettin_in_pieces_agrees_with_the_tangent_at_every_small_separation():
     # Fig. 1 with three spheres, 20 pull-backs a tap, along the same orbit as the tangent
-    # (pieces): within 1% from 1e-9 to 1e-5 d, up to about the floor contact's static overlap
-    # (N m g/K1 = 6.6e-6 d at N = 3).  Pulled back once a tap, the previous test's Benettin
-    # agrees with its own orbit's tangent as well
+    # (pieces), tap by tap: a ripple would shift every tap's growth (Verlet's is +5.4 a tap).
+    # The median tap's growth agrees to 0.005 from 1e-9 to 1e-5 d (about the floor contact's
+    # static overlap, N m g/K1 = 6.6e-6 d at N = 3).  A tap that stretches by e^10 takes a
+    # separation out of its linear range within a piece, so the 40 taps' averages agree to 2%
+    # at 1e-9 and 1e-7, 5% at 1e-5.  Pulled back once a tap, the previous test's Benettin
+    # agrees with its own orbit's tangent to 1%
     p = ColumnParams(N=3)
-    lam = tangent("dem", p, n=40, transient=20, integrator="exact", pieces=20).largest
-    assert lam > 0.5
-    for delta0 in (1e-9, 1e-7, 1e-5):
+    lam = tangent("dem", p, n=40, transient=20, integrator="exact", pieces=20)
+    assert lam.largest > 0.5
+    for delta0, rel in ((1e-9, 0.02), (1e-7, 0.02), (1e-5, 0.05)):
         b = benettin("dem", p, n=40, transient=20, delta0=delta0, integrator="exact",
-                     pieces=20).largest
-        assert b == pytest.approx(lam, rel=0.01), delta0
+                     pieces=20)
+        assert np.median(np.abs(_per_tap(b.running) - _per_tap(lam.running))) < 0.005, delta0
+        assert b.largest == pytest.approx(lam.largest, rel=rel), delta0
 
 
 def test_a_column_whose_exponent_exceeds_the_pull_back_range_needs_pieces():

@@ -281,20 +281,12 @@ def tangent(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, k=
 
 def _tangent_step(p, ref, pieces, q):
     """``step(q)``: the tangent vectors ``q`` (scaled as ``ExactTrajectory.state``) a tap on."""
-    from ..dem_exact import ExactTrajectory, tangent_taps
+    from ..dem_exact import ExactTrajectory
 
-    if pieces > 1:
-        run = ExactTrajectory(p, ref, pieces, vectors=q)
-
-        def step(q):
-            run.vectors = q
-            run.advance_tap()
-            return run.vectors
-        return step
-    scale = ExactTrajectory.scales(p)[:, None]
+    run = ExactTrajectory(p, ref, pieces, vectors=q)
 
     def step(q):
-        nonlocal ref
-        ref, w, _ = tangent_taps(p, ref, q * scale, 1)
-        return w / scale
+        run.vectors = q
+        run.advance_tap()
+        return run.vectors
     return step
