@@ -42,9 +42,9 @@ SCENES = {s.name: s for s in [
           "where the parameters sit in the bifurcation diagram (a single ball: its period "
           "counts impacts, the column's counts taps). Click the diagram to jump there."),
     Scene("Fig. 1", ("column",),
-          "The paper's Fig. 1: f = 15 Hz, a/d = 0.5. The column settles into the same state "
-          "before every tap: the mass centre (bold dots) is periodic with period 1. The triangles "
-          "mark the tap starts.",
+          "The paper's Fig. 1: f = 15 Hz, a/d = 0.5. The column lands and comes back to rest "
+          "before every tap, with its mass centre (bold dots) at the same height at every tap "
+          "start: period 1. The triangles mark the tap starts.",
           {**_FIG_BASE, "f": 15.0, "a_over_d": 0.5}),
     Scene("Fig. 2", ("column",),
           "The paper's Fig. 2: the amplitude is three times larger (a/d = 1.5). The spheres "

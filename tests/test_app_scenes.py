@@ -12,6 +12,7 @@ from app.claims_view import OPEN, REPORT, ClaimsView
 from app.page import Explorer
 from app.scenes import FIG5_WINDOW, SCENES
 from app.session import Session
+from tapcore.dem import equilibrium
 from tapcore.paper import load_report
 
 #: The paper report's tolerance for "periodic" (in d): below it no difference is perceptible.
@@ -164,6 +165,9 @@ def test_fig_1_repeats_every_tap_and_figs_2_and_4_do_not():
     s, ex = shown("Fig. 1")
     y = tap_starts(ex.views["column"])
     assert len(y) == s.state.taps and np.ptp(y[1:]) < PERCEPTIBLE  # period 1
+    p = s.state.column_params()
+    rest = np.mean(equilibrium(p)[0]) / p.d
+    assert np.abs(y[1:] - rest).max() < PERCEPTIBLE  # back at rest at every tap start
     for scene in ("Fig. 2", "Fig. 4"):
         s.state.apply_scene(scene)
         assert s.wait_idle(300)
