@@ -95,8 +95,9 @@ def describe_branch(b, name: str) -> str:
     if not b.x:
         return f"The period-1 branch (from {name} = {b.start:.4g}) does not reach this range."
     steps = ", ".join(f"period {p} from {x:.4g}" for p, x in b.doublings())
-    ends = [f"{x:.4g}" for x in (b.ends["below"], b.ends["above"]) if x is not None]
-    end = f"; past {name} = {' and '.join(ends)} its orbit comes to rest" if ends else ""
+    ends = [f"{side} {name} = {b.ends[side]:.4g}" for side in ("below", "above")
+            if b.ends[side] is not None]
+    end = f"; its orbit comes to rest {' and '.join(ends)}" if ends else ""
     return f"Period-1 branch (red, followed from {name} = {b.start:.4g}): {steps}{end}."
 
 

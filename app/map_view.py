@@ -76,9 +76,10 @@ def describe_branch(b, mode: str) -> str:
         "γ_N" if b.axis == "gamma" else AXIS_NAMES[b.axis]
     if b.start is None:
         return "**Period-1 branch** (v = ωT): none along this axis."
-    ends = [f"{name} = {x:.4g}" for x in (b.ends.get("below"), b.ends.get("above")) if x]
+    ends = [f"{side} {name} = {b.ends[side]:.4g}" for side in ("below", "above")
+            if b.ends.get(side)]
     span = f" (followed from {name} = {b.start:.4g}" + \
-        (f"; its orbit comes to rest past {' and '.join(ends)})" if ends else ")")
+        (f"; its orbit comes to rest {' and '.join(ends)})" if ends else ")")
     if b.v is None:
         return (f"**Period-1 branch** (v = ωT){span}: it does not reach here, its orbit has "
                 "come to rest before.")

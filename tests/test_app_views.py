@@ -227,3 +227,19 @@ def test_a_zoom_redraws_the_record_finer_and_a_reset_the_whole_run(explorer_page
     view._on_ranges(type("Zoom", (), {"x0": 0.0, "x1": 3 * p.T, "y0": lo, "y1": hi}))  # zoomed out: the whole run
     assert inside(lines.data["t"]) < fine / 2  # back at the whole run's resolution
     assert_drawn_from(lines.data["t"], lines.data["y0"], dem["t"], dem["positions"][:, 0] / p.d)
+
+
+def test_the_branch_headers_say_on_which_side_its_orbit_comes_to_rest():
+    from app import bifurcation_view, map_view
+    from app.branches import Branch
+    from app.events import BranchOrbit
+
+    ends = {"below": 2.036, "above": 4.93}
+    orbit = BranchOrbit("gamma", 3.222, ends)
+    branch = Branch("gamma", 3.222, x=[3.0, 4.0], v=[[1.0], [1.0, 2.0]], ends=ends)
+    for text in (map_view.describe_branch(orbit, "gamma"),
+                 bifurcation_view.describe_branch(branch, "γ")):
+        assert "comes to rest below γ = 2.036 and above γ = 4.93" in text, text
+    held = {"below": None, "above": 4.93}
+    assert "comes to rest above γ = 4.93)" in map_view.describe_branch(
+        BranchOrbit("gamma", 3.222, held), "gamma")
