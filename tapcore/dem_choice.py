@@ -4,8 +4,8 @@ exact integrator where it is the faster, Verlet elsewhere.
 
 ``auto`` compares the cost of one tap in Verlet sphere-steps: Verlet's own count (``N`` times
 the steps of a tap at ``dt_default``) and the exact integrator's, ``EXACT_COST`` (measured in
-one run of ``benchmarks/bench_dem.py`` at the paper's Fig. 1 parameters, as the exact run's time
-over Verlet's time per sphere-step).  The exact integrator's cost is its events'.  Fig. 1 is the
+one run of ``benchmarks/bench_dem_exact.py`` at the paper's Fig. 1 parameters, as the exact
+run's time over Verlet's time per sphere-step).  The exact integrator's cost is its events'.  Fig. 1 is the
 costliest of the paper's figures: its column lands from every tap's flight as a cascade of
 collisions in all its contacts, ~12500 events per tap at ``N = 20`` (2000-4000 at Figs. 2 and 4,
 whose columns never settle), so the choice errs towards Verlet there.  Verlet's cost grows as
@@ -33,14 +33,16 @@ from . import checks, presets
 INTEGRATORS = ("auto", "verlet", "exact")
 
 #: The exact integrator's cost per tap at Fig. 1 (``f = 15 Hz``, ``a/d = 0.5``, ``tau_r = 0.4 s``,
-#: ``K1 = 2.8e5 N/m``), in Verlet sphere-steps, by ``N`` (log-log interpolated; beyond the last
-#: point it grows as its last slope, ``N^3.7``).
-EXACT_COST = {1: 2.6e4, 2: 5.3e4, 3: 1.6e5, 4: 3.9e5, 6: 8.7e5, 8: 2.6e6, 10: 5.9e6,
-              12: 1.1e7, 16: 8.8e7, 20: 2.0e8}
+#: ``K1 = 2.8e5 N/m``), in Verlet sphere-steps, by ``N`` (the "exact (s-s)" column of one run of
+#: ``benchmarks/bench_dem_exact.py``; log-log interpolated; beyond the last point it grows as
+#: its last slope, ``N^3.8``).
+EXACT_COST = {1: 2.6e4, 2: 8.3e4, 3: 2.4e5, 4: 3.7e5, 6: 9.9e5, 8: 5.8e6, 12: 1.6e7,
+              16: 8.5e7, 20: 2.0e8}
 
-#: ``EXACT_COST``'s stiffness, and the exponent of its growth with ``K1`` (the upper envelope
-#: of the ``N = 8`` and ``N = 12`` costs measured at ``K1 = 1e7`` and ``1e8``).
-K1_REF, K1_SLOPE = 2.8e5, 1.0 / 3.0
+#: ``EXACT_COST``'s stiffness, and the exponent of its growth with ``K1``: the upper envelope
+#: of the ``N = 8`` and ``N = 12`` costs measured at ``K1 = 1e7`` and ``1e8`` in the same run
+#: (their exponents over the table are 0.08-0.30).
+K1_REF, K1_SLOPE = 2.8e5, 0.3
 
 #: The exact integrator's cost at Fig. 1 relative to ``EXACT_COST`` (``e = 0.95``) at other
 #: restitutions ``e`` of the pairs, by ``e`` and ``N``: the ratio of the two costs measured in one
