@@ -6,6 +6,7 @@ its tangent Lyapunov exponents beside Benettin's finite-size ones.
         [--separations 1e-9,1e-7,1e-5,1e-4] [--pieces 100] [--separation-taps 20]
         [--skip-separations] [--timeline-taps 3] [--skip-timeline] [--json out.json]
     python benchmarks/bench_dem_exact.py --restitution-table [--repeat 3]
+    python benchmarks/bench_dem_exact.py --compile [--repeat 3]
 
 Cost: CPU time per tap (best of ``--repeat`` rounds; this process's CPU time, the machine is
 shared) of two taps without recording, continuing each integrator's own state after one tap,
@@ -17,6 +18,10 @@ picks; then Fig. 1 at stiffer ``K1`` and at ``e = 0.5``, ``0.8`` and ``1``.  The
 where the exact integrator is faster is printed per figure.  numba's compile is excluded (one
 warm-up run of each before the clock).  ``--restitution-table`` measures only
 ``dem_choice.RESTITUTION_FACTOR`` (Fig. 1, ``e`` from 0.5 to 1, ``N`` up to 12).
+
+``--compile`` measures only numba's first compile: the wall time of one tap of each integrator
+(``N = 3``) in fresh processes with an empty numba cache (a fresh machine's first run), and the
+kernel functions compiled in more than one version (a literal int argument gets its own).
 
 Lyapunov (``N = 20``): the largest exponent per tap from the tangent dynamics of the exact
 integrator after 20 transient taps, the running average after each of ``--lyapunov-taps`` taps
@@ -45,6 +50,9 @@ import itertools
 import json
 import math
 import os
+import subprocess
+import sys
+import tempfile
 import time
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
@@ -136,6 +144,39 @@ def restitution_table(repeat):
     print("RESTITUTION_FACTOR =", factor)
     return [{"e": e, "N": N, "exact_sphere_steps": c, "factor": factor[e][N]}
             for (e, N), c in cost.items()]
+
+
+#: One fresh process's first taps: compile times and the kernels' functions in several versions.
+COMPILE_PROBE = """
+import json, time
+from numba.core.registry import CPUDispatcher
+from tapcore import ColumnParams, dem_exact_kernel, roots
+from tapcore.dem import simulate_dem
+out = {}
+for integ in ("exact", "verlet"):
+    t0 = time.perf_counter()
+    simulate_dem(ColumnParams(N=3), 1, record=(), integrator=integ)
+    out[integ] = time.perf_counter() - t0
+out["versions"] = {f"{m.__name__}.{n}": len(f.overloads) for m in (dem_exact_kernel, roots)
+                   for n in dir(m) if isinstance(f := getattr(m, n), CPUDispatcher)
+                   and len(f.overloads) > 1}
+print(json.dumps(out))
+"""
+
+
+def compile_rows(repeat):
+    """``COMPILE_PROBE`` in ``repeat`` fresh processes, each with an empty numba cache."""
+    rows = []
+    for k in range(repeat):
+        with tempfile.TemporaryDirectory() as cache:
+            env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+            run = subprocess.run([sys.executable, "-c", COMPILE_PROBE], env=env, check=True,
+                                 capture_output=True, text=True)
+        rows.append(json.loads(run.stdout.strip().splitlines()[-1]))
+        r = rows[-1]
+        print(f"{k:5d} {r['exact']:10.1f} {r['verlet']:10.1f}  {r['versions'] or 'none'}",
+              flush=True)
+    return rows
 
 
 def lyapunov_rows(lengths):
@@ -277,7 +318,15 @@ def main():
     ap.add_argument("--restitution-table", action="store_true",
                     help="only measure dem_choice.RESTITUTION_FACTOR")
     ap.add_argument("--json", help="also write the JSON here")
+    ap.add_argument("--compile", action="store_true",
+                    help="only measure numba's first compile, in fresh processes")
     args = ap.parse_args()
+    if args.compile:
+        print("first tap in a fresh process with an empty numba cache (wall s, N = 3)")
+        print(f"{'run':>5s} {'exact':>10s} {'verlet':>10s}  functions compiled more than once")
+        out = {"compile": compile_rows(args.repeat)}
+        print(json.dumps(out, indent=1))
+        return
     Ns = [int(x) for x in args.N.split(",")]
     for integ in ("verlet", "exact"):  # compile / load the kernels before any clock
         simulate_dem(ColumnParams(N=2), 1, record=(), integrator=integ)

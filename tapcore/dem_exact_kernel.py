@@ -91,6 +91,10 @@ ROUND_OFF = 0.01
 #: Events processed per kernel call: the granularity of NaN checks and impact flushes.
 CHUNK_EVENTS = 200_000
 
+#: 0 and 1 as int64 arguments: numba compiles a callee once more for each literal int it is
+#: passed, so the kernel passes these instead.
+ZERO, ONE = np.int64(0), np.int64(1)
+
 # Layout of the constants vector.
 (C_M, C_G, C_K1, C_K2F, C_K2P, C_A, C_OM, C_XLIMF, C_XLIMP, C_R, C_D, C_HALF,
  C_VTOL) = range(13)
@@ -190,7 +194,7 @@ def _slot(lo, hi, att, br, CA, cst, WK):
         kpf[slot, j] = 0.0
     if att:
         om2 = cst[C_OM] * cst[C_OM]
-        drive = _stiffness(0, br[0], cst) * cst[C_A] / m
+        drive = _stiffness(ZERO, br[0], cst) * cst[C_A] / m
         for k in range(nm):
             wsq = kw[slot, k] * kw[slot, k]
             den = wsq - om2
@@ -386,7 +390,7 @@ def _layout(c, t, pulse, CL, cst, poly, freq, ca, sb, extra):
     head = CL[0]
     poly[0] = poly[1] = poly[2] = 0.0
     extra[0] = extra[1] = extra[2] = extra[3] = 0.0
-    nt = 0
+    nt = ZERO
     om = cst[C_OM]
     if c == 0:
         if pulse:
@@ -394,7 +398,7 @@ def _layout(c, t, pulse, CL, cst, poly, freq, ca, sb, extra):
             extra[1] += cst[C_A] * math.cos(om * t)
             extra[2] += cst[C_A]
             extra[3] += cst[C_A] * om
-        nt = _add_sphere(0, -1.0, t, CL, cst, poly, freq, ca, sb, nt, extra)
+        nt = _add_sphere(ZERO, -1.0, t, CL, cst, poly, freq, ca, sb, nt, extra)
     elif head[c - 1] == head[c]:
         nt = _pair_in_cluster(c, t, CL, cst, poly, freq, ca, sb, extra)
     else:
@@ -655,8 +659,8 @@ def _work_piece(t_a, t_b, ST, CL, cst):
     _head, _chi, _catt, ct0, cnm, cw, camp, cbmp, _csum, _crp0, _crp1, phi, ys, pf = CL
     br, amax = ST[0], ST[1]
     om, a = cst[C_OM], cst[C_A]
-    k0 = _stiffness(0, br[0], cst)
-    o0 = _offset(0, br[0], amax[0], cst)
+    k0 = _stiffness(ZERO, br[0], cst)
+    o0 = _offset(ZERO, br[0], amax[0], cst)
     L = t_b - t_a
     tau0 = t_a - ct0[0]
     ph = om * t_a
@@ -703,15 +707,15 @@ def _emit(t, CL, cst, WK, rec_u, rec_y, rec_pos, jr, XS, VS):
     while jr < rec_u.shape[0] and rec_u[jr] <= t:
         u = rec_u[jr]
         s = 0.0
-        i = 0
+        i = ZERO
         while i < N:
             s += _cluster_sum(i, u, CL, cst)
             i = chi[i] + 1
         rec_y[jr] = lattice + s / N
         if rec_pos.shape[0] > 0:
-            i = 0
+            i = ZERO
             while i < N:
-                _evaluate(i, u, 1, XS, VS, CL, cst, WK)
+                _evaluate(i, u, ONE, XS, VS, CL, cst, WK)
                 i = chi[i] + 1
             for i in range(N):
                 rec_pos[jr, i] = cst[C_R] + i * cst[C_D] + XS[i, 0]
@@ -773,7 +777,7 @@ def start_segment(pulse, u_a, u_b, xi, vel, ST, CL, CA, EV, LS, cst, WK, acc, er
     br, amax, astart, tam = ST
     N = xi.shape[0]
     for c in range(N):
-        al = _overlap(c, xi, 0, u_a, pulse, cst)
+        al = _overlap(c, xi, ZERO, u_a, pulse, cst)
         ad = _rate(c, vel, u_a, pulse, cst)
         acc[A_MAXA] = max(acc[A_MAXA], al)
         if al <= 0.0:
@@ -793,11 +797,11 @@ def start_segment(pulse, u_a, u_b, xi, vel, ST, CL, CA, EV, LS, cst, WK, acc, er
             amax[c] = al
             for col in range(1, xi.shape[1]):
                 tam[c, col] = _overlap(c, xi, col, u_a, pulse, cst)
-    st = _reform(0, N - 1, u_a, pulse, xi, vel, ST, CL, CA, cst, WK, acc)
+    st = _reform(ZERO, N - 1, u_a, pulse, xi, vel, ST, CL, CA, cst, WK, acc)
     if st != ST_DONE:
         err[0], err[1], err[2] = st, 0, u_a
         return st
-    st = _predict_range(0, N - 1, 0, u_a, u_b, pulse, ST, CL, EV, LS, cst, WK)
+    st = _predict_range(ZERO, N - 1, ZERO, u_a, u_b, pulse, ST, CL, EV, LS, cst, WK)
     if st != ST_DONE:
         err[0], err[1], err[2] = st, 0, u_a
     return st
@@ -814,12 +818,12 @@ def finish_segment(pulse, u_b, xi, vel, ST, CL, cst, WK, acc, rec_u, rec_y, rec_
     jr = _emit(u_b, CL, cst, WK, rec_u, rec_y, rec_pos, jr, WK[15], WK[16])
     if pulse and catt[0]:
         _floor_work(u_b, ST, CL, cst, acc)
-    i = 0
+    i = ZERO
     while i < N:
         _evaluate(i, u_b, ncol, xi, vel, CL, cst, WK)
         i = chi[i] + 1
     for c in range(N):
-        al = _overlap(c, xi, 0, u_b, pulse, cst)
+        al = _overlap(c, xi, ZERO, u_b, pulse, cst)
         acc[A_MAXA] = max(acc[A_MAXA], al)
         if br[c] == LOAD:
             _book_load(c, al, xi, u_b, pulse, ST, cst, acc)
@@ -843,7 +847,7 @@ def run_events(pulse, u_b, t_base, ST, CL, CA, EV, LS, cst, WK, acc, rec_u, rec_
     XS, VS = WK[15], WK[16]
     ncol = XS.shape[1]
     for _ in range(chunk):
-        c = 0
+        c = ZERO
         for k in range(1, N):
             if ev_t[k] < ev_t[c] or (ev_t[k] == ev_t[c] and ev_k[c] == CHECK and ev_k[k] >= 0):
                 c = k
@@ -878,7 +882,7 @@ def run_events(pulse, u_b, t_base, ST, CL, CA, EV, LS, cst, WK, acc, rec_u, rec_
             for col in range(1, ncol):
                 tam[c, col] = 0.0
             if c == 0:
-                _evaluate(head[0], t, 1, XS, VS, CL, cst, WK)
+                _evaluate(head[0], t, ONE, XS, VS, CL, cst, WK)
                 imp[nimp, 0], imp[nimp, 1], imp[nimp, 2] = t_base + t, cst[C_OM] * t, VS[0, 0]
                 nimp += 1
             st = _predict_range(c, c, c, t, u_b, pulse, ST, CL, EV, LS, cst, WK)
@@ -896,7 +900,7 @@ def run_events(pulse, u_b, t_base, ST, CL, CA, EV, LS, cst, WK, acc, rec_u, rec_
             i = chi[i] + 1
         if pulse and lo == 0 and catt[0]:
             _floor_work(t, ST, CL, cst, acc)
-        al = _overlap(c, XS, 0, t, pulse, cst)
+        al = _overlap(c, XS, ZERO, t, pulse, cst)
         acc[A_MAXA] = max(acc[A_MAXA], al)
         opened = False
         if b == OPEN:
@@ -953,7 +957,7 @@ def energy(xi, vel, amax, pulse, t, cst):
     for i in range(N):
         E += m * (0.5 * vel[i, 0] * vel[i, 0] + g * xi[i, 0])
     for c in range(N):
-        a = _overlap(c, xi, 0, t, pulse, cst)
+        a = _overlap(c, xi, ZERO, t, pulse, cst)
         K2 = _k2(c, cst)
-        E += elastic_energy(a, amax[c], LAW_WB, cst[C_K1], K2, 0.0, 0.0)
+        E += elastic_energy(a, amax[c], np.int64(LAW_WB), cst[C_K1], K2, 0.0, 0.0)
     return E

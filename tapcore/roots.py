@@ -364,16 +364,17 @@ def first_crossing(poly, freq, ca, sb, n, target, s, tau_max, ts, t0, extra, arm
     tol = TOL * (scale(poly, freq, ca, sb, n, target, ts) + extra)
     d = np.empty(MAX_ORDER + 1)
     start = 0.0
-    used = 0
+    used = np.int64(0)
+    budget = np.int64(MAX_EVALS)  # an int64, not the literal: one compiled _search
     if not armed and s * (evaluate(poly, freq, ca, sb, n, 0.0)[0] - target) >= -tol:
         # at or past the target: first find where it is clearly on the near side (2 tol)
         near = target - 2.0 * s * tol
         start, used = _search(poly, freq, ca, sb, amp, n, near, -s, 0.0, tau_max, ts, t0, tol,
-                              MAX_EVALS, d)
+                              budget, d)
         if start < 0.0:
             return start
     tau, _ = _search(poly, freq, ca, sb, amp, n, target, s, start, tau_max, ts, t0, tol,
-                     MAX_EVALS - used, d)
+                     budget - used, d)
     return tau
 
 
@@ -383,4 +384,4 @@ def crossing_after(poly, freq, ca, sb, amp, n, target, s, tau_from, tau_max, ts,
     (a window searched in pieces), with the amplitudes ``amp`` and the tolerance ``tol`` given;
     ``d`` is scratch of ``MAX_ORDER + 1``.  Returns ``(tau, evaluations)``."""
     return _search(poly, freq, ca, sb, amp, n, target, s, tau_from, tau_max, ts, t0, tol,
-                   MAX_EVALS, d)
+                   np.int64(MAX_EVALS), d)
