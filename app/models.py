@@ -70,6 +70,10 @@ class Models:
         closure calibrates once per column)."""
         return closures.ball(p, closure)
 
+    def calibrated(self, p) -> bool:
+        """Whether the column closure's ball for ``p`` is ready (no calibrating DEM run)."""
+        return closures.calibrated(p)
+
     def classify_taps(self, kind: str, p, tap_samples, **kw):
         """The period class of a run's tap samples (``tapcore.analysis.classify_taps``)."""
         return analysis.classify_taps(kind, p, tap_samples, **kw)

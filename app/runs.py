@@ -43,6 +43,9 @@ NAMES = {"dem": "the DEM", "reduced": "the reduced model",
          "reduced_column": "the reduced model (column closure)", "hard_ball": "the hard ball",
          "map": "the impact map", "bifurcation": "the orbit diagram"}
 
+#: What the column closure's calibration runs, once per column (``tapcore.calibration``).
+CALIBRATING = "two DEM runs, once per column"
+
 
 def failure_text(kind: str, exc: BaseException) -> str:
     """A model's failure in plain words: which model, what happened, what to try."""
@@ -124,6 +127,7 @@ class Runs:
         self.runner, self.calls = runner, calls
         self.record = RunRecord()
         self._started = False
+        self._shown = False  # whether the current run has shown a result
         self._idle = threading.Event()
         self._idle.set()
         state.param.watch(lambda *_: self.refresh(), list(RUN_INPUTS))
@@ -186,6 +190,7 @@ class Runs:
         s = self.state
         record_dt = p.T / SAMPLES_PER_TAP
         self.record = RunRecord(params=p)
+        self._shown = False
         positions, fig5 = "dem_positions" in wanted, "fig5" in s.scene_obj.panels
         self.outbox.send(RunStarted(p, s.taps, positions, s.models.rest_height(p), fig5), gen,
                          flush=False)
@@ -197,6 +202,8 @@ class Runs:
 
         def after_first():  # the map and the cheap models, once the first tap is shown
             pending.clear()
+            if "reduced_column" in wanted and not s.models.calibrated(p):
+                self._progress(f"the column closure's calibration ({CALIBRATING})", gen)
             if "map" in wanted:
                 self._maps(alive, gen, p)
             self._run_light(alive, gen, p, record_dt, [k for k in LIGHT if k in wanted])
@@ -207,11 +214,16 @@ class Runs:
         if pending:  # no DEM, or it failed before its first tap
             after_first()
         if "bifurcation" in s.scene_obj.panels and s.bif_model != "map" and alive():
-            self.outbox.send(Progress(f"{s.bif_model} orbit diagram"), gen, flush=False)
+            self._progress(f"{s.bif_model} orbit diagram", gen)
             self._guarded("bifurcation", gen, self.diagrams.stream_bifurcation, self.runner,
                           alive, gen, p)  # last: it fills in
         if alive():
             self.outbox.send(RunDone(dict(self.calls)), gen)
+
+    def _progress(self, text: str, gen) -> None:
+        """The status line's "computing <text> …", shown at once if the run has shown a result
+        (before that it goes with the first result, which clears the plots)."""
+        self.outbox.send(Progress(text), gen, flush=self._shown)
 
     def _guarded(self, kind: str, gen, fn, *args) -> bool:
         """``fn(*args)``; a failure of that model is told to its panels (``ModelFailed``)
@@ -225,7 +237,7 @@ class Runs:
         return True
 
     def _maps(self, alive, gen, p) -> None:
-        self.outbox.send(Progress("the impact map"), gen, flush=False)
+        self._progress("the impact map", gen)
         self._guarded("map", gen, self.runner.call, alive, self.diagrams.compute_map, p, gen)
         if "bifurcation" in self.state.scene_obj.panels and self.state.bif_model == "map":
             self._guarded("bifurcation", gen, self.runner.call, alive,
@@ -257,6 +269,7 @@ class Runs:
                     self.record.reference.append(other)
                     self.outbox.send(RefTap(other), gen, flush=False)
                 self.outbox.send_chunk(DemTap(chunk), gen, first=k == 0)
+                self._shown = True
                 if k == 0:  # the rest after the first tap, so that tap shows at once
                     after_first()
         finally:
@@ -268,7 +281,7 @@ class Runs:
             if not alive():
                 return
             self.calls[kind] += 1
-            self.outbox.send(Progress(NAMES.get(kind, kind)), gen, flush=False)
+            self._progress(NAMES.get(kind, kind), gen)
             self._guarded(kind, gen, self._run_one, alive, gen, p, record_dt, kind)
 
     def _run_one(self, alive, gen, p, record_dt, kind) -> None:
@@ -277,6 +290,7 @@ class Runs:
         if alive():
             self.record.light[kind] = result
             self.outbox.send(ModelRun(kind, result), gen)
+            self._shown = True
 
     def _run_fig5(self, alive, gen, p) -> None:
         self._guarded("dem", gen, self._stream_fig5, alive, gen, p)

@@ -63,13 +63,25 @@ def _column_restitution(N, d, rho, K1, e_p, e_f, g, law, penalty) -> float:
                           f"after its impact ({REBOUND_WINDOWS[-1]} wave round trips)")
 
 
+#: The landing restitutions computed in this process, by column (``_column_key``).
+_LANDING: dict[tuple, float] = {}
+
+
 def landing_restitution(params: ColumnParams) -> float:
     """The landing restitution ``e_land`` that makes the ``"column"`` ball's ``ybar(t)`` closest
     (least squares over the tap) to the DEM's on one tap at ``CALIBRATION`` with this column."""
-    return _landing_restitution(*_column_key(params))
+    key = _column_key(params)
+    if key not in _LANDING:
+        _LANDING[key] = _landing_restitution(*key)
+    return _LANDING[key]
 
 
-@lru_cache(maxsize=64)
+def calibrated(params: ColumnParams) -> bool:
+    """Whether this process has the column's restitutions: then ``closures.ball(params,
+    "column")`` runs no DEM."""
+    return _column_key(params) in _LANDING
+
+
 def _landing_restitution(N, d, rho, K1, e_p, e_f, g, law, penalty) -> float:
     p = ColumnParams(N=N, d=d, rho=rho, K1=K1, e_p=e_p, e_f=e_f, g=g, contact_law=law,
                      penalty=penalty, **CALIBRATION)

@@ -30,7 +30,7 @@ once per column and kept.
 from __future__ import annotations
 
 from .balls import Ball, block_ball, paper_ball
-from .calibration import CALIBRATION, column_restitution, landing_restitution
+from .calibration import CALIBRATION, calibrated, column_restitution, landing_restitution
 from .options import CLOSURES
 from .params import ColumnParams
 
@@ -52,5 +52,5 @@ def ball(params: ColumnParams, closure: str = "paper") -> Ball:
                       landing_restitution(params))
 
 
-__all__ = ["CALIBRATION", "CLOSURES", "Ball", "ball", "check_closure", "column_restitution",
-           "landing_restitution"]
+__all__ = ["CALIBRATION", "CLOSURES", "Ball", "ball", "calibrated", "check_closure",
+           "column_restitution", "landing_restitution"]

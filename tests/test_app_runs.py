@@ -180,3 +180,25 @@ def test_a_slider_spammed_50_times_computes_a_few_runs_not_50():
     assert sum(models.chunks) <= s.state.taps + 1
     assert models.chunks[-1] == s.state.taps and models.params[-1].a_over_d == values[-1]
     s.close()
+
+
+def test_the_status_line_names_the_column_closures_calibration_while_it_runs():
+    # A column not calibrated yet in this process: after the DEM's first tap the run calibrates
+    # the column closure (two DEM runs); the status line says so while it runs, so its line is
+    # delivered before the calibration ends, not with the next result
+    from app.events import Progress
+    from tapcore.closures import calibrated
+
+    s = Session(taps=2, N=3, e=0.93)
+    p = s.state.column_params()
+    assert not calibrated(p)
+    seen = []
+    s.outbox.listeners.append(
+        lambda ev: seen.append((ev.text, calibrated(p))) if isinstance(ev, Progress) else None)
+    s.start()
+    assert s.wait_idle(300)
+    lines = [text for text, _ in seen]
+    assert any("calibration" in t for t in lines), lines
+    assert all(not done for text, done in seen if "calibration" in text), seen
+    assert calibrated(p)
+    s.close()
