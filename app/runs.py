@@ -204,6 +204,8 @@ class Runs:
             pending.clear()
             if "reduced_column" in wanted and not s.models.calibrated(p):
                 self._progress(f"the column closure's calibration ({CALIBRATING})", gen)
+                self._guarded("reduced_column", gen, self.runner.call, alive, s.models.ball, p,
+                              "column")
             if "map" in wanted:
                 self._maps(alive, gen, p)
             self._run_light(alive, gen, p, record_dt, [k for k in LIGHT if k in wanted])

@@ -198,7 +198,7 @@ def test_the_status_line_names_the_column_closures_calibration_while_it_runs():
     s.start()
     assert s.wait_idle(300)
     lines = [text for text, _ in seen]
-    assert any("calibration" in t for t in lines), lines
-    assert all(not done for text, done in seen if "calibration" in text), seen
+    at = next(i for i, t in enumerate(lines) if "calibration" in t)
+    assert not seen[at][1] and seen[at + 1][1], seen  # the calibration runs under its line
     assert calibrated(p)
     s.close()
