@@ -48,7 +48,10 @@ class Diagrams:
             lam = models.map_lyapunov(p, s.gamma_mode, MAP_ITERATES)
             run = models.map_walk(p, s.gamma_mode, taps=s.taps)
             branch = self._branch_orbit(p)
-        ball = models.ball(p, "column") if "reduced_column" in s.needs() else None
+        # the column closure's ball, once calibrated (the run calibrates it first; a failed
+        # calibration is told by its model's panels, and the map is drawn without it)
+        closure = "reduced_column" in s.needs() and models.calibrated(p)
+        ball = models.ball(p, "column") if closure else None
         # A locked orbit (relaunched from rest, lambda = -inf) is periodic from its relaunch
         # on, often beyond the usual 32: look up to the window's half.
         period = models.classify(rest.v, MAP_KEEP // 2 if lam == -math.inf else 32)

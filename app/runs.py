@@ -202,13 +202,15 @@ class Runs:
 
         def after_first():  # the map and the cheap models, once the first tap is shown
             pending.clear()
+            light = [k for k in LIGHT if k in wanted]
             if "reduced_column" in wanted and not s.models.calibrated(p):
                 self._progress(f"the column closure's calibration ({CALIBRATING})", gen)
-                self._guarded("reduced_column", gen, self.runner.call, alive, s.models.ball, p,
-                              "column")
+                if not self._guarded("reduced_column", gen, self.runner.call, alive,
+                                     s.models.ball, p, "column"):
+                    light.remove("reduced_column")  # failed: told once, not tried again
             if "map" in wanted:
                 self._maps(alive, gen, p)
-            self._run_light(alive, gen, p, record_dt, [k for k in LIGHT if k in wanted])
+            self._run_light(alive, gen, p, record_dt, light)
 
         if "dem" in wanted:
             self._guarded("dem", gen, self._stream_dem, alive, gen, p, record_dt, positions,

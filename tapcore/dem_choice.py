@@ -5,10 +5,10 @@ exact integrator where it is the faster, Verlet elsewhere.
 ``auto`` compares the cost of one tap in Verlet sphere-steps: Verlet's own count (``N`` times
 the steps of a tap at ``dt_default``) and the exact integrator's, ``EXACT_COST`` (measured in
 one run of ``benchmarks/bench_dem_exact.py`` at the paper's Fig. 1 parameters, as the exact
-run's time over Verlet's time per sphere-step).  The exact integrator's cost is its events'.  Fig. 1 is the
-costliest of the paper's figures: its column lands from every tap's flight as a cascade of
-collisions in all its contacts, ~12500 events per tap at ``N = 20`` (2000-4000 at Figs. 2 and 4,
-whose columns never settle), so the choice errs towards Verlet there.  Verlet's cost grows as
+run's time over Verlet's time per sphere-step).  The exact integrator's cost is its events'.
+Fig. 1 is the costliest of the paper's figures: its column lands from every tap's flight as a
+cascade of collisions in all its contacts, ~12500 events per tap at ``N = 20`` (2000-4000 at
+Figs. 2 and 4, whose columns never settle), so the choice errs towards Verlet there.  Verlet's cost grows as
 ``sqrt(K1)``, the exact integrator's more slowly, as the cascade's events multiply (measured at
 Fig. 1: ``N = 8``, 2380 events per tap at the default ``K1``, 4700 at ``1e7``; ``N = 12``, 4100,
 7600 and 9400 at ``1e8``), bounded above by ``(K1/K1_ref)^K1_SLOPE``: a stiff column goes exact

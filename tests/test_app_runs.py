@@ -202,3 +202,23 @@ def test_the_status_line_names_the_column_closures_calibration_while_it_runs():
     assert not seen[at][1] and seen[at + 1][1], seen  # the calibration runs under its line
     assert calibrated(p)
     s.close()
+
+
+def test_a_failed_calibration_is_told_once_and_the_other_models_go_on(monkeypatch):
+    from app.events import ModelFailed, ModelRun
+    from tapcore import calibration
+
+    def fails(*_):
+        raise calibration.SimulationError("the calibrating DEM tap failed")
+
+    monkeypatch.setattr(calibration, "_landing_restitution", fails)
+    s = Session(taps=2, N=3, e=0.91)
+    seen = []
+    s.outbox.listeners.append(seen.append)
+    s.start()
+    assert s.wait_idle(300)
+    failed = [ev.kind for ev in seen if isinstance(ev, ModelFailed)]
+    assert failed == ["reduced_column"], failed  # the map is drawn without its ball
+    assert s.calls["reduced_column"] == 0
+    assert {"reduced", "hard_ball"} <= {ev.kind for ev in seen if isinstance(ev, ModelRun)}
+    s.close()
