@@ -203,11 +203,10 @@ def lyapunov_rows(lengths):
     return rows
 
 
-def tap_start_spread(p, taps):
+def tap_start_spread(p, state, taps):
     """How far apart the column's states at consecutive tap starts are, in the tangent's scaled
-    norm (``ExactTrajectory.scales``), over ``taps`` taps after 20: the median, the range, and
-    the medians of the positions', velocities' and ``a_max``'s parts."""
-    state = simulate_dem(p, 20, record=(), integrator="exact").final_state
+    norm (``ExactTrajectory.scales``), over ``taps`` taps from ``state``: the median, the range,
+    and the medians of the positions', velocities' and ``a_max``'s parts."""
     run = ExactTrajectory(p, state)
     xs = []
     for _ in range(taps + 1):
@@ -226,12 +225,15 @@ def separation_rows(separations, pieces, taps):
     rows = []
     for fig, kw in FIGS.items():
         p = ColumnParams(N=20, **kw)
-        run = {"n": taps, "transient": 20, "integrator": "exact"}
+        # every estimate starts after the same 20 taps: 19 run once here, the last by each
+        s19 = simulate_dem(p, 19, record=(), integrator="exact").final_state
+        run = {"n": taps, "transient": 1, "state": s19, "integrator": "exact"}
         row = {"fig": fig, "tangent": tangent("dem", p, **run).largest,
                "tangent_pieces": tangent("dem", p, pieces=pieces, **run).largest}
         print(f"{fig:5s} tangent {row['tangent']:8.3f}, along the pieces' orbit "
               f"{row['tangent_pieces']:8.3f}", flush=True)
-        row.update(tap_start_spread(p, taps))
+        s20 = simulate_dem(p, 1, record=(), integrator="exact", state=s19).final_state
+        row.update(tap_start_spread(p, s20, taps))
         print(f"      consecutive tap starts differ by {row['spread_median']:.2g} (median; "
               f"{row['spread_min']:.2g}-{row['spread_max']:.2g}): positions "
               f"{row['spread_positions']:.2g}, velocities {row['spread_velocities']:.2g}, "
