@@ -65,7 +65,7 @@ from tapcore.analysis import classify_taps
 from tapcore.analysis.lyapunov import benettin, tangent
 from tapcore.dem import simulate_dem
 from tapcore.dem_choice import choose, verlet_cost
-from tapcore.dem_exact import ExactTrajectory
+from tapcore.dem_exact import ExactTrajectory, tap_start_states
 
 FIGS = {"fig1": {"a_over_d": 0.5, "f": 15.0}, "fig2": {"a_over_d": 1.5, "f": 15.0},
         "fig4": {"a_over_d": 1.0, "f": 30.0}}
@@ -207,12 +207,7 @@ def tap_start_spread(p, state, taps):
     """How far apart the column's states at consecutive tap starts are, in the tangent's scaled
     norm (``ExactTrajectory.scales``), over ``taps`` taps from ``state``: the median, the range,
     and the medians of the positions', velocities' and ``a_max``'s parts."""
-    run = ExactTrajectory(p, state)
-    xs = []
-    for _ in range(taps + 1):
-        xs.append(run.state)
-        run.advance_tap()
-    D, N = np.diff(xs, axis=0), p.N
+    D, N = np.diff(tap_start_states(p, state, taps), axis=0), p.N
     d = np.linalg.norm(D, axis=1)
     part = {k: float(np.median(np.linalg.norm(D[:, s], axis=1))) for k, s in
             (("positions", slice(0, N)), ("velocities", slice(N, 2 * N)),

@@ -45,7 +45,8 @@ IMPACT_BUFFER = 1024
 #: Memory for the decomposition cache (bytes): ~2000 patterns at N = 20, fewer for long columns.
 CACHE_BYTES = 64e6
 
-__all__ = ["ExactColumn", "ExactTrajectory", "check_exact", "iter_dem_exact", "simulate_dem_exact"]
+__all__ = ["ExactColumn", "ExactTrajectory", "check_exact", "iter_dem_exact", "simulate_dem_exact",
+           "tap_start_states"]
 
 
 def check_exact(params: ColumnParams, state=None) -> None:
@@ -402,3 +403,14 @@ class ExactTrajectory:
     def advance_tap(self) -> int:
         """Run one whole tap, piece by piece (from a tap start); returns its events."""
         return sum(self.advance(j) for j in range(len(self.pieces)))
+
+
+def tap_start_states(params: ColumnParams, state: DEMState | None, taps: int) -> np.ndarray:
+    """The column at ``taps + 1`` consecutive tap starts from ``state`` (``ExactTrajectory``'s
+    scaled ``3 N`` vectors, one per row): the tap map's orbit, without a step."""
+    run = ExactTrajectory(params, state)
+    rows = [run.state]
+    for _ in range(taps):
+        run.advance_tap()
+        rows.append(run.state)
+    return np.array(rows)

@@ -91,6 +91,10 @@ def test_c1_needs_period_one_over_a_hundred_taps():
     assert verdicts.c1(ev)[0] == verdicts.HOLDS
     assert verdicts.c1({**ev, "taps": 30})[0] == verdicts.PART
     assert verdicts.c1({**ev, "kind": "periodic", "period": 2})[0] == verdicts.NOT
+    # the step-free figures of the column's own state are reported beside, not judged
+    sf = {"state_step_median": 0.0088, "ybar_step_max": 1.2e-4, "tangent": 132.5}
+    verdict, text = verdicts.c1({**ev, "tol": 1e-3, "step_free": sf})
+    assert verdict == verdicts.HOLDS and "does not repeat" in text and "+132" in text
 
 
 def test_c4_names_the_grouping_that_orders_better():
@@ -143,7 +147,12 @@ def test_quick_report_judges_every_claim_and_replots(tmp_path):
     assert "| C8 |" in page and "![Fig. 1" in page
     assert all((out / f"fig{i}.png").stat().st_size > 10_000 for i in range(1, 6))
     # the numbers come from the runs: Fig. 1's column rises ~4 d, the atlas' best grouping
-    assert 3.5 < report["claims"]["C1"]["evidence"]["rise_mean"] < 5.0
+    c1 = report["claims"]["C1"]["evidence"]
+    assert 3.5 < c1["rise_mean"] < 5.0
+    # without a step the column's state at the tap starts is no fixed point (far above
+    # round-off), though its mass centre repeats within the classification's tolerance
+    sf = c1["step_free"]
+    assert sf["state_step_min"] > 1e-6 and sf["ybar_step_max"] < c1["tol"] and sf["tangent"] > 0
     again = _cli("--replot", str(out / "paper.json"), "--out", str(tmp_path / "re"))
     assert again.returncode == 0, again.stderr[-3000:]
     re = json.loads((tmp_path / "re" / "paper.json").read_text())

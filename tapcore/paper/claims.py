@@ -73,7 +73,26 @@ def evidence_c1(plan, s):
     return {**_class_row(FIGS["fig1"], c), "taps": s.c1_taps,
             "rise_mean": float(rise.mean()), "rise_spread": float(np.ptp(rise)),
             "max_tap_step": float(np.max(np.abs(np.diff(samples["ybar"]))) / p.d),
-            "tol": c.tol}
+            "tol": c.tol, "step_free": _c1_step_free(p, *s.c1_exact)}
+
+
+def _c1_step_free(p, transient, taps):
+    """The column's own state at Fig. 1's tap starts without a step (exact integrator), after
+    ``transient`` taps: how far consecutive ones lie apart in the tangent's scaled norm
+    (``ExactTrajectory.state``), how far the mass centre moves between them (in d), and the
+    tangent exponent per tap along the same ``taps`` taps."""
+    from ..analysis.lyapunov import tangent
+    from ..dem import simulate_dem
+    from ..dem_exact import tap_start_states
+
+    state = simulate_dem(p, transient, record=(), integrator="exact").final_state
+    x = tap_start_states(p, state, taps)
+    steps = np.linalg.norm(np.diff(x, axis=0), axis=1)
+    ybar = np.abs(np.diff(x[:, :p.N].mean(axis=1)))
+    lam = tangent("dem", p, n=taps, transient=0, state=state, integrator="exact").largest
+    return {"transient": transient, "taps": taps, "state_step_median": float(np.median(steps)),
+            "state_step_min": float(steps.min()), "ybar_step_max": float(ybar.max()),
+            "tangent": float(lam)}
 
 
 # ----------------------------------------------------------------------------- C2

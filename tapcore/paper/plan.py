@@ -38,7 +38,7 @@ class Settings:
     """One report's sizes.  ``atlas``: run the 6 x 6 DEM atlas (else the studies only, and C4/C7
     read the shipped atlas).  C5 searches around Fig. 5's two points: ``c5_f`` at a/d = 1, and
     ``c5_a``, ``c5_N``, ``c5_e`` at f = 15 and 20 Hz; ``map_f`` is the map's scan of f at a/d = 1
-    (start, stop, count)."""
+    (start, stop, count); ``c1_exact`` the (transient, kept) taps of C1's step-free run."""
 
     name: str
     fig_taps: int
@@ -55,6 +55,7 @@ class Settings:
     c5_N: tuple
     c5_e: tuple
     map_f: tuple = (12.0, 24.0, 1201)
+    c1_exact: tuple = (20, 20)
 
     def to_dict(self):
         return asdict(self)
@@ -67,7 +68,8 @@ FULL = Settings("full", fig_taps=10, c1_taps=100, transient=40, keep=60, part_ta
                 c5_N=(16, 18, 22, 24), c5_e=(0.9, 0.93, 0.97, 0.99))
 QUICK = Settings("quick", fig_taps=10, c1_taps=30, transient=10, keep=20, part_taps=12,
                  atlas=False, fig5_taps=50, c5_transient=10, c5_keep=40,
-                 c5_f=(15.0, 17.5, 20.0), c5_a=(), c5_N=(), c5_e=(), map_f=(12.0, 24.0, 241))
+                 c5_f=(15.0, 17.5, 20.0), c5_a=(), c5_N=(), c5_e=(), map_f=(12.0, 24.0, 241),
+                 c1_exact=(3, 3))
 
 
 def params(point: dict) -> ColumnParams:

@@ -30,12 +30,25 @@ def c1(ev):
     one = ev["kind"] in REGULAR and ev["period"] == 1
     text = (f"{_kind(ev)} over {ev['taps']} taps: every tap rises {ev['rise_mean']:.2f} d "
             f"(spread {ev['rise_spread']:.1e} d)"
-            + (" and returns to rest" if ev["kind"] == "rest" else ""))
+            + (" and returns to rest" if ev["kind"] == "rest" else "") + _state(ev))
     if one and ev["taps"] >= 100:
         return HOLDS, text
     if one:
         return PART, text + f"; checked over {ev['taps']} taps, not 100"
     return NOT, text
+
+
+def _state(ev):
+    """C1's step-free figures: the column's own state at the tap starts."""
+    sf = ev.get("step_free")
+    if not sf:
+        return ""
+    return (f"; the column's own state does not repeat: without a step, consecutive tap starts "
+            f"differ by {sf['state_step_median']:.2g} (median, scaled positions, velocities and "
+            f"a_max) while the mass centre moves by at most {sf['ybar_step_max']:.1g} d (the "
+            f"classification's tolerance: {ev['tol']:.1g} d), and the tangent exponent is "
+            f"{sf['tangent']:+.3g} per tap: the landing's chaos, below what the mass centre "
+            "shows")
 
 
 def c2(ev):
