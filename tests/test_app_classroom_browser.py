@@ -216,10 +216,14 @@ def test_closed_sessions_leave_no_state_job_thread_or_work(classroom_server, bro
     assert wait_for(lambda: get_stats(root)["bokeh_sessions"] == 0, 60)
     base = get_stats(root)
     pages = [open_page(browser, f"{url}?scene=Fig.+1&taps=400&N={40 + i}") for i in range(6)]
-    for _, page in pages:
-        wait_first_tap(page)
-    during = get_stats(root)
-    assert during["sessions_open"] >= 6 and during["jobs_active"] > 0  # runs are going on
+    # every session's run is submitted and going on (read on the server: six pages drawing 40
+    # spheres on two cores lag their runs by minutes, so a first tap seen in each page can
+    # come after the runs have ended)
+    def all_running():
+        st = get_stats(root)
+        return st["sessions_open"] >= 6 and st["jobs_active"] >= 6
+
+    assert wait_for(all_running, 120), get_stats(root)
     for context, _ in pages:
         context.close()  # mid-run: 6 x 400 taps of 40 spheres take minutes
     assert wait_for(lambda: get_stats(root)["bokeh_sessions"] == 0, 60)
