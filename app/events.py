@@ -62,9 +62,10 @@ class Fig5Classes:
     """The period class of each Fig. 5 run's tap samples after its first ``transient`` taps:
     ``(strict, within atol)`` per run, ``atol`` in d (``tapcore.analysis.classify_taps``)."""
 
-    classes: dict  # "f" and "f2" -> (Classification, Classification)
+    classes: dict  # "f" and "f2" -> (Classification, Classification); {}: too few taps
     transient: int
     atol: float
+    needs: int = 0  # with no classes: the taps a class needs
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,8 @@ import panel as pn
 from bokeh.core.property.vectorization import value
 from bokeh.models import ColumnDataSource
 
+from tapcore.analysis.periods import MIN_SAMPLES
+
 from .decimate import decimated_line
 from .events import Fig5Classes, Fig5Taps, RunStarted
 from .plotting import TOGGLE, LiveText, clone_source, legend_outside, new_figure
@@ -32,7 +34,11 @@ def fig5_figure(sources: dict, labels: dict):
 
 
 def describe(event: Fig5Classes, labels: dict, samples: dict) -> str:
-    """Each run's class after its transient: to within ``atol`` and strictly."""
+    """Each run's class after its transient: to within ``atol`` and strictly (or why not)."""
+    if not event.classes:
+        return (f"*Not classified: the runs are classified after their first {event.transient} "
+                f"taps, from at least {MIN_SAMPLES} tap samples after them; run {event.needs} "
+                f"taps or more.*")
     lines = [(f"Tap samples after the first {event.transient} taps, classified strictly and to "
              f"within {event.atol:g} d:")]
     for key in KEYS:

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tapcore import ColumnParams
+from tapcore.analysis.periods import MIN_SAMPLES
 
 from .events import (
     Asked,
@@ -328,9 +329,14 @@ class Runs:
         """Each Fig. 5 run's class, strict and to within a perceptible 0.1 d (the paper
         report's tolerance for claim C5)."""
         from tapcore.paper.measures import PERCEPTIBLE  # the report's package: only here
+        samples = {label: tap_samples(self.record.fig5[label])[FIG5_TRANSIENT:]
+                   for label in ("f", "f2")}
+        missing = MIN_SAMPLES - min(len(taps) for taps in samples.values())
+        if missing > 0:  # too short to classify
+            return Fig5Classes({}, FIG5_TRANSIENT, PERCEPTIBLE, needs=self.state.taps + missing)
         classes = {}
         for label, q in (("f", p), ("f2", p.copy(f=self.state.f2))):
-            taps = tap_samples(self.record.fig5[label])[FIG5_TRANSIENT:]
+            taps = samples[label]
             classes[label] = tuple(self.state.models.classify_taps("dem", q, taps, atol=atol)
                                    for atol in (0.0, PERCEPTIBLE))
         return Fig5Classes(classes, FIG5_TRANSIENT, PERCEPTIBLE)
