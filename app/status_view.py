@@ -47,6 +47,11 @@ for (const m of status.document.all_models) {{
 }}"""
 #: Run in the page when the server sets the status line's flag.
 FLAG_JS = "document.body.classList.toggle('tc-stale', cb_obj.tags[0] === 'stale');"
+#: The DEM's energy balance residual over a tap (``stats["energy_residual"]``, of the floor's
+#: work) above which the status line says so: about 1e-5 at the presets, 1e-3 and more where the
+#: contacts reach the penalty region (``K1`` of order 1e2 N/m) and the step no longer resolves
+#: them.
+ENERGY_NOTE = 1e-3
 #: Results that replace a stale plot.
 RESULTS = (DemTap, Fig5Taps, ModelRun, MapOrbit, Diagram, ModelFailed, Problem, RunDone)
 
@@ -61,6 +66,7 @@ class StatusView(pn.viewable.Viewer):
         self.div.js_on_change("tags", CustomJS(code=FLAG_JS))
         self.taps, self.done, self.started = 0, 0, None
         self.failed: list[str] = []
+        self.energy = self.overlap = 0.0  # the DEM's worst tap this run
         session.outbox.listeners.append(self.on_event)
         session.state.param.watch(self._refused, "refused")
 
@@ -84,10 +90,12 @@ class StatusView(pn.viewable.Viewer):
                 self._say("computing …")
             case RunStarted(taps=taps):
                 self.taps, self.done, self.started, self.failed = taps, 0, time.monotonic(), []
+                self.energy = self.overlap = 0.0
                 self._say("computing …")
             case Progress(text=text):
                 self._say(f"computing {text} …")
             case DemTap() | Fig5Taps():
+                self._balance(event)
                 self.done += 1
                 self._say(f"computing the DEM: tap {self.done} of {self.taps} …")
             case Diagram(filled=(k, n)) if k < n:
@@ -99,11 +107,24 @@ class StatusView(pn.viewable.Viewer):
                     f" in {time.monotonic() - self.started:.1f} s"
                 failed = f" ({', '.join(self.failed)} failed: see its panel)" if \
                     self.failed else ""
-                self._say(f"done{took}{failed}")
+                self._say(f"done{took}{failed}{self._energy_note()}")
             case Problem():
                 self._say("not run: see the message above")
         if isinstance(event, RESULTS):
             self._flag("fresh")
+
+    def _balance(self, event) -> None:
+        chunks = event.chunks.values() if isinstance(event, Fig5Taps) else [event.chunk]
+        for c in chunks:
+            self.energy = max(self.energy, c.stats.get("energy_residual", 0.0))
+            self.overlap = max(self.overlap, c.stats.get("max_overlap", 0.0))
+
+    def _energy_note(self) -> str:
+        if not self.energy > ENERGY_NOTE:
+            return ""
+        return (f"; the DEM's energy balance misses by {100 * self.energy:.2g}% of the floor's "
+                f"work in a tap (overlaps up to {self.overlap:.2g} d): its curves carry an "
+                f"error of that order")
 
     def _flag(self, value: str, always=False) -> None:
         if always or self.div.tags[0] != value:

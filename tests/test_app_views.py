@@ -243,3 +243,48 @@ def test_the_branch_headers_say_on_which_side_its_orbit_comes_to_rest():
     held = {"below": None, "above": 4.93}
     assert "comes to rest above γ = 4.93)" in map_view.describe_branch(
         BranchOrbit("gamma", 3.222, held), "gamma")
+
+
+@pytest.mark.parametrize("K1", [1e2, 2.8e5])
+def test_the_status_line_tells_when_the_dems_energy_balance_misses(K1):
+    # At K1 = 1e2 N/m one sphere's floor contact reaches the penalty region, where the step
+    # does not resolve it: the energy balance misses by ~1% of the floor's work, against ~1e-5
+    # at the default K1; the status line says so, with the run's own figure
+    from app.status_view import ENERGY_NOTE, StatusView
+
+    s = Session(scene="Fig. 1")
+    status = StatusView(s)
+    s.state.param.update(N=1, K1=K1, taps=2)
+    s.start()
+    settle(s)
+    worst = max(c.stats["energy_residual"] for c in s.record.dem)
+    assert ">done in" in status.text
+    if worst > ENERGY_NOTE:
+        assert f"misses by {100 * worst:.2g}% of the floor's work" in status.text
+    else:
+        assert "energy" not in status.text
+    assert (worst > ENERGY_NOTE) == (K1 < 1e3), worst
+    s.close()
+
+
+def test_a_fig5_run_too_short_to_classify_says_so_and_fails_nothing():
+    # Fig. 5's runs are classified after FIG5_TRANSIENT taps, from at least MIN_SAMPLES more: a
+    # shorter run is drawn, says how many taps a class needs, and no model fails
+    from app.events import ModelFailed
+    from app.fig5_view import Fig5View
+    from app.runs import FIG5_TRANSIENT
+    from tapcore.analysis.periods import MIN_SAMPLES
+
+    s = Session(scene="Fig. 5")
+    view, failed = Fig5View(s), []
+    s.outbox.listeners.append(lambda ev: failed.append(ev) if isinstance(ev, ModelFailed) else 0)
+    needs = FIG5_TRANSIENT + MIN_SAMPLES - 1  # the samples: k = 0 ... taps
+    s.state.taps = needs - 1
+    s.start()
+    settle(s)
+    assert failed == [] and len(view.sources["taps-f"].data["y"]) == needs
+    assert f"run {needs} taps or more" in view.header.object
+    s.state.taps = needs
+    settle(s)
+    assert failed == [] and "Tap samples after the first" in view.header.object
+    s.close()
