@@ -16,6 +16,8 @@ COMMANDS = {
     "accuracy": ("tapcore.accuracy.cli",
                  "work-precision report: error against run time of the stepped models"),
     "paper": ("tapcore.paper.report", "the paper's claims C1-C8 tested on the DEM, with verdicts"),
+    "compile": ("tapcore.precompile",
+                "compile every numba kernel into the cache, once per machine (70-85 s on 2 cores)"),
 }
 
 
