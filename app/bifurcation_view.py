@@ -15,7 +15,7 @@ import panel as pn
 from bokeh.events import RangesUpdate, Reset, Tap
 from bokeh.models import ColorBar, ColumnDataSource, LogColorMapper, Range1d, Span
 
-from .branches import distinct
+from .branches import distinct, rest_ends
 from .events import Diagram
 from .plotting import TOGGLE, LiveText, clone_source, legend_outside, new_figure
 
@@ -95,9 +95,8 @@ def describe_branch(b, name: str) -> str:
     if not b.x:
         return f"The period-1 branch (from {name} = {b.start:.4g}) does not reach this range."
     steps = ", ".join(f"period {p} from {x:.4g}" for p, x in b.doublings())
-    ends = [f"{side} {name} = {b.ends[side]:.4g}" for side in ("below", "above")
-            if b.ends[side] is not None]
-    end = f"; its orbit comes to rest {' and '.join(ends)}" if ends else ""
+    ends = rest_ends(b.ends, name)
+    end = f"; its orbit comes to rest {ends}" if ends else ""
     return f"Period-1 branch (red, followed from {name} = {b.start:.4g}): {steps}{end}."
 
 

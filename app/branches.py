@@ -105,6 +105,13 @@ def distinct(v) -> np.ndarray:
 
 
 # -- the branch -----------------------------------------------------------------------------------
+def rest_ends(ends: dict, name: str) -> str:
+    """Where a branch's orbit comes to rest (``Branch.ends``), in words: "below NAME = x and
+    above NAME = y", the sides it held on left out ("" if both)."""
+    return " and ".join(f"{side} {name} = {ends[side]:.4g}" for side in ("below", "above")
+                        if ends.get(side) is not None)
+
+
 @dataclass
 class Branch:
     """The period-1 branch along ``param``: its kept iterates at the values it reached.

@@ -13,7 +13,7 @@ import numpy as np
 import panel as pn
 from bokeh.models import BoxAnnotation, ColumnDataSource, Range1d
 
-from .branches import one_step
+from .branches import one_step, rest_ends
 from .events import DemTap, MapOrbit, ModelRun, RunDone, RunStarted
 from .plotting import (
     MODEL_COLORS,
@@ -76,10 +76,9 @@ def describe_branch(b, mode: str) -> str:
         "γ_N" if b.axis == "gamma" else AXIS_NAMES[b.axis]
     if b.start is None:
         return "**Period-1 branch** (v = ωT): none along this axis."
-    ends = [f"{side} {name} = {b.ends[side]:.4g}" for side in ("below", "above")
-            if b.ends.get(side)]
+    ends = rest_ends(b.ends, name)
     span = f" (followed from {name} = {b.start:.4g}" + \
-        (f"; its orbit comes to rest {' and '.join(ends)})" if ends else ")")
+        (f"; its orbit comes to rest {ends})" if ends else ")")
     if b.v is None:
         return (f"**Period-1 branch** (v = ωT){span}: it does not reach here, its orbit has "
                 "come to rest before.")
