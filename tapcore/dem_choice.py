@@ -8,17 +8,17 @@ one run of ``benchmarks/bench_dem_exact.py`` at the paper's Fig. 1 parameters, a
 run's time over Verlet's time per sphere-step).  The exact integrator's cost is its events'.
 Fig. 1 is the costliest of the paper's figures: its column lands from every tap's flight as a
 cascade of collisions in all its contacts, ~12500 events per tap at ``N = 20`` (2000-4000 at
-Figs. 2 and 4, whose columns never settle), so the choice errs towards Verlet there.  Verlet's cost grows as
-``sqrt(K1)``, the exact integrator's more slowly, as the cascade's events multiply (measured at
-Fig. 1: ``N = 8``, 2380 events per tap at the default ``K1``, 4700 at ``1e7``; ``N = 12``, 4100,
-7600 and 9400 at ``1e8``), bounded above by ``(K1/K1_ref)^K1_SLOPE``: a stiff column goes exact
-at somewhat larger ``N``.  The restitution changes the count most (``RESTITUTION_FACTOR``):
-below ``e ~ 0.9`` the upper contacts bounce on their ``K2`` lines through the rest window, their
-force vanishing and resuming inside the residual overlap (law A is elastic below ``a_max``), up
-to 50 times the events at ``e = 0.95`` for a few spheres; a nearly elastic column's cascade is
-shorter.  ``auto`` picks exact only where it is at least ``MARGIN`` times cheaper, and only where
-the exact integrator applies: law A with the ``"keep"`` residual rule and no step given (a
-``dt`` means Verlet).
+Figs. 2 and 4, whose columns never settle), so the choice errs towards Verlet there. Verlet's
+cost grows as ``sqrt(K1)``, the exact integrator's more slowly, as the cascade's events multiply
+(measured at Fig. 1: ``N = 8``, 2380 events per tap at the default ``K1``, 4700 at ``1e7``;
+``N = 12``, 4100, 7600 and 9400 at ``1e8``), bounded above by ``(K1/K1_ref)^K1_SLOPE``: a stiff
+column goes exact at somewhat larger ``N``.  The restitution changes the count most
+(``RESTITUTION_FACTOR``): below ``e ~ 0.9`` the upper contacts bounce on their ``K2`` lines
+through the rest window, their force vanishing and resuming inside the residual overlap (law A
+is elastic below ``a_max``), up to 50 times the events at ``e = 0.95`` for a few spheres; a
+nearly elastic column's cascade is shorter.  ``auto`` picks exact only where it is at least
+``MARGIN`` times cheaper, and only where the exact integrator applies: law A with the ``"keep"``
+residual rule and no step given (a ``dt`` means Verlet).
 """
 
 from __future__ import annotations
