@@ -1,7 +1,8 @@
-"""The exact DEM's tangent dynamics (tapcore.dem_exact.ExactTrajectory's vectors) and the Lyapunov exponents
-computed from them (lyapunov(..., method='tangent')): the derivative of the flow against finite
-differences, a contact's analytic phase-area contraction, Benettin's finite separations against
-the tangent, convergence and the exponent's sign at the paper's irregular figures."""
+"""The exact DEM's tangent dynamics (tapcore.dem_exact.ExactTrajectory's vectors) and the
+Lyapunov exponents computed from them (lyapunov(..., method='tangent')): the derivative of the
+flow against finite differences, a contact's analytic phase-area contraction, Benettin's finite
+separations against the tangent, convergence and the exponent's sign at the paper's irregular
+figures."""
 
 import copy
 
