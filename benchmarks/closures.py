@@ -7,7 +7,9 @@ Prints: the compact column's restitution against N and e; the column closure's c
 landing restitution; how closely each closure's z follows the DEM's ybar over 10 taps at Fig. 1
 and at other columns (the calibration tap is at a/d = 0.6, f = 12 Hz, none of them); the
 period class agreement over the shipped 6 x 6 atlas; its sensitivity to the restitutions; and
-a model with one internal degree of freedom, the column as two blocks, against the same atlas.
+a model with one internal degree of freedom, the column as two blocks, against the same atlas;
+and how each of these agreements changes when the classes are read on ``--samples`` tap samples
+(default 300) instead of the atlas' 60, after the same 40 transient taps.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
@@ -136,11 +139,61 @@ def _miss(cell, p, kind):
             "up_fraction": float(np.mean(up > 0.1))}
 
 
+def _window_classes(p, regime, spec, samples, blocks):
+    """One atlas cell's classes on the atlas' window and on ``samples`` taps (same transient):
+    the DEM (Verlet at the atlas' preset), each closure's ball and the two blocks."""
+    from tapcore.sweep import REGIME_CODES
+    tr, n = spec.transient, spec.taps
+    dem = simulate_dem(p, tr + samples, record=(), integrator="verlet").tap_samples[tr + 1:]
+    row = {"a_over_d": p.a_over_d, "f": p.f, "atlas": REGIME_CODES[regime],
+           "dem": (classify_taps("dem", p, dem[:n]).kind, classify_taps("dem", p, dem).kind)}
+    for name in CLOSURES:
+        run = simulate_reduced_exact(p, tr + samples, record=(), closure=closures.ball(p, name))
+        s = run.tap_samples[tr + 1:]
+        row[name] = (classify_taps("reduced", p, s[:n]).kind, classify_taps("reduced", p, s).kind)
+    row["blocks"] = (two_block_class(p, *blocks, n, tr).kind,
+                     two_block_class(p, *blocks, samples, tr).kind)
+    return row
+
+
+def long_windows(samples, blocks):
+    """Each atlas cell classified on the atlas' 60 samples and on ``samples`` (two processes);
+    ``blocks`` are the two blocks' restitutions."""
+    cells = [(p, int(cell.regime), spec) for p, cell, spec in _atlas_cells()]
+    with ProcessPoolExecutor(2) as ex:
+        futures = [ex.submit(_window_classes, p, r, spec, samples, blocks) for p, r, spec in cells]
+        return [f.result() for f in futures]
+
+
+def _print_windows(rows, samples):
+    models = list(CLOSURES) + ["blocks"]
+    same = all(r["dem"][0] == r["atlas"] for r in rows)
+    print(f"  the DEM's class on the atlas' 60 samples is the atlas' in every cell: {same}")
+    print("  same class as the DEM, each read on (60, 60), (60, n) and (n, n) samples, n = "
+          f"{samples} (model's window, DEM's window):")
+    for m in models:
+        agree = [np.mean([r[m][i] == r["dem"][j] for r in rows]) for i, j in ((0, 0), (0, 1),
+                                                                             (1, 1))]
+        print(f"  {m:>8}: " + ", ".join(f"{a:.0%}" for a in agree))
+    print(f"  the cells where a class changes from 60 to {samples} samples (60 -> {samples}):")
+    print(f"  {'a/d':>5} {'f':>5} " + " ".join(f"{m:>26}" for m in ["dem"] + models))
+    for r in rows:
+        if any(r[m][0] != r[m][1] for m in ["dem"] + models):
+            print(f"  {r['a_over_d']:5.2f} {r['f']:5.1f} " + " ".join(
+                f"{r[m][0] + ' -> ' + r[m][1] if r[m][0] != r[m][1] else r[m][0]:>26}"
+                for m in ["dem"] + models))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--json", type=Path, help="also write the numbers here")
+    ap.add_argument("--samples", type=int, default=300,
+                    help="tap samples of the long classification (default 300; 0 skips it)")
     args = ap.parse_args(argv)
+    atlas_samples = next(_atlas_cells())[2].taps
+    if args.samples and not args.samples >= atlas_samples:
+        ap.error(f"--samples {args.samples}: 0, or at least the atlas' {atlas_samples}")
     t0 = time.perf_counter()
     out = {"chain": {}, "columns": [], "sensitivity": []}
     print("compact column's restitution e_kick (one DEM collision, no gravity):")
@@ -204,6 +257,12 @@ def main(argv=None):
         out["two_blocks"].append(row)
         print(f"  {eb:9.3f} {ef:8.3f} {row['atlas']:6.1%} {row['fig1']:9.2f}d "
               f"{row['fig1_class']:>15}  {named.get((eb, ef), '')}")
+    if args.samples:
+        fit = (float(values[i]), float(values[j]))
+        print(f"\nclasses on {args.samples} tap samples instead of 60 (two blocks: the one-tap "
+              f"fit {fit[0]:.3f}, {fit[1]:.3f}):")
+        out["windows"] = long_windows(args.samples, fit)
+        _print_windows(out["windows"], args.samples)
     print(f"\n({time.perf_counter() - t0:.0f} s)")
     if args.json:
         args.json.write_text(json.dumps(out, indent=1, default=str))

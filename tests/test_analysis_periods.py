@@ -47,6 +47,23 @@ def test_logistic_map_is_chaotic_and_rotation_is_quasi_periodic():
     assert zero_one_test(q) < 0.2 and zero_one_test(x) > 0.9
 
 
+@pytest.mark.parametrize("slow", [0.02, 0.05, 0.1])
+def test_a_short_window_reads_a_slow_second_frequency_as_chaos(slow):
+    """The 0-1 test's limit that the atlas' 60 samples meet (the paper report's C7): a
+    quasi-periodic sequence whose second frequency has a period of 50-250 samples grows
+    ``p_c`` steadily over 60 samples, so ``K`` is high there; over 300 its displacement is
+    bounded and ``K ~ 0``.  A chaotic sequence reads ``K ~ 1`` on both windows."""
+    n = np.arange(300)
+    x = np.cos(n * (np.sqrt(5) - 1) * np.pi) + 0.5 * np.cos(n * slow * np.pi * (1 + np.sqrt(2)) / 3)
+    assert zero_one_test(x[:60]) > 0.5 and classify(x[:60]).kind == "chaotic"
+    assert abs(zero_one_test(x)) < 0.1 and classify(x).kind == "quasi-periodic"
+    y = np.empty(300)
+    y[0] = 0.3
+    for i in range(1, 300):
+        y[i] = 3.9 * y[i - 1] * (1 - y[i - 1])
+    assert zero_one_test(y[:60]) > 0.9 and zero_one_test(y) > 0.9
+
+
 def test_rest_flag_makes_a_periodic_orbit_rest():
     x = np.tile([0.0, 1.0, 2.0], 50)
     rest = x == 0.0
