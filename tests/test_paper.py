@@ -111,6 +111,48 @@ def test_c4_names_the_grouping_that_orders_better():
     assert verdicts.c4(ev)[0] == verdicts.HOLDS
 
 
+def test_c7_holds_only_if_the_paper_closure_agrees_on_the_longer_window_too():
+    match = {"s1": {"dem": [2], "reduced": [2]}}
+    ev = {"atlas_source": "runs", "closures": {"paper": {
+        "agreement": 0.85, "agreement_regular_irregular": 0.9, "agreement_stored_labels": 0.85,
+        "studies": match}}}
+    assert verdicts.c7(ev)[0] == verdicts.HOLDS
+    ev["long_window"] = {"samples": 300, "dem_changed": 1,
+                         "closures": {"paper": {"agreement": 0.6, "changed": 4}}}
+    verdict, text = verdicts.c7(ev)
+    assert verdict == verdicts.PART
+    assert ("read on 300 tap samples instead, the DEM changes class in 1 cell, the closures in "
+            "4, and they agree with the DEM in 60%") in text
+    ev["long_window"]["closures"]["paper"]["agreement"] = 0.9
+    assert verdicts.c7(ev)[0] == verdicts.HOLDS
+
+
+def test_c7_long_window_counts_changes_and_agreement_per_closure(monkeypatch):
+    """``_long_window`` classifies every atlas cell again on ``c7_long`` samples: here the DEM
+    changes class at the first cell, the column ball at the first two."""
+    from types import SimpleNamespace
+
+    first, second = plan.ATLAS[0], plan.ATLAS[1]
+
+    def cls(_plan, _s, pt, t, n, model="dem", closure="paper"):
+        assert (t, n) == (40, 300)
+        if model == "dem":
+            kind = "chaotic" if pt == first else "rest"
+        else:
+            kind = "quasi-periodic" if closure == "column" and pt in (first, second) else "rest"
+        return SimpleNamespace(kind=kind)
+
+    monkeypatch.setattr(claims_mod, "_cls", cls)
+    dem = ["rest"] * 36
+    closures = {"paper": {"kinds": ["rest"] * 36}, "column": {"kinds": ["rest"] * 36}}
+    out = claims_mod._long_window(None, SimpleNamespace(c7_long=300), 40, dem, closures)
+    assert out["samples"] == 300 and out["dem_changed"] == 1
+    assert out["closures"]["paper"] == {"kinds": ["rest"] * 36, "agreement": 35 / 36,
+                                        "changed": 0}
+    assert out["closures"]["column"]["changed"] == 2
+    assert out["closures"]["column"]["agreement"] == 34 / 36
+
+
 def test_the_dems_atlas_classes_do_not_depend_on_verlets_step():
     """The atlas run again by the exact integrator (no step) has the Verlet atlas's class in all
     but the borderline cells of the 0-1 test; C7 reports that agreement and each closure's

@@ -341,8 +341,10 @@ def plan_c7(plan, s):
     plan_atlas(plan, s)
     t, k = _c7_protocol(s)
     for pt in ATLAS:
+        if s.c7_long:
+            plan.want(pt, t + s.c7_long)
         for closure in CLOSURES:
-            plan.want(pt, t + k, model="reduced", closure=closure)
+            plan.want(pt, t + max(k, s.c7_long), model="reduced", closure=closure)
 
 
 def _c7_protocol(s):
@@ -373,7 +375,26 @@ def evidence_c7(plan, s):
     out["dem"] = dem
     out["stored_labels"] = stored
     out["dem_exact"] = _dem_against_itself(t, k, dem, out["closures"])
+    if s.c7_long:
+        out["long_window"] = _long_window(plan, s, t, dem, out["closures"])
     return out
+
+
+def _long_window(plan, s, t, dem, closures):
+    """The same cells classified on ``s.c7_long`` tap samples after the same transient: how
+    many classes each model changes, and each closure's agreement with the DEM read so."""
+    n = s.c7_long
+    dem_long = [_cls(plan, s, pt, t, n).kind for pt in ATLAS]
+    out = {"samples": n, "dem": dem_long, "dem_changed": _changed(dem, dem_long), "closures": {}}
+    for closure, v in closures.items():
+        kinds = [_cls(plan, s, pt, t, n, "reduced", closure).kind for pt in ATLAS]
+        out["closures"][closure] = {"kinds": kinds, "agreement": _agree(kinds, dem_long),
+                                    "changed": _changed(v["kinds"], kinds)}
+    return out
+
+
+def _changed(a, b):
+    return int(sum(x != y for x, y in zip(a, b)))
 
 
 def _dem_against_itself(t, k, dem, closures):

@@ -141,11 +141,15 @@ def _c6(ev):
 
 def _c7(ev):
     exact = ev.get("dem_exact", {}).get("closures", {})
+    long = ev.get("long_window")
+    longer = long["closures"] if long else {}
     rows = [(k, f"{v['agreement']:.0%}", f"{exact[k]:.0%}" if k in exact else "-",
+             f"{longer[k]['agreement']:.0%}" if k in longer else "-",
              "; ".join(f"{n}: DEM {s['dem']}, reduced {s['reduced']}"
                        for n, s in v["studies"].items())) for k, v in ev["closures"].items()]
+    on = f"on {long['samples']} samples" if long else "on more samples"
     return _rows(["closure", "same class as the DEM", "as the DEM without a step",
-                  "class changes (index along gamma)"], rows)
+                  f"as the DEM, both {on}", "class changes (index along gamma)"], rows)
 
 
 def _c8(ev):

@@ -38,7 +38,9 @@ class Settings:
     """One report's sizes.  ``atlas``: run the 6 x 6 DEM atlas (else the studies only, and C4/C7
     read the shipped atlas).  C5 searches around Fig. 5's two points: ``c5_f`` at a/d = 1, and
     ``c5_a``, ``c5_N``, ``c5_e`` at f = 15 and 20 Hz; ``map_f`` is the map's scan of f at a/d = 1
-    (start, stop, count); ``c1_exact`` the (transient, kept) taps of C1's step-free run."""
+    (start, stop, count); ``c1_exact`` the (transient, kept) taps of C1's step-free run;
+    ``c7_long`` the tap samples (after the same transient) on which C7 classifies the atlas a
+    second time (0: not)."""
 
     name: str
     fig_taps: int
@@ -56,6 +58,7 @@ class Settings:
     c5_e: tuple
     map_f: tuple = (12.0, 24.0, 1201)
     c1_exact: tuple = (20, 20)
+    c7_long: int = 0
 
     def to_dict(self):
         return asdict(self)
@@ -65,7 +68,7 @@ FULL = Settings("full", fig_taps=10, c1_taps=100, transient=40, keep=60, part_ta
                 atlas=True, fig5_taps=50, c5_transient=50, c5_keep=100,
                 c5_f=tuple(np.round(np.arange(14.0, 21.01, 0.5), 2)),
                 c5_a=(0.8, 0.85, 0.9, 0.95, 1.05, 1.1, 1.15, 1.2),
-                c5_N=(16, 18, 22, 24), c5_e=(0.9, 0.93, 0.97, 0.99))
+                c5_N=(16, 18, 22, 24), c5_e=(0.9, 0.93, 0.97, 0.99), c7_long=300)
 QUICK = Settings("quick", fig_taps=10, c1_taps=30, transient=10, keep=20, part_taps=12,
                  atlas=False, fig5_taps=50, c5_transient=10, c5_keep=40,
                  c5_f=(15.0, 17.5, 20.0), c5_a=(), c5_N=(), c5_e=(), map_f=(12.0, 24.0, 241),

@@ -194,12 +194,28 @@ def c7(ev):
             + "; against the labels the shipped atlas stores: "
             + ", ".join(f"{v['agreement_stored_labels']:.0%}" for v in cl.values())
             + f"); eq. 10 turns irregular where the DEM does in {sum(match)} of {len(match)} "
-            "studies" + _itself(ev.get("dem_exact")))
-    if paper["agreement"] >= 0.8 and all(match):
+            "studies" + _itself(ev.get("dem_exact")) + _longer(ev.get("long_window")))
+    agreement = paper["agreement"]
+    if ev.get("long_window"):  # a class read on the atlas' window must survive a longer one
+        agreement = min(agreement, ev["long_window"]["closures"]["paper"]["agreement"])
+    if agreement >= 0.8 and all(match):
         return HOLDS, text
-    if paper["agreement"] >= 0.5 or any(match):
+    if agreement >= 0.5 or any(match):
         return PART, text
     return NOT, text
+
+
+def _longer(long):
+    """The atlas classified again on more tap samples."""
+    if not long:
+        return ""
+    cl = long["closures"]
+    n = long["dem_changed"]
+    return (f"; read on {long['samples']} tap samples instead, the DEM changes class in "
+            f"{n} cell{'' if n == 1 else 's'}, the closures in "
+            + ", ".join(str(v["changed"]) for v in cl.values())
+            + ", and they agree with the DEM in "
+            + ", ".join(f"{v['agreement']:.0%}" for v in cl.values()))
 
 
 def _itself(exact):
