@@ -10,6 +10,15 @@ import math
 import numbers
 
 
+def shown(value) -> str:
+    """``value`` as a message shows it: a numpy scalar as the plain number it holds (numpy 2's
+    repr is ``np.float64(-1.0)``), anything else as its ``repr``."""
+    item = getattr(value, "item", None)
+    if callable(item) and getattr(value, "shape", None) == ():
+        value = item()
+    return repr(value)
+
+
 def allowed_range(lo=None, hi=None, lo_open=False, hi_open=False) -> str:
     """``[lo, hi)``-style text of a range (``None`` is unbounded)."""
     left = "(" if lo_open or lo is None else "["
@@ -23,11 +32,11 @@ def number(name: str, value, lo=None, hi=None, *, lo_open=False, hi_open=False) 
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ValueError(f"{name} = {value!r} is not a number; allowed range {allowed}")
     if not math.isfinite(value):
-        raise ValueError(f"{name} = {value!r} is not finite; allowed range {allowed}")
+        raise ValueError(f"{name} = {shown(value)} is not finite; allowed range {allowed}")
     below = lo is not None and (value < lo or (lo_open and value == lo))
     above = hi is not None and (value > hi or (hi_open and value == hi))
     if below or above:
-        raise ValueError(f"{name} = {value!r} is outside the allowed range {allowed}")
+        raise ValueError(f"{name} = {shown(value)} is outside the allowed range {allowed}")
     return float(value)
 
 
@@ -38,7 +47,7 @@ def integer(name: str, value, lo=None, hi=None) -> int:
     whole = isinstance(value, numbers.Integral) or (
         isinstance(value, numbers.Real) and math.isfinite(value) and float(value).is_integer())
     if isinstance(value, bool) or not whole:
-        raise ValueError(f"{name} = {value!r} is not an integer; allowed range {allowed}")
+        raise ValueError(f"{name} = {shown(value)} is not an integer; allowed range {allowed}")
     number(name, value, lo, hi)
     return int(value)
 

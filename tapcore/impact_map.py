@@ -183,7 +183,7 @@ def _check_array(name, arr, lo, hi, lo_open=False, hi_open=True):
     if bad.any():
         left, right = "(" if lo_open else "[", ")" if hi_open else "]"
         value = arr[bad].flat[0]
-        raise ValueError(f"{name} = {value!r} is outside the allowed range "
+        raise ValueError(f"{name} = {checks.shown(value)} is outside the allowed range "
                          f"{left}{lo}, {'inf' if hi is None else hi}{right}")
 
 
@@ -211,7 +211,8 @@ def _prepare(gamma, e, omega_T, theta0, v0):
     _check_array("v0", vv, 0.0, None)
     bad = ~np.isfinite(th) | (th < 0.0) | (th >= wT)
     if bad.any():
-        raise ValueError(f"theta0 = {th[bad][0]!r} is outside the allowed range [0, omega_T)")
+        raise ValueError(f"theta0 = {checks.shown(th[bad][0])} is outside the allowed range "
+                         "[0, omega_T)")
     return g, ee, wT, th, vv, shape
 
 

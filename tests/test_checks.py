@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from tapcore import checks
+from tapcore import ColumnParams, checks
 
 
 @pytest.mark.parametrize("value", [3, np.int64(3), 3.0, np.float32(3.0)])
@@ -55,3 +55,21 @@ def test_choice_lists_the_allowed_values():
     assert checks.choice("law", "a", ("a", "b")) == "a"
     with pytest.raises(ValueError, match=r"law = 'c' is not one of \('a', 'b'\)"):
         checks.choice("law", "c", ("a", "b"))
+
+
+@pytest.mark.parametrize("value, text", [(np.float64(-1.5), "x = -1.5 is outside"),
+                                         (np.int64(-2), "x = -2 is outside"),
+                                         (np.float64("nan"), "x = nan is not finite")])
+def test_a_numpy_scalar_reads_as_its_plain_number(value, text):
+    with pytest.raises(ValueError, match=text):
+        checks.number("x", value, 0)
+
+
+def test_the_map_and_the_analysis_name_a_bad_numpy_value_plainly():
+    from tapcore import impact_map_orbit
+    from tapcore.analysis.lyapunov import lyapunov
+
+    with pytest.raises(ValueError, match=r"^gamma = -1\.0 is outside the allowed range"):
+        impact_map_orbit(np.float64(-1.0), 0.9, 4.0, 10)
+    with pytest.raises(ValueError, match=r"^delta0 = 2\.0 is outside the allowed range \(0, 1\]"):
+        lyapunov("dem", ColumnParams(N=2), n=2, delta0=np.float64(2.0))

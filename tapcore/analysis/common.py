@@ -62,7 +62,8 @@ def map_table(base: ColumnParams, param: str, values, gamma_kind="gamma") -> np.
         params_for(base, param, v)
     if param == "gamma":
         if values.min() < 0:
-            raise ValueError(f"gamma = {values.min()!r} is outside the allowed range [0, inf)")
+            raise ValueError(f"gamma = {checks.shown(values.min())} is outside the allowed range "
+                             "[0, inf)")
         return np.stack([values, np.full_like(values, base.e_f),
                          np.full_like(values, base.omega_T)], axis=1)
     p = {k: np.full_like(values, getattr(base, k)) for k in ("a_over_d", "f", "tau_r", "N")}

@@ -163,8 +163,7 @@ def benettin(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, d
     n, transient = checks.integer("n", n, 1), checks.integer("transient", transient, 0)
     align = checks.integer("align", align, 0)
     pieces = checks.integer("pieces", pieces, 1)
-    if not (0 < delta0 <= 1.0):
-        raise ValueError(f"delta0 = {delta0!r} is outside the allowed range (0, 1]")
+    delta0 = checks.number("delta0", delta0, 0, 1, lo_open=True)
     if pieces > 1:
         m = _exact_dem(m, "pieces > 1")
     ref = m.simulate(max(transient, 1), state=state).final_state

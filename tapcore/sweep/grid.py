@@ -284,8 +284,8 @@ def _check_axes(spec):
 def _check_axis_value(spec, name, value):
     if name in MAP_ONLY_AXES:
         if not (math.isfinite(value) and value >= 0):
-            raise ValueError(f"axis gamma: gamma = {value!r} is outside the allowed range "
-                             f"[0, inf)")
+            raise ValueError(f"axis gamma: gamma = {checks.shown(value)} is outside the allowed "
+                             "range [0, inf)")
         return
     try:
         column_params(spec.base, {name: value})
