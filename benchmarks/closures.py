@@ -1,6 +1,6 @@
 """The reduced model's closures against the DEM: the numbers behind docs/closures.md.
 
-    python benchmarks/closures.py           # about 3 minutes on 2 cores
+    python benchmarks/closures.py           # about 5 minutes on 2 cores (3 with --samples 0)
     python benchmarks/closures.py --quick   # the default column only
 
 Prints: the compact column's restitution against N and e; the column closure's calibrated
@@ -188,9 +188,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--json", type=Path, help="also write the numbers here")
-    ap.add_argument("--samples", type=int, default=300,
-                    help="tap samples of the long classification (default 300; 0 skips it)")
+    ap.add_argument("--samples", type=int, default=None,
+                    help="tap samples of the long classification (default 300, 0 with --quick; "
+                         "0 skips it)")
     args = ap.parse_args(argv)
+    if args.samples is None:
+        args.samples = 0 if args.quick else 300
     atlas_samples = next(_atlas_cells())[2].taps
     if args.samples and not args.samples >= atlas_samples:
         ap.error(f"--samples {args.samples}: 0, or at least the atlas' {atlas_samples}")
