@@ -13,13 +13,15 @@ with one message in ``_WRITE_MSGS`` and no flag (``tests/test_app_writes.py`` bu
 ``repair()`` wraps ``_dispatch_msgs`` so that messages still queued for a document are written
 (the flag is set again first), whichever task comes first.  A page closed while its messages are
 written ends the task quietly (Panel's own task would die with ``WebSocketClosedError``, an
-exception nobody retrieves).
+exception nobody retrieves).  These are Panel internals: a Panel without them is left as it is,
+with a warning, and the app runs unrepaired.
 """
 
 from __future__ import annotations
 
 import logging
 
+import panel
 from panel.io import document as _document
 from tornado.iostream import StreamClosedError
 from tornado.websocket import WebSocketClosedError
@@ -27,11 +29,22 @@ from tornado.websocket import WebSocketClosedError
 log = logging.getLogger(__name__)
 
 
-def repair() -> None:
-    """Wrap Panel's ``_dispatch_msgs`` (once per process)."""
+#: The internals of ``panel.io.document`` that ``repair`` relies on.
+INTERNALS = ("_dispatch_msgs", "_WRITE_MSGS", "_WRITE_BLOCK")
+
+
+def repair() -> bool:
+    """Wrap Panel's ``_dispatch_msgs`` (once per process); False, with a warning, if this Panel
+    lacks the internals the wrapper needs."""
+    missing = [name for name in INTERNALS if not hasattr(_document, name)]
+    if missing:
+        log.warning("panel %s has no panel.io.document.%s: its websocket writes are not "
+                    "repaired (app/writes.py)", getattr(panel, "__version__", "?"),
+                    ", ".join(missing))
+        return False
     original = _document._dispatch_msgs
     if getattr(original, "repaired", False):
-        return
+        return True
 
     async def dispatch_msgs(doc):
         if _document._WRITE_MSGS.get(doc) and doc not in _document._WRITE_BLOCK:
@@ -43,3 +56,4 @@ def repair() -> None:
 
     dispatch_msgs.repaired = True
     _document._dispatch_msgs = dispatch_msgs
+    return True

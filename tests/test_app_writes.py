@@ -112,3 +112,12 @@ def test_repair_wraps_once():
     wrapped = pdoc._dispatch_msgs
     writes.repair()
     assert pdoc._dispatch_msgs is wrapped and wrapped.repaired
+
+
+def test_a_panel_without_the_internals_is_left_alone_with_a_warning(monkeypatch, caplog):
+    monkeypatch.delattr(pdoc, "_WRITE_BLOCK")
+    before = pdoc._dispatch_msgs
+    with caplog.at_level("WARNING", logger="app.writes"):
+        assert writes.repair() is False
+    assert pdoc._dispatch_msgs is before
+    assert "no panel.io.document._WRITE_BLOCK" in caplog.text
