@@ -83,14 +83,18 @@ def two_blocks(p, e_between, e_floor):
                   e_f=e_floor, a_over_d=p.a_over_d / k)
 
 
-def two_block_class(p, e_between, e_floor, taps, transient):
+def two_block_class(p, e_between, e_floor, taps, transient, windows=None):
     """The two blocks' period class, read as the DEM's is: on ``ybar`` over the column's
-    ``d``, at rest within the same tolerances of the blocks' own rest height."""
+    ``d``, at rest within the same tolerances of the blocks' own rest height; with ``windows``,
+    one class for each of the first ``windows[i]`` of the ``taps`` samples (one run)."""
     q = two_blocks(p, e_between, e_floor)
     run = simulate_dem(q, transient + taps, record=()).tap_samples[-taps:]
     rest = (np.abs(run["ybar"] - model("dem", q).rest_height()) / p.d <= REST_TOL_Y) & \
         (np.abs(run["w"]) / np.sqrt(p.g * p.d) <= REST_TOL_W)
-    return classify(run["ybar"] / p.d, rest=rest, chaos_samples=run["w"] / np.sqrt(p.g * p.d))
+    y, w = run["ybar"] / p.d, run["w"] / np.sqrt(p.g * p.d)
+    if windows is None:
+        return classify(y, rest=rest, chaos_samples=w)
+    return tuple(classify(y[:n], rest=rest[:n], chaos_samples=w[:n]) for n in windows)
 
 
 #: The restitutions of the two blocks' one-tap misfit table.
@@ -151,13 +155,12 @@ def _window_classes(p, regime, spec, samples, blocks):
         run = simulate_reduced_exact(p, tr + samples, record=(), closure=closures.ball(p, name))
         s = run.tap_samples[tr + 1:]
         row[name] = (classify_taps("reduced", p, s[:n]).kind, classify_taps("reduced", p, s).kind)
-    row["blocks"] = (two_block_class(p, *blocks, n, tr).kind,
-                     two_block_class(p, *blocks, samples, tr).kind)
+    row["blocks"] = tuple(c.kind for c in two_block_class(p, *blocks, samples, tr, (n, samples)))
     return row
 
 
 def long_windows(samples, blocks):
-    """Each atlas cell classified on the atlas' 60 samples and on ``samples`` (two processes);
+    """Each atlas cell classified on the atlas' samples and on ``samples`` (two processes);
     ``blocks`` are the two blocks' restitutions."""
     cells = [(p, int(cell.regime), spec) for p, cell, spec in _atlas_cells()]
     with ProcessPoolExecutor(2) as ex:
@@ -165,17 +168,18 @@ def long_windows(samples, blocks):
         return [f.result() for f in futures]
 
 
-def _print_windows(rows, samples):
+def _print_windows(rows, atlas, samples):
     models = list(CLOSURES) + ["blocks"]
     same = all(r["dem"][0] == r["atlas"] for r in rows)
-    print(f"  the DEM's class on the atlas' 60 samples is the atlas' in every cell: {same}")
-    print("  same class as the DEM, each read on (60, 60), (60, n) and (n, n) samples, n = "
-          f"{samples} (model's window, DEM's window):")
+    print(f"  the DEM's class on the atlas' {atlas} samples is the atlas' in every cell: {same}")
+    print(f"  same class as the DEM, each read on ({atlas}, {atlas}), ({atlas}, n) and (n, n) "
+          f"samples, n = {samples} (model's window, DEM's window):")
     for m in models:
         agree = [np.mean([r[m][i] == r["dem"][j] for r in rows]) for i, j in ((0, 0), (0, 1),
                                                                              (1, 1))]
         print(f"  {m:>8}: " + ", ".join(f"{a:.0%}" for a in agree))
-    print(f"  the cells where a class changes from 60 to {samples} samples (60 -> {samples}):")
+    print(f"  the cells where a class changes from {atlas} to {samples} samples ({atlas} -> "
+          f"{samples}):")
     print(f"  {'a/d':>5} {'f':>5} " + " ".join(f"{m:>26}" for m in ["dem"] + models))
     for r in rows:
         if any(r[m][0] != r[m][1] for m in ["dem"] + models):
@@ -262,10 +266,10 @@ def main(argv=None):
               f"{row['fig1_class']:>15}  {named.get((eb, ef), '')}")
     if args.samples:
         fit = (float(values[i]), float(values[j]))
-        print(f"\nclasses on {args.samples} tap samples instead of 60 (two blocks: the one-tap "
-              f"fit {fit[0]:.3f}, {fit[1]:.3f}):")
+        print(f"\nclasses on {args.samples} tap samples instead of {atlas_samples} (two blocks: "
+              f"the one-tap fit {fit[0]:.3f}, {fit[1]:.3f}):")
         out["windows"] = long_windows(args.samples, fit)
-        _print_windows(out["windows"], args.samples)
+        _print_windows(out["windows"], atlas_samples, args.samples)
     print(f"\n({time.perf_counter() - t0:.0f} s)")
     if args.json:
         args.json.write_text(json.dumps(out, indent=1, default=str))

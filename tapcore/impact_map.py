@@ -181,10 +181,8 @@ def _check_array(name, arr, lo, hi, lo_open=False, hi_open=True):
     if hi is not None:
         bad |= arr >= hi if hi_open else arr > hi
     if bad.any():
-        left, right = "(" if lo_open else "[", ")" if hi_open else "]"
-        value = arr[bad].flat[0]
-        raise ValueError(f"{name} = {checks.shown(value)} is outside the allowed range "
-                         f"{left}{lo}, {'inf' if hi is None else hi}{right}")
+        raise ValueError(f"{name} = {checks.shown(arr[bad].flat[0])} is outside the allowed "
+                         f"range {checks.allowed_range(lo, hi, lo_open, hi_open)}")
 
 
 def _prepare(gamma, e, omega_T, theta0, v0):
