@@ -50,7 +50,7 @@ def test_logistic_map_is_chaotic_and_rotation_is_quasi_periodic():
 @pytest.mark.parametrize("slow", [0.02, 0.05, 0.1])
 def test_a_short_window_reads_a_slow_second_frequency_as_chaos(slow):
     """The 0-1 test's limit that the atlas' 60 samples meet (the paper report's C7): a
-    quasi-periodic sequence whose second frequency has a period of 50-250 samples grows
+    quasi-periodic sequence whose second frequency has a period of 25-125 samples grows
     ``p_c`` steadily over 60 samples, so ``K`` is high there; over 300 its displacement is
     bounded and ``K ~ 0``.  A chaotic sequence reads ``K ~ 1`` on both windows."""
     n = np.arange(300)

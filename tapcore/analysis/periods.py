@@ -8,7 +8,9 @@ the samples, not their spread, so that a period-1 sequence with noise is still p
 A sequence with no such period is told apart by the Gottwald-Melbourne 0-1 test for chaos
 (Gottwald & Melbourne, SIAM J. Appl. Dyn. Syst. 8, 129 (2009)): its statistic ``K`` is near 0 for
 regular (quasi-periodic, or periodic beyond ``max_period``) motion and near 1 for chaotic motion;
-``K > k_chaos`` means chaotic.
+``K > k_chaos`` means chaotic.  The test needs samples: a motion with a second frequency whose
+period is comparable to the window grows ``p_c`` steadily across it and reads as chaos (measured:
+a period of 25-125 samples gives ``K = 0.8-0.9`` on 60 samples and ``K ~ 0`` on 300).
 
 *At rest between taps* is a periodic orbit that passes through rest once per period; the caller
 says which samples are at rest (``rest=``, a boolean per sample): for the impact map a relaunch from
