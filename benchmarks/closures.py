@@ -1,14 +1,14 @@
 """The reduced model's closures against the DEM: the numbers behind docs/closures.md.
 
-    python benchmarks/closures.py           # about 5 minutes on 2 cores (3 with --samples 0)
+    python benchmarks/closures.py           # about 7 minutes on 2 cores (5 with --samples 0)
     python benchmarks/closures.py --quick   # the default column only
 
 Prints: the compact column's restitution against N and e; the column closure's calibrated
 landing restitution; how closely each closure's z follows the DEM's ybar over 10 taps at Fig. 1
 and at other columns (the calibration tap is at a/d = 0.6, f = 12 Hz, none of them); the
 period class agreement over the shipped 6 x 6 atlas; its sensitivity to the restitutions; and
-a model with one internal degree of freedom, the column as two blocks, against the same atlas;
-and how each of these agreements changes when the classes are read on ``--samples`` tap samples
+a model with one internal degree of freedom, the column as two blocks, against the same atlas,
+and finer ones (4, 5 and 10 blocks); and how each of these agreements changes when the classes are read on ``--samples`` tap samples
 (default 300) instead of the atlas' 60, after the same 40 transient taps.
 """
 
@@ -74,20 +74,22 @@ def atlas_agreement(kick=0.0, land=0.0):
     return agree, misses
 
 
-def two_blocks(p, e_between, e_floor):
-    """The column coarsened to two blocks of ``N/2`` spheres: the DEM at ``N = 2`` with each
-    block's mass ``N m/2`` and height ``N d/2``, its spring ``N/2`` springs ``K1`` in series,
+def blocks(p, e_between, e_floor, k=2):
+    """The column coarsened to ``k`` blocks of ``n = N/k`` spheres: the DEM at ``N = k`` with
+    each block's mass ``n m`` and height ``n d``, its spring ``n`` springs ``K1`` in series,
     and the restitutions ``e_between`` (block on block) and ``e_floor``; the same drive."""
-    k = p.N / 2
-    return p.copy(N=2, d=k * p.d, rho=p.rho / k ** 2, K1=p.K1 / k, e_p=e_between,
-                  e_f=e_floor, a_over_d=p.a_over_d / k)
+    if p.N % k:
+        raise ValueError(f"k = {k} blocks do not divide N = {p.N} spheres")
+    n = p.N / k
+    return p.copy(N=k, d=n * p.d, rho=p.rho / n ** 2, K1=p.K1 / n, e_p=e_between,
+                  e_f=e_floor, a_over_d=p.a_over_d / n)
 
 
-def two_block_class(p, e_between, e_floor, taps, transient, windows=None):
-    """The two blocks' period class, read as the DEM's is: on ``ybar`` over the column's
+def block_class(p, e_between, e_floor, taps, transient, windows=None, k=2):
+    """The ``k`` blocks' period class, read as the DEM's is: on ``ybar`` over the column's
     ``d``, at rest within the same tolerances of the blocks' own rest height; with ``windows``,
     one class for each of the first ``windows[i]`` of the ``taps`` samples (one run)."""
-    q = two_blocks(p, e_between, e_floor)
+    q = blocks(p, e_between, e_floor, k)
     run = simulate_dem(q, transient + taps, record=()).tap_samples[-taps:]
     rest = (np.abs(run["ybar"] - model("dem", q).rest_height()) / p.d <= REST_TOL_Y) & \
         (np.abs(run["w"]) / np.sqrt(p.g * p.d) <= REST_TOL_W)
@@ -97,40 +99,64 @@ def two_block_class(p, e_between, e_floor, taps, transient, windows=None):
     return tuple(classify(y[:n], rest=rest[:n], chaos_samples=w[:n]) for n in windows)
 
 
-#: The restitutions of the two blocks' one-tap misfit table.
+#: The restitutions of the blocks' one-tap misfit table.
 MISFIT_VALUES = np.linspace(0.2, 0.98, 9)
+#: The coarsenings beyond two blocks that the benchmark fits and scores.
+MORE_BLOCKS = (4, 5, 10)
 
 
-def two_block_misfit(values=MISFIT_VALUES):
+def block_misfit(values=MISFIT_VALUES, k=2):
     """rms ``|ybar_DEM - ybar_blocks|/d`` over one tap at ``CALIBRATION`` for each pair of
-    restitutions (block on block: rows, on the floor: columns), as ``e_land`` is calibrated."""
+    restitutions (block on block: rows, on the floor: columns) of ``k`` blocks, as ``e_land``
+    is calibrated."""
     p = ColumnParams(**closures.CALIBRATION)
     dem = simulate_dem(p, 1, record=("ybar",), record_dt=p.T / 2000)
     out = np.empty((values.size, values.size))
     for i, eb in enumerate(values):
         for j, ef in enumerate(values):
-            run = simulate_dem(two_blocks(p, eb, ef), 1, record=("ybar",), record_dt=p.T / 8000)
+            run = simulate_dem(blocks(p, eb, ef, k), 1, record=("ybar",), record_dt=p.T / 8000)
             z = np.interp(dem.t, run.t, run.ybar)
             out[i, j] = np.sqrt(np.mean((z - dem.ybar) ** 2)) / p.d
     return values, out
 
 
-def two_block_report(e_between, e_floor):
-    """The two blocks against the DEM: the atlas' class agreement, and at Fig. 1 the largest
+def block_report(e_between, e_floor, k=2):
+    """The ``k`` blocks against the DEM: the atlas' class agreement, and at Fig. 1 the largest
     ``|ybar_DEM - ybar_blocks|/d`` over 10 taps and the class over the atlas' protocol."""
     hits = []
     for p, cell, spec in _atlas_cells():
-        c = two_block_class(p, e_between, e_floor, spec.taps, spec.transient)
+        c = block_class(p, e_between, e_floor, spec.taps, spec.transient, k=k)
         hits.append(c.code + 1 == int(cell.regime))
     p = ColumnParams(a_over_d=0.5, f=15.0)
     dem = simulate_dem(p, 10, record=("ybar",))
-    blocks = simulate_dem(two_blocks(p, e_between, e_floor), 10, record=("ybar",),
-                          record_dt=p.T / 2000)
-    return {"e_between": e_between, "e_floor": e_floor, "atlas": float(np.mean(hits)),
-            "fig1": float(np.max(np.abs(np.interp(dem.t, blocks.t, blocks.ybar) - dem.ybar))
-                          / p.d),
-            "fig1_class": two_block_class(p, e_between, e_floor, spec.taps,
-                                          spec.transient).kind}
+    run = simulate_dem(blocks(p, e_between, e_floor, k), 10, record=("ybar",),
+                       record_dt=p.T / 2000)
+    return {"k": k, "e_between": e_between, "e_floor": e_floor, "atlas": float(np.mean(hits)),
+            "fig1": float(np.max(np.abs(np.interp(dem.t, run.t, run.ybar) - dem.ybar)) / p.d),
+            "fig1_class": block_class(p, e_between, e_floor, spec.taps, spec.transient,
+                                      k=k).kind}
+
+
+def more_blocks(ks=MORE_BLOCKS):
+    """Finer coarsenings, each at its least one-tap misfit over the ``MISFIT_VALUES`` grid (as
+    the two blocks are fitted) and at the spheres' own restitutions, scored against the atlas
+    and at Fig. 1; printed as a table."""
+    p = ColumnParams()
+    print(f"\nmore blocks:\n  {'k':>3} {'e_between':>9} {'e_floor':>8} {'misfit':>7} "
+          f"{'atlas':>6} {'Fig. 1 max':>10} {'Fig. 1 class':>15}")
+    rows = []
+    for k in ks:
+        values, misfit = block_misfit(k=k)
+        i, j = np.unravel_index(np.argmin(misfit), misfit.shape)
+        for (eb, ef), name in (((values[i], values[j]), "one-tap fit"),
+                               ((p.e_p, p.e_f), "the spheres' e")):
+            row = {**block_report(float(eb), float(ef), k), "from": name,
+                   "misfit": float(misfit.min()) if name == "one-tap fit" else None}
+            rows.append(row)
+            fit = f"{'':7}" if row["misfit"] is None else f"{row['misfit']:7.3f}"
+            print(f"  {k:3d} {eb:9.3f} {ef:8.3f} {fit} {row['atlas']:6.1%} "
+                  f"{row['fig1']:9.2f}d {row['fig1_class']:>15}  {name}")
+    return rows
 
 
 def _miss(cell, p, kind):
@@ -143,7 +169,7 @@ def _miss(cell, p, kind):
             "up_fraction": float(np.mean(up > 0.1))}
 
 
-def _window_classes(p, regime, spec, samples, blocks):
+def _window_classes(p, regime, spec, samples, fit):
     """One atlas cell's classes on the atlas' window and on ``samples`` taps (same transient):
     the DEM (Verlet at the atlas' preset), each closure's ball and the two blocks."""
     from tapcore.sweep import REGIME_CODES
@@ -155,16 +181,16 @@ def _window_classes(p, regime, spec, samples, blocks):
         run = simulate_reduced_exact(p, tr + samples, record=(), closure=closures.ball(p, name))
         s = run.tap_samples[tr + 1:]
         row[name] = (classify_taps("reduced", p, s[:n]).kind, classify_taps("reduced", p, s).kind)
-    row["blocks"] = tuple(c.kind for c in two_block_class(p, *blocks, samples, tr, (n, samples)))
+    row["blocks"] = tuple(c.kind for c in block_class(p, *fit, samples, tr, (n, samples)))
     return row
 
 
-def long_windows(samples, blocks):
+def long_windows(samples, fit):
     """Each atlas cell classified on the atlas' samples and on ``samples`` (two processes);
-    ``blocks`` are the two blocks' restitutions."""
+    ``fit`` are the two blocks' restitutions."""
     cells = [(p, int(cell.regime), spec) for p, cell, spec in _atlas_cells()]
     with ProcessPoolExecutor(2) as ex:
-        futures = [ex.submit(_window_classes, p, r, spec, samples, blocks) for p, r, spec in cells]
+        futures = [ex.submit(_window_classes, p, r, spec, samples, fit) for p, r, spec in cells]
         return [f.result() for f in futures]
 
 
@@ -242,7 +268,7 @@ def main(argv=None):
             out["sensitivity"].append({"d_kick": dk, "d_land": dl, "agreement": a})
             print(f"  e_kick {dk:+.2f}, e_land {dl:+.2f}: {a:.1%}")
     print("\ntwo blocks of N/2 spheres (the DEM at N = 2), against the DEM:")
-    values, misfit = two_block_misfit()
+    values, misfit = block_misfit()
     out["two_block_misfit"] = {"values": values.tolist(), "misfit": misfit.tolist()}
     print("  one-tap misfit at the calibration drive, rms |ybar_DEM - ybar|/d (rows: block on "
           "block, columns: on the floor):")
@@ -260,10 +286,11 @@ def main(argv=None):
     out["two_blocks"] = []
     print(f"  {'e_between':>9} {'e_floor':>8} {'atlas':>6} {'Fig. 1 max':>10} {'Fig. 1 class':>15}")
     for eb, ef in grid:
-        row = two_block_report(eb, ef)
+        row = block_report(eb, ef)
         out["two_blocks"].append(row)
         print(f"  {eb:9.3f} {ef:8.3f} {row['atlas']:6.1%} {row['fig1']:9.2f}d "
               f"{row['fig1_class']:>15}  {named.get((eb, ef), '')}")
+    out["more_blocks"] = [] if args.quick else more_blocks()
     if args.samples:
         fit = (float(values[i]), float(values[j]))
         print(f"\nclasses on {args.samples} tap samples instead of {atlas_samples} (two blocks: "
