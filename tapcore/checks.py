@@ -10,13 +10,18 @@ import math
 import numbers
 
 
+def plain(value):
+    """A numpy scalar or 0-d array as the Python number it holds; anything else unchanged."""
+    item = getattr(value, "item", None)
+    if callable(item) and getattr(value, "shape", None) == ():
+        return item()
+    return value
+
+
 def shown(value) -> str:
     """``value`` as a message shows it: a numpy scalar as the plain number it holds (numpy 2's
     repr is ``np.float64(-1.0)``), anything else as its ``repr``."""
-    item = getattr(value, "item", None)
-    if callable(item) and getattr(value, "shape", None) == ():
-        value = item()
-    return repr(value)
+    return repr(plain(value))
 
 
 def allowed_range(lo=None, hi=None, lo_open=False, hi_open=False) -> str:
@@ -29,6 +34,7 @@ def allowed_range(lo=None, hi=None, lo_open=False, hi_open=False) -> str:
 def number(name: str, value, lo=None, hi=None, *, lo_open=False, hi_open=False) -> float:
     """``value`` as a float if it is a finite real number in the range, else ``ValueError``."""
     allowed = allowed_range(lo, hi, lo_open, hi_open)
+    value = plain(value)
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ValueError(f"{name} = {value!r} is not a number; allowed range {allowed}")
     if not math.isfinite(value):
@@ -44,12 +50,21 @@ def integer(name: str, value, lo=None, hi=None) -> int:
     """``value`` as an int if it is a whole number in ``[lo, hi]`` (``3.0`` counts, ``True``
     does not), else ``ValueError``."""
     allowed = allowed_range(lo, hi)
+    value = plain(value)
     whole = isinstance(value, numbers.Integral) or (
         isinstance(value, numbers.Real) and math.isfinite(value) and float(value).is_integer())
     if isinstance(value, bool) or not whole:
         raise ValueError(f"{name} = {shown(value)} is not an integer; allowed range {allowed}")
     number(name, value, lo, hi)
     return int(value)
+
+
+def params(value):
+    """``value`` if it is a ``ColumnParams``, else ``ValueError`` naming what it is."""
+    from .params import ColumnParams
+    if not isinstance(value, ColumnParams):
+        raise ValueError(f"params must be a ColumnParams, got {type(value).__name__}")
+    return value
 
 
 def choice(name: str, value, allowed):

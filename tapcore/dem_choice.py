@@ -100,6 +100,7 @@ def verlet_cost(params) -> float:
 
 def choose(params, integrator=None, dt=None, residual="keep") -> tuple[str, str]:
     """``(integrator, reason)``: the integrator a DEM run uses, and why (for its ``stats``)."""
+    checks.params(params)
     integrator = checks.choice("integrator", "auto" if integrator is None else integrator,
                                INTEGRATORS)
     if integrator == "exact":

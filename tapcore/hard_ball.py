@@ -503,8 +503,7 @@ def _result(params, gravity, g_b, state, taps_out, imp, record, rec_t, rec_Y, E0
 
 
 def _setup(params, gravity):
-    if not isinstance(params, ColumnParams):
-        raise ValueError(f"params must be a ColumnParams, got {type(params).__name__}")
+    checks.params(params)
     checks.choice("gravity", gravity, GRAVITIES)
     return partial(_run, params, gravity), partial(_start, params, gravity)
 

@@ -53,9 +53,7 @@ class Model:
     def __init__(self, params: ColumnParams | None = None, **options):
         if params is None:
             params = ColumnParams()
-        if not isinstance(params, ColumnParams):
-            raise ValueError(f"params must be a ColumnParams, got {type(params).__name__}")
-        self.params = params
+        self.params = checks.params(params)
         self.options = self.check_options(options)
 
     @classmethod

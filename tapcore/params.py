@@ -49,7 +49,9 @@ class _Checked(param.Number):
 
     def __set__(self, obj, val):
         """Set, then check the tap as a whole; a value that leaves the tap unresolvable is undone
-        and refused (an object is never left half-set)."""
+        and refused (an object is never left half-set).  A numpy scalar or 0-d array is kept as
+        the Python number it holds."""
+        val = checks.plain(val)
         initialized = obj is not None and obj._param__private.initialized
         if not initialized or self.name not in TAP_POWERS:
             return super().__set__(obj, val)

@@ -73,3 +73,21 @@ def test_the_map_and_the_analysis_name_a_bad_numpy_value_plainly():
         impact_map_orbit(np.float64(-1.0), 0.9, 4.0, 10)
     with pytest.raises(ValueError, match=r"^delta0 = 2\.0 is outside the allowed range \(0, 1\]"):
         lyapunov("dem", ColumnParams(N=2), n=2, delta0=np.float64(2.0))
+
+
+def test_a_0d_array_counts_as_the_number_it_holds():
+    assert checks.integer("n", np.array(3), 0) == 3
+    assert checks.number("x", np.array(0.5), 0, 1) == 0.5
+    with pytest.raises(ValueError, match=r"n = 2.5 is not an integer"):
+        checks.integer("n", np.array(2.5), 0)
+    p = ColumnParams(N=np.array(4), e=np.array(0.9))
+    assert (type(p.N), type(p.e_p)) == (int, float) and (p.N, p.e_f) == (4, 0.9)
+
+
+@pytest.mark.parametrize("bad", [None, {"N": 3}, "x", ColumnParams])
+def test_every_run_refuses_params_that_are_not_a_column_params(bad):
+    from tapcore import iter_dem, simulate_dem, simulate_hard_ball, simulate_reduced
+    from tapcore.reduced import iter_reduced
+    for run in (simulate_dem, iter_dem, simulate_reduced, iter_reduced, simulate_hard_ball):
+        with pytest.raises(ValueError, match="params must be a ColumnParams, got "):
+            run(bad, 1)
