@@ -7,8 +7,10 @@ To add one, add a line to ``COMMANDS``.
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import sys
+from pathlib import Path
 
 #: name -> (module with ``main(argv, prog)``, one-line help)
 COMMANDS = {
@@ -19,6 +21,25 @@ COMMANDS = {
     "compile": ("tapcore.precompile",
                 "compile every numba kernel into the cache, once per machine (70-85 s on 2 cores)"),
 }
+
+
+def positive_int(text: str) -> int:
+    """An argparse ``type``: a whole number of at least 1 (a count of workers or threads)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of at least 1")
+    return value
+
+
+def output_dir(path: Path) -> Path:
+    """``path`` if a report can be written there (a directory, or nothing yet), checked before
+    any work; else ``ValueError``."""
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"--out {path}: a file is there; give a directory for the report")
+    return path
 
 
 def usage() -> str:

@@ -25,6 +25,29 @@ def test_replot_rebuilds_the_committed_reports_text(tmp_path, capsys):
     assert not (tmp_path / "accuracy.png").exists()
 
 
+@pytest.mark.parametrize("content,fragment", [
+    (None, "no such file"), ("{not json", "not JSON"), ("[1]", "not a tapcore accuracy report"),
+    (ROOT / "assets" / "paper" / "paper.json", "not a tapcore accuracy report"),
+    (json.dumps({"settings": {}, "dem": [{}], "reduced": []}), "its runs are not"),
+])
+def test_replot_of_a_missing_or_foreign_file_says_what_it_expected(tmp_path, capsys, content,
+                                                                   fragment):
+    path = content if isinstance(content, Path) else tmp_path / "report.json"
+    if isinstance(content, str):
+        path.write_text(content)
+    assert cli.main(["--replot", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and "tapcore accuracy: error: " in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_output_path_that_is_a_file_is_refused(tmp_path, capsys):
+    (tmp_path / "out").write_text("")
+    assert cli.main(["--replot", str(accuracy.REPORT_DIR / "accuracy.json"), "--out",
+                     str(tmp_path / "out")]) == 2
+    assert "a file is there" in capsys.readouterr().err
+
+
 def test_help_tells_the_options_and_no_history():
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     out = subprocess.run([sys.executable, "-m", "tapcore.accuracy", "--help"], env=env,

@@ -37,6 +37,37 @@ def test_replot_of_a_missing_or_foreign_file_says_what_it_expected(tmp_path, cap
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("spoil", ["C1 evidence empty", "C3 evidence a string", "no settings"])
+def test_replot_of_a_report_with_spoilt_evidence_names_what_is_wrong(tmp_path, capsys, spoil):
+    report = json.loads((ROOT / "assets" / "paper" / "paper.json").read_text())
+    if spoil == "no settings":
+        del report["settings"]
+    else:
+        report["claims"][spoil[:2]]["evidence"] = {} if "empty" in spoil else "x"
+    path = tmp_path / "report.json"
+    path.write_text(json.dumps(report))
+    assert main(["--replot", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert (f"claim {spoil[:2]}: its evidence is not" in err if "evidence" in spoil
+            else 'it has no "settings"' in err)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["--out", "FILE"], "--out FILE: a file is there"),
+    (["--quick", "--claims", "C1", "--dem-option", "integrator=bogus"],
+     "integrator = 'bogus' is not one of"),
+    (["--quick", "--claims", "C1", "--dem-option", "dt=-1"], "dt = -1 is outside"),
+])
+def test_bad_output_or_dem_option_is_refused_before_any_run(tmp_path, capsys, args, fragment):
+    (tmp_path / "FILE").write_text("")
+    args = [str(tmp_path / a) if a == "FILE" else a for a in args]
+    out = [] if "--out" in args else ["--out", str(tmp_path / "out")]
+    assert main(args + out + ["--no-progress"]) == 2
+    assert fragment.replace("FILE", str(tmp_path / "FILE")) in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 def test_unknown_claim_is_refused(capsys):
     assert main(["--claims", "C1,C9"]) == 2
     assert "['C9'] not among" in capsys.readouterr().err

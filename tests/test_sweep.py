@@ -93,6 +93,17 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):
     assert code == 1 and "tcp://127.0.0.1:1" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("workers", ["0", "-1", "two"])
+def test_a_worker_count_below_one_is_refused_before_any_cluster(tmp_path, capsys, workers):
+    with pytest.raises(SystemExit) as exit_:
+        sweep_cli.main([str(tmp_path / "w.zarr"), "--model", "map", "--axis", "gamma=1",
+                        "--workers", workers, "--no-progress"])
+    assert exit_.value.code == 2
+    assert f"argument --workers: {workers!r} is not a whole number of at least 1" in \
+        capsys.readouterr().err
+    assert not (tmp_path / "w.zarr").exists()
+
+
 def test_both_workers_share_the_batches(client, tmp_path):
     spec = GridSpec(**{**MAP_GRID, "batch_size": 1})
     with distributed.get_task_stream(client) as ts:

@@ -8,7 +8,11 @@ import json
 import sys
 from pathlib import Path
 
+from ..cli import output_dir
 from .lookup import REPORT_DIR
+
+#: What ``--replot`` reads: the report's JSON, with these keys and types.
+REPORT_KEYS = {"settings": dict, "dem": list, "reduced": list}
 
 
 def parser(prog="tapcore accuracy") -> argparse.ArgumentParser:
@@ -25,6 +29,35 @@ def parser(prog="tapcore accuracy") -> argparse.ArgumentParser:
     return p
 
 
+def load_report(path: Path) -> dict:
+    """A report written by ``tapcore accuracy``; ``ValueError`` saying what was expected."""
+    want = (f"expected a `tapcore accuracy` report: a JSON object with {list(REPORT_KEYS)} "
+            "(e.g. assets/accuracy/accuracy.json)")
+    try:
+        report = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file; {want}") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ValueError(f"{path}: not JSON ({err}); {want}") from err
+    if not isinstance(report, dict) or not all(isinstance(report.get(k), kind)
+                                               for k, kind in REPORT_KEYS.items()):
+        raise ValueError(f"{path}: not a tapcore accuracy report; {want}")
+    return report
+
+
+def rejudge(report: dict, choose_presets, exact_speedup, verdict) -> dict:
+    """The presets, speed-up and verdict of a stored report derived again from its runs;
+    ``ValueError`` if its runs are not what ``tapcore accuracy`` writes."""
+    try:
+        report["presets"] = choose_presets(report)
+        report["exact_speedup"] = exact_speedup(report)
+        report["verdict"] = verdict(report)
+    except (KeyError, TypeError, AttributeError, IndexError) as err:
+        raise ValueError(f"its runs are not a `tapcore accuracy` report's "
+                         f"({type(err).__name__}: {err})") from err
+    return report
+
+
 def main(argv=None, prog="tapcore accuracy") -> int:
     args = parser(prog).parse_args(argv)
     from .report import build_report, choose_presets, exact_speedup, table, verdict, write_report
@@ -32,13 +65,15 @@ def main(argv=None, prog="tapcore accuracy") -> int:
 
     s = QUICK if args.quick else FULL
     out = args.out or (Path("accuracy-quick") if args.quick else REPORT_DIR)
-    if args.replot:
-        report = json.loads(args.replot.read_text())
-        report["presets"] = choose_presets(report)
-        report["exact_speedup"] = exact_speedup(report)
-        report["verdict"] = verdict(report)
-    else:
-        report = build_report(s, log=lambda m: print(m, file=sys.stderr, flush=True))
+    try:
+        output_dir(out)
+        if args.replot:
+            report = rejudge(load_report(args.replot), choose_presets, exact_speedup, verdict)
+        else:
+            report = build_report(s, log=lambda m: print(m, file=sys.stderr, flush=True))
+    except ValueError as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return 2
     print(table(report))
     print()
     print(report["verdict"])

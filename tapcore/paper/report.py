@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__, assets
+from ..cli import output_dir, positive_int
 from . import plan as pl
 from .claims import CLAIMS
 from .verdicts import NOT_COMPUTED, VERDICTS, judge
@@ -193,14 +194,21 @@ def load_report(path) -> dict:
     if not isinstance(claims, dict) or set(claims) != set(CLAIMS) or not all(
             isinstance(c, dict) and c.get("verdict") in VERDICTS for c in claims.values()):
         raise ValueError(f"{path}: its claims are not C1-C8 with verdicts; {want}")
+    if not isinstance(report.get("settings"), dict):
+        raise ValueError(f"{path}: it has no \"settings\" (the run's sizes); {want}")
     return report
 
 
 def rejudge(report: dict) -> dict:
-    """The verdicts of a stored report judged again from its evidence."""
+    """The verdicts of a stored report judged again from its evidence; ``ValueError`` naming
+    the claim whose evidence is not what ``tapcore paper`` writes."""
     for key, c in report["claims"].items():
         if c["verdict"] != NOT_COMPUTED:
-            c["verdict"], c["summary"] = judge(key, c["evidence"])
+            try:
+                c["verdict"], c["summary"] = judge(key, c["evidence"])
+            except (KeyError, TypeError, AttributeError, IndexError, ValueError) as err:
+                raise ValueError(f"claim {key}: its evidence is not a `tapcore paper` report's "
+                                 f"({type(err).__name__}: {err})") from err
     return report
 
 
@@ -215,7 +223,8 @@ def parser(prog="tapcore paper") -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=None,
                    help="output directory (default: assets/paper, or ./paper-quick with "
                         "--quick)")
-    p.add_argument("--workers", type=int, default=None, help="threads (default: the CPUs)")
+    p.add_argument("--workers", type=positive_int, default=None,
+                   help="threads (default: the CPUs)")
     p.add_argument("--dem-option", action="append", default=[], metavar="NAME=VALUE",
                    help="an option of every DEM run, e.g. integrator=exact (repeatable)")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG figures")
@@ -240,6 +249,7 @@ def main(argv=None, prog="tapcore paper") -> int:
     s = pl.QUICK if args.quick else pl.FULL
     out = args.out or (Path("paper-quick") if args.quick else REPORT_DIR)
     try:
+        output_dir(out)
         if args.replot:
             report = rejudge(load_report(args.replot))
         else:
@@ -259,10 +269,15 @@ def main(argv=None, prog="tapcore paper") -> int:
 
 
 def _dem_options(items):
+    """``--dem-option`` into every DEM run's options, checked before any work."""
+    from ..models import model
+    from ..params import ColumnParams
     from ..sweep.grid import parse_setting
     from .runs import DEM_OPTIONS
+    options = dict(parse_setting(x) for x in items)
+    model("dem", ColumnParams(), **options)
     DEM_OPTIONS.clear()
-    DEM_OPTIONS.update(dict(parse_setting(x) for x in items))
+    DEM_OPTIONS.update(options)
 
 
 if __name__ == "__main__":

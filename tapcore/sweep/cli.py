@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..cli import positive_int
 from ..models import MODELS
 from ..presets import NAMES as PRESET_NAMES
 
@@ -39,7 +40,8 @@ def parser(prog="tapcore sweep") -> argparse.ArgumentParser:
                         "DEM's tangent dynamics, with --option integrator=exact)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on an existing Dask cluster (default: a local one)")
-    p.add_argument("--workers", type=int, help="local cluster: worker processes (default: cores)")
+    p.add_argument("--workers", type=positive_int,
+                   help="local cluster: worker processes (default: cores)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
