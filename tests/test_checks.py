@@ -91,3 +91,22 @@ def test_every_run_refuses_params_that_are_not_a_column_params(bad):
     for run in (simulate_dem, iter_dem, simulate_reduced, iter_reduced, simulate_hard_ball):
         with pytest.raises(ValueError, match="params must be a ColumnParams, got "):
             run(bad, 1)
+
+
+@pytest.mark.parametrize("kw,fragment", [
+    ({"gamma": math.inf}, "gamma = inf is not finite"),
+    ({"v0": math.nan}, "v0 = nan is outside the allowed range"),
+    ({"theta0": math.inf, "v0": 1.0}, "theta0 = inf is outside the allowed range [0, omega_T)"),
+])
+def test_the_maps_exponent_refuses_the_starts_its_orbit_refuses(kw, fragment):
+    from tapcore.analysis import lyapunov
+    with pytest.raises(ValueError) as err:
+        lyapunov("map", ColumnParams(), n=10, **kw)
+    assert fragment in str(err.value)
+
+
+@pytest.mark.parametrize("seed", ["x", 1.5, -1])
+def test_a_seed_that_is_not_a_whole_number_is_refused_before_any_run(seed):
+    from tapcore.analysis import lyapunov
+    with pytest.raises(ValueError, match="seed = .* (is not an integer|is outside)"):
+        lyapunov("reduced", ColumnParams(), n=2, transient=0, seed=seed)

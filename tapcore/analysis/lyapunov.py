@@ -115,6 +115,7 @@ def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, theta0=0
                             TRANSIENT_MAP if transient is None else transient, theta0, v0)
     n = N_SIM if n is None else n
     transient = TRANSIENT_SIM if transient is None else transient
+    seed = checks.integer("seed", seed, 0)
     if method == "tangent":
         return tangent(m, n=n, transient=transient, state=state, k=k, seed=seed, pieces=pieces)
     return benettin(m, n=n, transient=transient, state=state, delta0=delta0, seed=seed,
@@ -123,16 +124,16 @@ def lyapunov(model, params=None, *, n=None, transient=None, gamma=None, theta0=0
 
 def map_lyapunov(gamma, e, omega_T, n=N_MAP, transient=TRANSIENT_MAP, theta0=0.0, v0=None):
     """Both exponents of the impact map with their running estimates (``running`` is ``(n, 2)``)."""
+    from ..impact_map import _prepare
     from ._map_kernels import lyapunov_running
 
     n, transient = checks.integer("n", n, 1), checks.integer("transient", transient, 0)
-    if not (gamma >= 0 and 0 < e <= 1 and omega_T >= math.pi * (1 - 1e-12)):  # tau_r = 0 rounds
-        raise ValueError(f"(gamma, e, omega_T) = ({gamma}, {e}, {omega_T}) outside "
-                         "gamma >= 0, e in (0, 1], omega_T >= pi")
-    v0 = gamma if v0 is None else v0
+    if v0 is None:  # the physical start (0, gamma), here from any theta0
+        v0 = checks.number("gamma", gamma, 0)
+    g, e, omega_T, theta0, v0 = (float(x[0]) for x in
+                                 _prepare(gamma, e, omega_T, theta0, v0)[:5])
     running = np.empty((n, 2))
-    k = lyapunov_running(float(theta0), float(v0), float(gamma), float(e), float(omega_T),
-                         transient, running)
+    k = lyapunov_running(theta0, v0, g, e, omega_T, transient, running)
     if k >= 0:
         reason = (f"locked: the orbit relaunches from rest at iterate {transient + k + 1} "
                   "(zero Jacobian), so both exponents are -inf")
