@@ -258,7 +258,7 @@ def simulate_dem(params: ColumnParams, taps: int, *, dt=None, record=("ybar",), 
                  state=None, residual="keep", integrator="auto") -> Result:
     """Run the DEM for ``taps`` whole taps and return a ``Result`` (model ``"dem"``).
 
-    ``dt=None`` uses ``params.dt_default``; a ``dt`` above ``params.dt_stable`` is a
+    ``dt=None`` uses ``params.dt_default``; a ``dt`` not below ``params.dt_stable`` is a
     ``ValueError``.  ``record`` is a subset of ``("ybar", "positions")`` (``t`` comes with either);
     ``record_dt`` defaults to ``default_record_dt(params)``.  Without ``state`` the column starts
     at its static equilibrium (``equilibrium``) and the samples include ``t = 0``; a run continued

@@ -69,12 +69,13 @@ def check_record(record, record_dt, params, recordable=RECORDABLE) -> tuple[tupl
 
 
 def check_dt(dt, dt_stable: float, dt_default: float) -> float:
-    """A Verlet step: ``dt_default`` for ``None``, else a number in ``(0, dt_stable]``."""
+    """A Verlet step: ``dt_default`` for ``None``, else a number in ``(0, dt_stable)``: at
+    ``omega dt = 2`` itself Verlet's oscillation grows (a double eigenvalue -1)."""
     if dt is None:
         return dt_default
     checks.number("dt", dt, 0, lo_open=True)
-    if dt > dt_stable:
-        raise ValueError(f"dt = {dt:.6g} s exceeds the stability limit dt_stable = "
+    if dt >= dt_stable:
+        raise ValueError(f"dt = {dt:.6g} s is not below the stability limit dt_stable = "
                          f"{dt_stable:.6g} s (2/omega_max); the default is {dt_default:.6g} s")
     return float(dt)
 

@@ -357,14 +357,30 @@ def test_unstable_penalty_step_is_refused():
         simulate_dem(p, 1, dt=0.05 * p.dt_stable)
 
 
-def test_dt_above_the_stability_limit_is_a_value_error():
+def test_dt_at_or_above_the_stability_limit_is_a_value_error():
     p = ColumnParams(N=4)
-    with pytest.raises(ValueError, match=f"{p.dt_stable:.6g}"):
-        simulate_dem(p, 1, dt=1.01 * p.dt_stable)
+    for dt in (1.01 * p.dt_stable, p.dt_stable):
+        with pytest.raises(ValueError, match=f"not below the stability limit.*{p.dt_stable:.6g}"):
+            simulate_dem(p, 1, dt=dt)
     for bad in (0.0, -1e-6, float("nan")):
         with pytest.raises(ValueError, match="dt"):
             simulate_dem(p, 1, dt=bad)
-    assert simulate_dem(p, 0, dt=p.dt_stable).stats["steps"] == 0
+    assert simulate_dem(p, 0, dt=0.999 * p.dt_stable).stats["steps"] == 0
+
+
+def test_verlet_at_the_stability_limit_itself_grows_an_oscillation():
+    """Why the limit is open: one free oscillator at omega dt = 2 (eigenvalue -1 twice) grows
+    linearly; just below, it stays bounded (numpy reference of the kernel's update)."""
+    def amplitude(w_dt, steps=2000):
+        x, v, h = 1.0, 1.0, w_dt
+        a = -x
+        for _ in range(steps):
+            v += 0.5 * h * a
+            x += h * v
+            a = -x
+            v += 0.5 * h * a
+        return abs(x) + abs(v)
+    assert amplitude(2.0) > 100 and amplitude(1.99) < 30
 
 
 def test_bad_arguments_are_value_errors():

@@ -64,9 +64,10 @@ def test_the_three_states_share_one_base():
 
 def test_check_dt_names_the_limit():
     assert driver.check_dt(None, 1e-3, 2e-5) == 2e-5
-    assert driver.check_dt(1e-3, 1e-3, 2e-5) == 1e-3
-    with pytest.raises(ValueError, match="exceeds the stability limit dt_stable = 0.001 s"):
-        driver.check_dt(1.1e-3, 1e-3, 2e-5)
+    assert driver.check_dt(0.999e-3, 1e-3, 2e-5) == 0.999e-3
+    for above in (1e-3, 1.1e-3):
+        with pytest.raises(ValueError, match="not below the stability limit dt_stable = 0.001 s"):
+            driver.check_dt(above, 1e-3, 2e-5)
     for bad in (0.0, -1.0, float("nan"), "1e-5", True):
         with pytest.raises(ValueError, match="dt = "):
             driver.check_dt(bad, 1e-3, 2e-5)

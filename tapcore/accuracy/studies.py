@@ -117,7 +117,7 @@ def dem_study(case: str, law: str, s: Settings, log) -> dict:
         dts += [("paper", hp)] + [(f"paper*{b:g}", hp * b) for b in s.below]
     rows = []
     for label, dt in sorted(dts, key=lambda x: -x[1]):
-        if dt > p.dt_stable:
+        if dt >= p.dt_stable:
             continue
         run, wall = timed(simulate_dem, p, s.taps, dt=dt, record_dt=_record_dt(p, dt))
         rows.append({"label": label, "dt": dt, "dt_over_tc": dt / tc,
