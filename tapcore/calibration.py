@@ -83,8 +83,12 @@ def calibrated(params: ColumnParams) -> bool:
 
 
 def _landing_restitution(N, d, rho, K1, e_p, e_f, g, law, penalty) -> float:
-    p = ColumnParams(N=N, d=d, rho=rho, K1=K1, e_p=e_p, e_f=e_f, g=g, contact_law=law,
-                     penalty=penalty, **CALIBRATION)
+    try:
+        p = ColumnParams(N=N, d=d, rho=rho, K1=K1, e_p=e_p, e_f=e_f, g=g, contact_law=law,
+                         penalty=penalty, **CALIBRATION)
+    except ValueError as err:
+        raise ValueError(f"the column closure calibrates on one DEM tap at {CALIBRATION}, and "
+                         f"this column cannot run it: {err}") from None
     dem = simulate_dem(p, 1, record=("ybar",), record_dt=_record_dt(p))
     ybar_eq = float(dem.ybar[0])
     e_kick = column_restitution(p)

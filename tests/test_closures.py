@@ -256,3 +256,11 @@ def test_analysis_verbs_and_sweeps_take_the_closure_as_a_model_option():
                     options={"closure": "column"}, lyapunov=False)
     out = run_point(spec, 0)
     np.testing.assert_allclose(out["ybar"], want, rtol=1e-12)
+
+
+def test_a_column_that_cannot_run_the_calibration_tap_says_so():
+    """K1 = 10 N/m resolves a 1 Hz tap but not the calibration's 12 Hz one: the error names the
+    calibration, not a frequency the user never set as theirs."""
+    with pytest.raises(ValueError, match=r"calibrates on one DEM tap at .*'f': 12.0.* cannot run "
+                                         r"it: f = 12.0 is outside"):
+        simulate_reduced(ColumnParams(K1=10.0, f=1.0, N=5), 1, closure="column")
