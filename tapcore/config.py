@@ -15,6 +15,11 @@ RHO = 1200.0
 K1 = 2.8e5
 E_P = 0.95
 E_F = 0.95
+#: The smallest restitution a column may have.  Law A's unloading stiffness is ``K1/e^2``: the
+#: exact integrators' closed forms lose ``e^-2`` of their precision to it (the reduced ball's
+#: energy residual is 5e-11 at ``e_f = 1e-4``, 1e-7 at 3e-6, and it falls through the floor at
+#: 1e-6), and Verlet's stable step shrinks with ``e``.
+E_MIN = 0.01
 A_OVER_D = 0.5
 F = 15.0
 TAU_R = 0.4

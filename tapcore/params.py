@@ -82,10 +82,10 @@ class ColumnParams(param.Parameterized):
     d = _Checked(config.D, lo=0, lo_open=True, doc="sphere diameter (m)")
     rho = _Checked(config.RHO, lo=0, lo_open=True, doc="density (kg/m^3)")
     K1 = _Checked(config.K1, lo=0, lo_open=True, doc="loading stiffness (N/m)")
-    e_p = _Checked(config.E_P, lo=0, hi=1, lo_open=True, hi_open=False,
-                   doc="sphere-sphere restitution")
-    e_f = _Checked(config.E_F, lo=0, hi=1, lo_open=True, hi_open=False,
-                   doc="sphere-floor restitution")
+    e_p = _Checked(config.E_P, lo=config.E_MIN, hi=1, hi_open=False,
+                   doc="sphere-sphere restitution (config.E_MIN to 1)")
+    e_f = _Checked(config.E_F, lo=config.E_MIN, hi=1, hi_open=False,
+                   doc="sphere-floor restitution (config.E_MIN to 1)")
     a_over_d = _Checked(config.A_OVER_D, lo=0, doc="tap amplitude over diameter")
     f = _Checked(config.F, lo=0, lo_open=True, doc="pulse frequency (Hz); a pulse lasts 1/(2f)")
     tau_r = _Checked(config.TAU_R, lo=0, doc="rest between pulses (s)")
@@ -118,7 +118,9 @@ class ColumnParams(param.Parameterized):
         power = TAP_POWERS[name]
         if name == "e_f":  # ratio ~ 1/(1 + e_f)
             top = (1.0 + value) * ratio - 1.0
-            allowed = f"(0, {top:.4g}]" if top > 0 else "empty (no e_f in (0, 1] resolves it)"
+            lo = config.E_MIN
+            allowed = f"[{lo:g}, {top:.4g}]" if top >= lo else \
+                f"empty (no e_f in [{lo:g}, 1] resolves it)"
         else:
             edge = value * ratio ** (-1.0 / power)  # where the ratio reaches 1
             allowed = f"[{edge:.4g}, inf)" if power > 0 else f"(0, {edge:.4g}]"

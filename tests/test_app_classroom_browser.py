@@ -157,7 +157,7 @@ def test_concurrent_sessions_keep_their_own_parameters_and_data(classroom_server
 @pytest.mark.browser
 @pytest.mark.parametrize("query, words", [
     ("N=-5", ["N", "-5", "[1, inf)"]),
-    ("e=2", ["e_p", "2", "(0, 1]"]),
+    ("e=2", ["e_p", "2", "[0.01, 1]"]),
     ("a_over_d=nan", ["a_over_d", "nan", "not finite"]),
     ("taps=100000000", ["taps", "100000000", "[1, 500]"]),
     ("N=100&taps=500", ["N x taps", "50000", "budget"]),

@@ -46,7 +46,7 @@ def test_a_scene_sets_its_values_and_values_given_with_it_win():
 
 @pytest.mark.parametrize("key, value, words", [
     ("N", -5, ["N", "-5", "[1, inf)"]),
-    ("e", 2.0, ["e_p", "2", "(0, 1]"]),
+    ("e", 2.0, ["e_p", "2", "[0.01, 1]"]),
     ("taps", 600, ["taps", "600", "[1, 500]"]),
     ("f2", 0.0, ["f2", "(0, 1000)"]),
 ])

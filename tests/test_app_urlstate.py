@@ -41,7 +41,7 @@ def test_parsed_values_from_panels_location_are_taken_too():
 
 @pytest.mark.parametrize("key, raw, words", [
     ("N", "-5", ["N", "-5", "[1, inf)"]),
-    ("e", "2", ["e_p", "2", "(0, 1]"]),
+    ("e", "2", ["e_p", "2", "[0.01, 1]"]),
     ("a_over_d", "nan", ["a_over_d", "nan", "not finite"]),
     ("taps", "1000000", ["taps", "1000000", "[1, 500]"]),
     ("N", "2.5", ["N", "not an integer"]),

@@ -38,7 +38,8 @@ def test_stability_limit_long_chain_tends_to_two_sqrt_k_over_m():
 
 @pytest.mark.parametrize("name,value,fragment", [
     ("N", 0, "[1, inf)"), ("N", 2.5, "not an integer"), ("N", -5, "outside"),
-    ("e_p", 0.0, "(0, 1]"), ("e_f", 1.0001, "(0, 1]"), ("a_over_d", -0.1, "[0, inf)"),
+    ("e_p", 0.0, "[0.01, 1]"), ("e_f", 1.0001, "[0.01, 1]"), ("e_f", 0.005, "[0.01, 1]"),
+    ("a_over_d", -0.1, "[0, inf)"),
     ("f", 0.0, "(0, inf)"), ("tau_r", -1e-3, "[0, inf)"), ("d", float("nan"), "not finite"),
     ("K1", float("inf"), "not finite"), ("g", "9.81", "not a number"),
 ])

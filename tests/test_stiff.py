@@ -187,3 +187,15 @@ def test_map_huge_gamma_keeps_theta_reduced():
         assert th1 == pytest.approx(theta[n + 1], abs=1e-9 * wT)
         assert v1 == pytest.approx(v[n + 1], rel=1e-12)
     assert reduce_phase(theta[-1] + v[-1], wT) < wT
+
+
+@pytest.mark.parametrize("closure", ["paper", "block"])
+def test_the_smallest_restitution_keeps_the_exact_ball_above_the_floor_and_in_balance(closure):
+    """At ``config.E_MIN`` (``K2 = 1e4 K1``) the exact reduced ball still balances its energy to
+    round-off and its floor overlap stays below the radius (``max_overlap`` is over ``d``); below
+    it (``e_f = 1e-6``) the ball fell through, to an overlap of 14 d."""
+    from tapcore import config
+    from tapcore.reduced import simulate_reduced
+    res = simulate_reduced(ColumnParams(N=2, e_f=config.E_MIN), 2, closure=closure)
+    assert res.stats["energy_residual"] < 1e-12
+    assert 0 < res.stats["max_overlap"] < 0.5

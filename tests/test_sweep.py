@@ -318,7 +318,7 @@ BAD_GRIDS = [
     (["--model", "dem", "--axis", "alpha=1,2"], "axis 'alpha' is not a parameter"),
     (["--model", "dem", "--axis", "f="], "axis f is empty"),
     (["--model", "dem", "--axis", "f=1:5:0"], "axis f is empty"),
-    (["--model", "dem", "--axis", "e_p=0.5,1.5"], "e_p = 1.5 is outside the allowed range (0, 1]"),
+    (["--model", "dem", "--axis", "e_p=0.5,1.5"], "e_p = 1.5 is outside the allowed range [0.01, 1]"),
     (["--model", "dem", "--axis", "N=1,2.5"], "N = 2.5 is not an integer"),
     (["--model", "dem", "--axis", "tau_r=-0.1"], "tau_r = -0.1 is outside"),
     (["--model", "dem", "--axis", "f=5,5"], "repeats a value"),
