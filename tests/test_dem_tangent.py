@@ -100,6 +100,19 @@ def test_the_spectrum_of_a_column_on_fixed_branches_sums_to_zero():
     assert abs(sum(lam.exponents)) < 1e-10
 
 
+def test_directions_the_tap_map_forgets_have_exponent_minus_inf_and_the_rest_stay_finite():
+    # A contact that opens forgets its a_max: that perturbation is mapped to zero, so the tap
+    # map's Jacobian has rank below 3N, and a full spectrum ends in -inf, at most one per
+    # contact (N of them).  The positions' and velocities' 2N exponents stay finite, and the
+    # orbit is not "locked" (that is a tap map that forgets every direction)
+    p = ColumnParams(N=3)
+    lam = tangent("dem", p, n=3, transient=1, k=3 * p.N, integrator="exact")
+    exps = np.array(lam.exponents)
+    assert not lam.locked and len(exps) == 9
+    assert np.isfinite(exps[:2 * p.N]).all() and 1 <= np.isneginf(exps).sum() <= p.N
+    assert np.all(np.diff(exps[np.isfinite(exps)]) <= 0)
+
+
 def test_benettin_on_the_exact_flow_agrees_with_the_tangent_at_every_separation():
     # Fig. 1 with three spheres (chaotic, ~150 events per tap): the exact integrator has no
     # step, so no ripple; Benettin's estimate stays on the tangent's from 1e-9 to 1e-4 d

@@ -230,11 +230,15 @@ def _tap_pair(m, ref, pert, delta0):
 
 
 def _locked(model, logs, n, k):
-    running = np.full(n, -np.inf)
-    running[:logs.size] = np.cumsum(logs) / np.arange(1, logs.size + 1)
+    """The result of an orbit whose every perturbation vanished at tap ``k``; ``logs`` are the
+    taps' logs before it, ``(taps,)`` or ``(taps, width)`` for ``width`` exponents."""
+    logs = logs[:, None] if logs.ndim == 1 else logs
+    running = np.full((n, logs.shape[1]), -np.inf)
+    running[:len(logs)] = np.cumsum(logs, axis=0) / np.arange(1, len(logs) + 1)[:, None]
     reason = (f"locked: the perturbed and reference trajectories coincide after tap {k + 1} "
               "(the orbit comes to rest and is relaunched), so the exponent is -inf")
-    return LyapunovResult(model, (-math.inf,), running, "tap", True, reason)
+    return LyapunovResult(model, (-math.inf,) * logs.shape[1],
+                          running[:, 0] if logs.shape[1] == 1 else running, "tap", True, reason)
 
 
 def tangent(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, k=1, seed=0,
@@ -268,10 +272,11 @@ def tangent(model, params=None, n=N_SIM, transient=TRANSIENT_SIM, state=None, k=
     for tap in range(align + n):
         q, r = np.linalg.qr(step(q))
         diag = np.abs(np.diag(r))
-        if not np.all(diag > 0.0):
-            return _locked("dem", logs[align:tap, 0], n, tap)
-        logs[tap] = np.log(diag)
-        q = q * np.sign(np.diag(r))  # keep each vector's orientation from tap to tap
+        if not np.any(diag > 0.0):
+            return _locked("dem", logs[align:tap], n, tap)
+        with np.errstate(divide="ignore"):  # a direction the tap map collapses: -inf
+            logs[tap] = np.log(diag)
+        q = q * np.where(np.diag(r) < 0.0, -1.0, 1.0)  # keep each vector's orientation
     running = np.cumsum(logs[align:], axis=0) / np.arange(1, n + 1)[:, None]
     order = np.argsort(-running[-1])
     running = running[:, order]
