@@ -226,7 +226,7 @@ def _run(params: ColumnParams, taps: int, record: tuple, record_dt: float, state
     acc[K.A_DISS], acc[K.A_WORK] = state.dissipated, state.floor_work
     D0, W0 = state.dissipated, state.floor_work
     segs = col.segments()
-    grids = [_grid(u0, u1, record_dt) for _, u0, u1 in segs]
+    grids = [_grid(u0, u1, record_dt) if record else np.empty(0) for _, u0, u1 in segs]
     want_pos = "positions" in record
     rows = [(state.k, state.t, float(np.mean(state.y)), float(np.mean(state.v)))] if fresh \
         else []

@@ -24,6 +24,8 @@ from .result import IMPACT_DTYPE, TAP_DTYPE, Result
 
 #: What a run can record besides its tap samples (``t`` comes with either).
 RECORDABLE = ("ybar", "positions")
+#: The most recorded values a tap may hold (``record_dt`` finer than this is refused): 80 MB.
+MAX_RECORD_PER_TAP = 10_000_000
 
 
 @dataclass(kw_only=True)
@@ -65,7 +67,13 @@ def check_record(record, record_dt, params, recordable=RECORDABLE) -> tuple[tupl
         raise ValueError(f"record = {record!r}: {bad} not in {recordable}")
     if record_dt is None:
         return record, default_record_dt(params)
-    return record, checks.number("record_dt", record_dt, 0, lo_open=True)
+    record_dt = checks.number("record_dt", record_dt, 0, lo_open=True)
+    values = params.T / record_dt * (1 + ("positions" in record) * params.N)
+    if record and values > MAX_RECORD_PER_TAP:
+        raise ValueError(f"record_dt = {record_dt:.3g} s would record {values:.3g} values a tap "
+                         f"(T = {params.T:.3g} s), above {MAX_RECORD_PER_TAP:.0e}; raise "
+                         f"record_dt, or record fewer series")
+    return record, record_dt
 
 
 def check_dt(dt, dt_stable: float, dt_default: float) -> float:

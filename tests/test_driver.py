@@ -90,3 +90,16 @@ def test_impacts_and_energy_balance():
     stats = driver.energy_stats(-2.0, 1.0, 3.0, 4.0, 10.0)
     assert stats["energy_residual"] == 0.5 and stats["energy_scale"] == 4.0
     assert driver.energy_stats(-2.0, 1.0, 0.0, 0.0, 10.0)["energy_residual"] == 0.2
+
+
+@pytest.mark.parametrize("integrator", ["exact", "verlet"])
+def test_a_record_finer_than_memory_allows_is_refused_before_any_work(integrator):
+    p = ColumnParams(N=2)
+    with pytest.raises(ValueError, match=r"record_dt = 1e-12 s would record 4.33e\+11 values a "
+                                         r"tap .* above 1e\+07"):
+        simulate_dem(p, 1, integrator=integrator, record_dt=1e-12)
+    with pytest.raises(ValueError, match="3.9e\\+07 values a tap"):  # (1 + N) values a sample
+        simulate_dem(p, 1, integrator=integrator, record_dt=p.T / 1.3e7,
+                     record=("ybar", "positions"))
+    quiet = simulate_dem(p, 1, integrator=integrator, record=(), record_dt=1e-12)
+    assert quiet.ybar is None and quiet.tap_samples["ybar"].size == 2
