@@ -34,7 +34,8 @@ class DEMState(TapState):
     ``a_max[0]`` is the floor contact's history, ``a_max[i]`` that of the pair ``(i, i+1)``
     (spheres counted from 1); ``acc`` the accelerations of the last force evaluation (Verlet's
     first half-kick uses them); ``f_floor`` the last floor force (for the floor-work trapezoid).
-    ``model`` is ``"dem"``, or ``"reduced"`` for the reduced model's Verlet ball.
+    ``model`` is ``"dem"``, or ``"reduced"`` for the reduced model's Verlet ball, whose
+    ``closure`` it is (``None`` for the DEM).
     """
 
     y: np.ndarray
@@ -42,6 +43,7 @@ class DEMState(TapState):
     acc: np.ndarray
     a_max: np.ndarray
     f_floor: float
+    closure: str | None = None
 
     def copy(self) -> DEMState:
         return replace(self, y=self.y.copy(), v=self.v.copy(), acc=self.acc.copy(),

@@ -35,7 +35,12 @@ from .closures import ball, check_closure
 from .dem import VerletColumn, iterate_column, simulate_column, verlet_column
 from .options import CLOSURES, INTEGRATORS, reduced_integrator
 from .params import ColumnParams
-from .reduced_exact import ReducedExactState, iter_reduced_exact, simulate_reduced_exact
+from .reduced_exact import (
+    ReducedExactState,
+    check_closure_of,
+    iter_reduced_exact,
+    simulate_reduced_exact,
+)
 
 __all__ = ["CLOSURES", "INTEGRATORS", "iter_reduced", "reduced_model", "simulate_reduced"]
 
@@ -92,6 +97,7 @@ def simulate_reduced(params: ColumnParams, taps: int, *, dt=None, record=("ybar"
     if _resolve(integrator, dt, state) == "exact":
         return simulate_reduced_exact(params, taps, record=record, record_dt=record_dt,
                                       state=state, closure=ball(params, closure))
+    check_closure_of(state, closure)
     column = reduced_model(params, closure)
     return _shifted(column, simulate_column(column, taps, dt=dt, record=record,
                                             record_dt=record_dt, state=state))
@@ -105,6 +111,7 @@ def iter_reduced(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), 
     if _resolve(integrator, dt, state) == "exact":
         return iter_reduced_exact(params, taps, record=record, record_dt=record_dt, state=state,
                                   closure=ball(params, closure))
+    check_closure_of(state, closure)
     column = reduced_model(params, closure)
     return (_shifted(column, res) for res in
             iterate_column(column, taps, dt=dt, record=record, record_dt=record_dt,
@@ -118,5 +125,6 @@ def _shifted(column: VerletColumn, res):
         res.tap_samples["ybar"] += off
         if res.ybar is not None:
             res.ybar = res.ybar + off
-    res.stats["closure"] = column.extra["closure"]
+    res.stats["closure"] = res.final_state.closure = column.extra["closure"]
     return res
+

@@ -628,14 +628,20 @@ def _ball(p: ColumnParams, closure) -> balls.Ball:
                      f"simulate_reduced takes every closure's name")
 
 
+def check_closure_of(state, closure: str) -> None:
+    """A ball's ``state`` continues only the closure it belongs to (either integrator's; a
+    state that names none, one built by hand, continues any)."""
+    if getattr(state, "closure", None) not in (None, closure):
+        raise ValueError(f"state is a closure={state.closure!r} state; this run has "
+                         f"closure={closure!r}")
+
+
 def _start(p: ColumnParams, b: balls.Ball, state) -> ReducedExactState:
     if state is None:
         return rest_state(p, b)
     state = check_state(state, ReducedExactState, "reduced-exact",
                         "an integrator='exact' reduced run")
-    if state.closure != b.closure:
-        raise ValueError(f"state is a closure={state.closure!r} state; this run has "
-                         f"closure={b.closure!r}")
+    check_closure_of(state, b.closure)
     state.params, state.t = p.values(), state.k * p.T
     return state
 

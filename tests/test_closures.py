@@ -131,11 +131,16 @@ def test_two_restitutions_keep_the_energy_balance_and_continue_bitwise(law):
                                   np.concatenate([first.tap_samples[1:], rest.tap_samples]))
 
 
-def test_a_state_of_another_closure_is_refused():
+@pytest.mark.parametrize("integrator", ["exact", "verlet"])
+def test_a_state_of_another_closure_is_refused(integrator):
     p = ColumnParams()
-    state = simulate_reduced(p, 1, record=(), closure="block").final_state
-    with pytest.raises(ValueError, match="closure='block' state"):
+    state = simulate_reduced(p, 1, record=(), closure="block", integrator=integrator).final_state
+    with pytest.raises(ValueError, match="closure='block' state; this run has closure='paper'"):
         simulate_reduced(p, 1, state=state)
+    with pytest.raises(ValueError, match="closure='block' state"):
+        next(iter_reduced(p, 1, state=state))
+    again = simulate_reduced(p, 1, state=state, closure="block")
+    assert again.final_state.closure == "block" and again.stats["closure"] == "block"
 
 
 def test_verlet_runs_the_block_ball_and_refuses_two_restitutions():
