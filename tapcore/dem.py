@@ -79,6 +79,9 @@ CHUNK_SPHERE_STEPS = 5_000_000
 #: Floor impacts buffered inside the kernel before Python flushes them.
 IMPACT_BUFFER = 1024
 
+#: Verlet steps a tap may take (``ValueError`` beyond): K1 = 1e9 at the defaults takes 3e7.
+MAX_STEPS_PER_TAP = 1_000_000_000
+
 __all__ = [
     "DEMState",
     "VerletColumn",
@@ -155,7 +158,7 @@ def _run(column: VerletColumn, dt: float, taps: int, record: tuple, record_dt: f
     wall0 = time.perf_counter()
     p, kp = column.params, column.kernel
     segs = _segments(p, dt) if taps > 0 else []
-    strides = [max(1, int(record_dt / h)) for _, _, h, _ in segs]
+    strides = [max(1, int(min(record_dt / h, 2.0**62))) for _, _, h, _ in segs]
     rec = _Recorder(column, taps, segs, strides, record, state, fresh)
     y, v, a_max = state.y, state.v, state.a_max
     accum = new_accumulators()
@@ -237,11 +240,23 @@ def _result(column, state, taps_out, impacts, record, rec, acc0, steps, segs, re
                          extra=column.extra)
 
 
+def _check_steps(column: VerletColumn, dt: float) -> float:
+    """``dt`` if a tap takes at most ``MAX_STEPS_PER_TAP`` steps of it, else ``ValueError``."""
+    steps = column.params.T / dt
+    if steps > MAX_STEPS_PER_TAP:
+        raise ValueError(f"dt = {dt:.3g} s takes {steps:.3g} steps a tap (T = "
+                         f"{column.params.T:.3g} s), above {MAX_STEPS_PER_TAP:.0e}: one tap "
+                         "would not end in reasonable time; raise dt, or lower K1 or tau_r" +
+                         (", or run the DEM with integrator='exact'" if column.name == "dem"
+                          else ""))
+    return dt
+
+
 # ----------------------------------------------------------------------------- public API
 def simulate_column(column: VerletColumn, taps: int, *, dt=None, record=("ybar",),
                     record_dt=None, state=None) -> Result:
     """Run ``column`` for ``taps`` taps at step ``dt`` (``None``: its default)."""
-    dt = check_dt(dt, column.dt_stable, column.dt_default)
+    dt = _check_steps(column, check_dt(dt, column.dt_stable, column.dt_default))
     return simulate(partial(_run, column, dt), partial(_start, column), column.params, taps,
                     record, record_dt, state)
 
@@ -249,7 +264,7 @@ def simulate_column(column: VerletColumn, taps: int, *, dt=None, record=("ybar",
 def iterate_column(column: VerletColumn, taps=None, *, dt=None, record=("ybar",),
                    record_dt=None, state=None):
     """One ``Result`` per tap of ``column`` (forever if ``taps`` is None)."""
-    dt = check_dt(dt, column.dt_stable, column.dt_default)
+    dt = _check_steps(column, check_dt(dt, column.dt_stable, column.dt_default))
     return iterate(partial(_run, column, dt), partial(_start, column), column.params, taps,
                    record, record_dt, state)
 

@@ -14,6 +14,11 @@ import param
 
 from . import checks, config, presets
 
+#: The most contact times a tap may last (``check_scales``): beyond, a time within the tap
+#: carries a contact's duration to fewer than 7 digits, and the exact integrators' energy
+#: balance fails (the reduced ball's at K1 = 1e18, 8e9 contact times, by 1e16 of the work).
+MAX_CONTACTS_PER_TAP = 1e9
+
 #: Names that set several parameters at once: ``e`` sets ``e_p`` and ``e_f``.
 ALIASES = {"e": ("e_p", "e_f")}
 #: A pulse must last at least this many floor contact times (docs/physics.md, "Resolvable taps").
@@ -53,12 +58,14 @@ class _Checked(param.Number):
         the Python number it holds."""
         val = checks.plain(val)
         initialized = obj is not None and obj._param__private.initialized
-        if not initialized or self.name not in TAP_POWERS:
+        if not initialized:
             return super().__set__(obj, val)
         old = getattr(obj, self.name)
         super().__set__(obj, val)
         try:
-            obj.check_tap(self.name)
+            obj.check_scales()
+            if self.name in TAP_POWERS:
+                obj.check_tap(self.name)
         except ValueError:
             super().__set__(obj, old)
             raise
@@ -105,7 +112,32 @@ class ColumnParams(param.Parameterized):
             raise ValueError(f"contact_law = {law!r} is not one of {config.CONTACT_LAWS}")
         super().__init__(**params)
         self.N = int(self.N)
+        self.check_scales()
         self.check_tap()
+
+    def check_scales(self) -> None:
+        """``ValueError`` if the values put a derived scale (the sphere's mass, the tap period,
+        the contact time, the stable step) out of floating point: zero, infinite or overflowing."""
+        try:
+            scales = {"m": self.m, "T": self.T, "contact time": self.contact_time,
+                      "dt_stable": self.dt_stable}
+        except (OverflowError, ZeroDivisionError) as err:
+            scales = {"a scale": f"{type(err).__name__}"}
+        bad = [f"{k} = {v}" for k, v in scales.items()
+               if not isinstance(v, float) or not (math.isfinite(v) and v > 0)]
+        if bad:
+            raise ValueError(f"{', '.join(bad)}: these values ({self._shown()}) put the "
+                             "column's scales out of floating point")
+        ratio = self.T / self.contact_time
+        if ratio > MAX_CONTACTS_PER_TAP:
+            raise ValueError(f"a tap of T = {self.T:.3g} s lasts {ratio:.3g} contact times "
+                             f"({self.contact_time:.3g} s), above {MAX_CONTACTS_PER_TAP:.0e}: "
+                             "a tap's clock no longer resolves a contact in floating point; "
+                             "lower K1 or tau_r")
+
+    def _shown(self) -> str:
+        return ", ".join(f"{k} = {v:g}" for k, v in self.values().items()
+                         if isinstance(v, float | int) and not isinstance(v, bool))
 
     def check_tap(self, name: str = "f") -> None:
         """``ValueError`` naming ``name``, its value and the range of it that resolves the tap,

@@ -98,3 +98,19 @@ def test_each_tap_parameter_gets_the_range_that_resolves_the_tap(name, value):
 
 def test_a_floor_at_rest_has_no_pulse_to_resolve():
     assert ColumnParams(a_over_d=0.0, f=1e6).f == 1e6
+
+
+@pytest.mark.parametrize("values,fragment", [
+    ({"d": 1e308}, "a scale = OverflowError"), ({"d": 1e-300}, "a scale = ZeroDivisionError"),
+    ({"rho": 1e-300}, "dt_stable = 0.0"),
+    ({"K1": 1e18}, "lasts 7.98e+09 contact times"), ({"tau_r": 1e20}, "lasts 9.75e+23 contact"),
+])
+def test_values_that_put_the_scales_out_of_floating_point_are_refused(values, fragment):
+    with pytest.raises(ValueError) as err:
+        ColumnParams(**values)
+    assert fragment in str(err.value)
+    p = ColumnParams()
+    (name, value), = values.items()
+    with pytest.raises(ValueError):
+        setattr(p, name, value)
+    assert getattr(p, name) == getattr(ColumnParams(), name)  # refused and undone

@@ -199,3 +199,29 @@ def test_the_smallest_restitution_keeps_the_exact_ball_above_the_floor_and_in_ba
     res = simulate_reduced(ColumnParams(N=2, e_f=config.E_MIN), 2, closure=closure)
     assert res.stats["energy_residual"] < 1e-12
     assert 0 < res.stats["max_overlap"] < 0.5
+
+
+@pytest.mark.parametrize("K1", [1e12, 1e16])
+def test_the_exact_integrators_balance_energy_up_to_the_stiffest_column_allowed(K1):
+    """Beyond ``K1 = 1e9`` Verlet would take 1e8 steps a tap; the exact integrators still
+    balance energy to round-off up to ``params.MAX_CONTACTS_PER_TAP`` contact times a tap
+    (``K1 = 1e16`` at N = 2: 8e8), where ``ColumnParams`` stops."""
+    from tapcore.reduced import simulate_reduced
+    p = ColumnParams(N=2, K1=K1)
+    assert simulate_dem(p, 1, integrator="exact", record=()).stats["energy_residual"] < 1e-9
+    assert simulate_reduced(p, 1, record=()).stats["energy_residual"] < 1e-12
+
+
+def test_verlet_refuses_a_tap_of_more_than_its_step_budget_before_any_work():
+    from tapcore.dem import MAX_STEPS_PER_TAP
+    p = ColumnParams(N=2, K1=1e14)
+    assert p.T / p.dt_default > MAX_STEPS_PER_TAP
+    with pytest.raises(ValueError, match=r"steps a tap .* above 1e\+09.*integrator='exact'"):
+        simulate_dem(p, 1, integrator="verlet")
+
+
+def test_a_rest_shorter_than_any_step_is_one_step_of_its_length():
+    p = ColumnParams(N=2, tau_r=1e-300)
+    verlet = simulate_dem(p, 1, integrator="verlet", record=("ybar",))
+    exact = simulate_dem(p, 1, integrator="exact", record=())
+    assert abs(verlet.tap_samples["ybar"][-1] - exact.tap_samples["ybar"][-1]) < 1e-3 * p.d
