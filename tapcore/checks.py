@@ -59,14 +59,6 @@ def integer(name: str, value, lo=None, hi=None) -> int:
     return int(value)
 
 
-def params(value):
-    """``value`` if it is a ``ColumnParams``, else ``ValueError`` naming what it is."""
-    from .params import ColumnParams
-    if not isinstance(value, ColumnParams):
-        raise ValueError(f"params must be a ColumnParams, got {type(value).__name__}")
-    return value
-
-
 def choice(name: str, value, allowed):
     """``value`` if it is one of ``allowed``, else ``ValueError`` listing them."""
     if value not in tuple(allowed):

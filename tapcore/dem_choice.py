@@ -28,6 +28,7 @@ import math
 import numpy as np
 
 from . import checks, presets
+from .params import check_params
 
 #: The integrators, the default first.
 INTEGRATORS = ("auto", "verlet", "exact")
@@ -100,7 +101,7 @@ def verlet_cost(params) -> float:
 
 def choose(params, integrator=None, dt=None, residual="keep") -> tuple[str, str]:
     """``(integrator, reason)``: the integrator a DEM run uses, and why (for its ``stats``)."""
-    checks.params(params)
+    check_params(params)
     integrator = checks.choice("integrator", "auto" if integrator is None else integrator,
                                INTEGRATORS)
     if integrator == "exact":

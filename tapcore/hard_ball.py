@@ -65,7 +65,7 @@ from .driver import result as driver_result
 from .errors import SimulationError
 from .floor import pulse_end, tap_floor, tap_floor_left
 from .options import GRAVITIES
-from .params import ColumnParams
+from .params import ColumnParams, check_params
 from .result import Result
 
 #: A landing is located when the gap is below this fraction of ``r``.
@@ -503,7 +503,7 @@ def _result(params, gravity, g_b, state, taps_out, imp, record, rec_t, rec_Y, E0
 
 
 def _setup(params, gravity):
-    checks.params(params)
+    check_params(params)
     checks.choice("gravity", gravity, GRAVITIES)
     return partial(_run, params, gravity), partial(_start, params, gravity)
 

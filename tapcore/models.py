@@ -38,7 +38,7 @@ from .options import (
     Step,
     reduced_integrator,
 )
-from .params import ColumnParams
+from .params import ColumnParams, check_params
 
 
 class Model:
@@ -53,7 +53,7 @@ class Model:
     def __init__(self, params: ColumnParams | None = None, **options):
         if params is None:
             params = ColumnParams()
-        self.params = checks.params(params)
+        self.params = check_params(params)
         self.options = self.check_options(options)
 
     @classmethod

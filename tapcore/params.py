@@ -289,3 +289,10 @@ class ColumnParams(param.Parameterized):
         """A new ``ColumnParams`` with ``changes`` applied (validated; ``e`` sets both
         restitutions)."""
         return ColumnParams(**{**self.values(), **expand_aliases(changes)})
+
+
+def check_params(value) -> ColumnParams:
+    """``value`` if it is a ``ColumnParams``, else ``ValueError`` naming what it is."""
+    if not isinstance(value, ColumnParams):
+        raise ValueError(f"params must be a ColumnParams, got {type(value).__name__}")
+    return value

@@ -30,11 +30,11 @@ from __future__ import annotations
 
 import math
 
-from . import checks, presets
+from . import presets
 from .closures import ball, check_closure
 from .dem import VerletColumn, iterate_column, simulate_column, verlet_column
 from .options import CLOSURES, INTEGRATORS, reduced_integrator
-from .params import ColumnParams
+from .params import ColumnParams, check_params
 from .reduced_exact import (
     ReducedExactState,
     check_closure_of,
@@ -92,7 +92,7 @@ def simulate_reduced(params: ColumnParams, taps: int, *, dt=None, record=("ybar"
     ``closure``: one of ``CLOSURES`` (``ValueError`` otherwise); ``ybar`` is the closure's map
     from the ball to the mass centre, ``stats["closure"]`` names it.
     """
-    checks.params(params)
+    check_params(params)
     check_closure(closure)
     if _resolve(integrator, dt, state) == "exact":
         return simulate_reduced_exact(params, taps, record=record, record_dt=record_dt,
@@ -106,7 +106,7 @@ def simulate_reduced(params: ColumnParams, taps: int, *, dt=None, record=("ybar"
 def iter_reduced(params: ColumnParams, taps=None, *, dt=None, record=("ybar",), record_dt=None,
                  state=None, integrator=None, closure="paper"):
     """Yield one ``Result`` per tap of the reduced model (see ``tapcore.dem.iter_dem``)."""
-    checks.params(params)
+    check_params(params)
     check_closure(closure)
     if _resolve(integrator, dt, state) == "exact":
         return iter_reduced_exact(params, taps, record=record, record_dt=record_dt, state=state,
