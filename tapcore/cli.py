@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import sys
 from pathlib import Path
 
@@ -40,6 +41,18 @@ def output_dir(path: Path) -> Path:
     if path.exists() and not path.is_dir():
         raise ValueError(f"--out {path}: a file is there; give a directory for the report")
     return path
+
+
+def read_report(path, want: str):
+    """The JSON a ``--replot`` reads, or ``ValueError`` saying ``want`` (what was expected) when
+    ``path`` is missing or not JSON."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: no such file; {want}")
+    try:
+        return json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ValueError(f"{path}: not JSON ({err}); {want}") from err
 
 
 def usage() -> str:

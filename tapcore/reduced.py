@@ -127,4 +127,3 @@ def _shifted(column: VerletColumn, res):
             res.ybar = res.ybar + off
     res.stats["closure"] = res.final_state.closure = column.extra["closure"]
     return res
-

@@ -4,11 +4,10 @@ from a saved one (``--replot``)."""
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from ..cli import output_dir
+from ..cli import output_dir, read_report
 from .lookup import REPORT_DIR
 
 #: What ``--replot`` reads: the report's JSON, with these keys and types.
@@ -33,21 +32,18 @@ def load_report(path: Path) -> dict:
     """A report written by ``tapcore accuracy``; ``ValueError`` saying what was expected."""
     want = (f"expected a `tapcore accuracy` report: a JSON object with {list(REPORT_KEYS)} "
             "(e.g. assets/accuracy/accuracy.json)")
-    try:
-        report = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such file; {want}") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ValueError(f"{path}: not JSON ({err}); {want}") from err
+    report = read_report(path, want)
     if not isinstance(report, dict) or not all(isinstance(report.get(k), kind)
                                                for k, kind in REPORT_KEYS.items()):
         raise ValueError(f"{path}: not a tapcore accuracy report; {want}")
     return report
 
 
-def rejudge(report: dict, choose_presets, exact_speedup, verdict) -> dict:
+def rejudge(report: dict) -> dict:
     """The presets, speed-up and verdict of a stored report derived again from its runs;
     ``ValueError`` if its runs are not what ``tapcore accuracy`` writes."""
+    from .report import choose_presets, exact_speedup, verdict
+
     try:
         report["presets"] = choose_presets(report)
         report["exact_speedup"] = exact_speedup(report)
@@ -60,7 +56,7 @@ def rejudge(report: dict, choose_presets, exact_speedup, verdict) -> dict:
 
 def main(argv=None, prog="tapcore accuracy") -> int:
     args = parser(prog).parse_args(argv)
-    from .report import build_report, choose_presets, exact_speedup, table, verdict, write_report
+    from .report import build_report, table, write_report
     from .studies import FULL, QUICK
 
     s = QUICK if args.quick else FULL
@@ -68,7 +64,7 @@ def main(argv=None, prog="tapcore accuracy") -> int:
     try:
         output_dir(out)
         if args.replot:
-            report = rejudge(load_report(args.replot), choose_presets, exact_speedup, verdict)
+            report = rejudge(load_report(args.replot))
         else:
             report = build_report(s, log=lambda m: print(m, file=sys.stderr, flush=True))
     except ValueError as err:

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__, assets
-from ..cli import output_dir, positive_int
+from ..cli import output_dir, positive_int, read_report
 from . import plan as pl
 from .claims import CLAIMS
 from .verdicts import NOT_COMPUTED, VERDICTS, judge
@@ -182,12 +182,7 @@ def load_report(path) -> dict:
     path = Path(path)
     want = (f"expected a `tapcore paper` report: a JSON file with \"report\": \"{KIND}\" and "
             f"\"claims\" C1-C8 (e.g. assets/paper/{REPORT_JSON})")
-    if not path.is_file():
-        raise ValueError(f"{path}: no such file; {want}")
-    try:
-        report = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ValueError(f"{path}: not JSON ({err}); {want}") from err
+    report = read_report(path, want)
     if not isinstance(report, dict) or report.get("report") != KIND:
         raise ValueError(f"{path}: not a tapcore paper report; {want}")
     claims = report.get("claims")
